@@ -1,0 +1,47 @@
+#include "hal/sim/sim_can_port.hpp"
+
+namespace swarm::hal::sim {
+
+bool SimCanPort::send(const can::Frame& frame) {
+  if (tx_count_ == kTxQueueCapacity) {
+    ++counters_.tx_dropped;
+    return false;
+  }
+  // Insert after every frame with an identifier <= this one (stable for equal IDs).
+  std::size_t pos = tx_count_;
+  while (pos > 0 && tx_[pos - 1].id > frame.id) {
+    tx_[pos] = tx_[pos - 1];
+    --pos;
+  }
+  tx_[pos] = frame;
+  ++tx_count_;
+  ++counters_.tx_frames;
+  return true;
+}
+
+void SimCanPort::pop_tx_head() {
+  if (tx_count_ == 0) return;
+  for (std::size_t i = 1; i < tx_count_; ++i) tx_[i - 1] = tx_[i];
+  --tx_count_;
+}
+
+bool SimCanPort::receive(can::Frame& frame) {
+  if (rx_count_ == 0) return false;
+  frame = rx_[rx_head_];
+  rx_head_ = (rx_head_ + 1) % kRxQueueCapacity;
+  --rx_count_;
+  ++counters_.rx_frames;
+  return true;
+}
+
+bool SimCanPort::deliver(const can::Frame& frame) {
+  if (rx_count_ == kRxQueueCapacity) {
+    ++counters_.rx_dropped;
+    return false;
+  }
+  rx_[(rx_head_ + rx_count_) % kRxQueueCapacity] = frame;
+  ++rx_count_;
+  return true;
+}
+
+}  // namespace swarm::hal::sim
