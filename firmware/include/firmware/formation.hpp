@@ -1,0 +1,44 @@
+#pragma once
+// Geometry of the leader-follower V formation, in the paper's numbering: slot 1 is the
+// leader; odd slots 3, 5, 7, ... form the right leg, even slots 2, 4, 6, ... the left leg.
+// Offsets are in the leader's body frame: x forward, y to the left, metres.
+#include <cstdint>
+
+#include "firmware/fmath.hpp"
+
+namespace swarm::fw {
+
+struct Offset {
+  float forward_m = 0.0f;
+  float left_m = 0.0f;
+};
+
+struct VShape {
+  float spacing_m = 10.0f;     // between neighbours along a leg
+  float v_angle_rad = 0.61f;   // between each leg and the line behind the leader
+};
+
+constexpr bool is_left_leg(std::uint8_t slot) { return slot >= 2 && slot % 2 == 0; }
+constexpr std::uint8_t rank_on_leg(std::uint8_t slot) { return static_cast<std::uint8_t>(slot / 2); }
+
+// The slot ahead on the same leg: 1 for slots 2 and 3, otherwise slot - 2 (d21, d31, d42...).
+constexpr std::uint8_t immediate_leader_slot(std::uint8_t slot) {
+  return slot <= 3 ? std::uint8_t{1} : static_cast<std::uint8_t>(slot - 2);
+}
+
+// Offset of a slot from the leader (slot 1).
+inline Offset slot_offset(std::uint8_t slot, const VShape& v) {
+  if (slot <= 1) return {};
+  const float r = static_cast<float>(rank_on_leg(slot)) * v.spacing_m;
+  const float side = is_left_leg(slot) ? 1.0f : -1.0f;
+  return {-r * fm::cos(v.v_angle_rad), side * r * fm::sin(v.v_angle_rad)};
+}
+
+// Offset of a slot from its immediate leader: one spacing back along its leg.
+inline Offset offset_from_immediate_leader(std::uint8_t slot, const VShape& v) {
+  if (slot <= 1) return {};
+  const float side = is_left_leg(slot) ? 1.0f : -1.0f;
+  return {-v.spacing_m * fm::cos(v.v_angle_rad), side * v.spacing_m * fm::sin(v.v_angle_rad)};
+}
+
+}  // namespace swarm::fw

@@ -1,0 +1,85 @@
+#pragma once
+// A scenario file (TOML, scenarios/*.toml) as the simulator uses it. The file is the one
+// source of every parameter of a run; defaults live only in load_scenario().
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sim_host/geometry.hpp"
+
+namespace swarm::sim {
+
+enum class Algorithm { Dfrpsr, SenseAvoid };
+
+struct Obstacle {
+  std::string name;
+  std::vector<Vec2> vertices;  // simple polygon, either winding
+};
+
+struct Scenario {
+  std::string path;  // file it was read from
+  std::string name;
+  std::string description;
+
+  // [run]
+  double duration_s = 120.0;
+  std::uint32_t step_ms = 20;  // controller and world step
+  std::uint64_t seed = 1;
+  Algorithm algorithm = Algorithm::Dfrpsr;
+
+  // [swarm]: the V formation at the start, leader first
+  std::uint32_t agents = 5;
+  double spacing_m = 10.0;    // distance between neighbours along a leg
+  double v_angle_deg = 35.0;  // angle between each leg and the line behind the leader
+  Vec2 start{0.0, 0.0};       // leader's start position
+  double heading_deg = 0.0;   // initial heading, counter-clockwise from +x
+
+  // [vehicle]
+  double max_speed_mps = 4.0;
+  double max_accel_mps2 = 2.0;
+  double max_turn_rate_dps = 90.0;
+
+  // [mission]: the leader's route
+  double cruise_speed_mps = 2.0;
+  std::vector<Vec2> route;  // waypoints after the start, at least one
+
+  // [sensor]
+  double sensor_range_m = 40.0;
+  double range_noise_m = 0.0;  // standard deviation, 0 = ideal
+
+  // [localization]
+  double position_noise_m = 0.0;  // standard deviation, 0 = ideal (the paper's assumption)
+
+  // [bus]
+  std::uint32_t bitrate_bps = 1000000;
+  std::string interface = "vcan0";  // name written in the candump log
+
+  // [dfrpsr]
+  double safe_dist_m = 6.0;        // Safe_dist of Algorithm 3: narrowest gap worth flying through
+  double queue_spacing_m = 8.0;    // spacing behind the temporary leader in the queue
+  double slot_tolerance_m = 1.0;   // CShape matches TShape when every agent is this close
+
+  // [safety]: bounds the tests assert
+  double separation_m = 3.0;  // minimum distance between two agents
+  double clearance_m = 1.0;   // minimum distance between an agent and an obstacle
+
+  std::vector<Obstacle> obstacles;  // [[obstacle]]
+};
+
+// A scenario file that cannot be used. what() names the file, the line and the key:
+// "scenarios/x.toml:12: swarm.agents: must be between 1 and 64".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads and validates a file; throws ScenarioError. Unknown tables and keys are errors
+// (a typo must not silently fall back to a default). max_agents is the firmware's capacity.
+Scenario load_scenario(const std::string& path, std::uint32_t max_agents);
+Scenario parse_scenario(const std::string& toml_text, const std::string& path_for_errors,
+                        std::uint32_t max_agents);
+
+const char* to_string(Algorithm a);
+
+}  // namespace swarm::sim

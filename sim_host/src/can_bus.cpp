@@ -1,0 +1,1 @@
+// can_bus: to be written

@@ -1,0 +1,1 @@
+// candump_log: to be written
