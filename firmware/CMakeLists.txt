@@ -1,5 +1,10 @@
 # The agent controller: fixed-step, allocation-free, behind the HAL.
-add_library(firmware STATIC src/placeholder.cpp)
+add_library(firmware STATIC
+  src/agent_controller.cpp
+  src/navigation.cpp
+  src/neighbour_table.cpp
+  src/obstacle_detection.cpp
+)
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)
 target_compile_definitions(firmware PUBLIC SWARM_MAX_AGENTS=${SWARM_MAX_AGENTS})

@@ -6,7 +6,9 @@ namespace swarm::can {
 namespace {
 
 // Payload signal i of a message starts after the CRC and counter.
-constexpr std::uint8_t P(std::uint8_t i) { return static_cast<std::uint8_t>(2u + i); }
+constexpr std::uint8_t P(std::uint8_t i) {
+  return static_cast<std::uint8_t>(2u + i);
+}
 
 class Packer {
  public:
@@ -38,7 +40,10 @@ T as(std::int64_t raw) {
 }  // namespace
 
 Status encode(const Sync& m, NodeId sender, std::uint8_t counter, Frame& out) {
-  return Packer(MessageType::Sync).integer(0, m.tick).integer(1, m.step_ms).finish(sender, counter, out);
+  return Packer(MessageType::Sync)
+      .integer(0, m.tick)
+      .integer(1, m.step_ms)
+      .finish(sender, counter, out);
 }
 
 Status encode(const ReshapeCommand& m, NodeId sender, std::uint8_t counter, Frame& out) {
@@ -125,9 +130,12 @@ Status decode(const Frame& f, Message& out) {
       m.sync = Sync{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1))};
       break;
     case MessageType::ReshapeCommand:
-      m.reshape = ReshapeCommand{as<std::uint8_t>(raw(0)), as<ReshapeCase>(raw(1)),
-                                 as<Merge>(raw(2)),        as<Phase>(raw(3)),
-                                 real(4),                  real(5)};
+      m.reshape = ReshapeCommand{as<std::uint8_t>(raw(0)),
+                                 as<ReshapeCase>(raw(1)),
+                                 as<Merge>(raw(2)),
+                                 as<Phase>(raw(3)),
+                                 real(4),
+                                 real(5)};
       break;
     case MessageType::ObstacleReport:
       m.obstacle = ObstacleReport{as<std::uint8_t>(raw(0)), real(1), real(2), real(3), real(4)};
@@ -136,15 +144,19 @@ Status decode(const Frame& f, Message& out) {
       m.gap = GapReport{real(0), real(1), real(2)};
       break;
     case MessageType::SlotAssignment:
-      m.slot = SlotAssignment{as<std::uint8_t>(raw(0)), as<NodeId>(raw(1)), as<std::uint8_t>(raw(2)),
-                              as<std::uint8_t>(raw(3))};
+      m.slot = SlotAssignment{as<std::uint8_t>(raw(0)), as<NodeId>(raw(1)),
+                              as<std::uint8_t>(raw(2)), as<std::uint8_t>(raw(3))};
       break;
     case MessageType::AgentPose:
       m.pose = AgentPose{real(0), real(1), real(2)};
       break;
     case MessageType::AgentMotion:
-      m.motion = AgentMotion{real(0),           real(1),           as<Mode>(raw(2)),
-                             as<Role>(raw(3)), as<NodeId>(raw(4)), as<std::uint8_t>(raw(5))};
+      m.motion = AgentMotion{real(0),
+                             real(1),
+                             as<Mode>(raw(2)),
+                             as<Role>(raw(3)),
+                             as<NodeId>(raw(4)),
+                             as<std::uint8_t>(raw(5))};
       break;
     case MessageType::Heartbeat:
       m.heartbeat = Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)), as<Mode>(raw(2)),

@@ -1,1 +1,10 @@
-# tests/firmware
+swarm_gtest(firmware_test unit
+  fmath_test.cpp
+  formation_test.cpp
+  rate_group_test.cpp
+  neighbour_table_test.cpp
+  obstacle_detection_test.cpp
+  navigation_test.cpp
+  agent_controller_test.cpp
+)
+target_link_libraries(firmware_test PRIVATE firmware hal_sim)

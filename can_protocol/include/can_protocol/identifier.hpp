@@ -44,13 +44,17 @@ constexpr std::uint32_t make_id(std::uint8_t priority, MessageType type, NodeId 
          (static_cast<std::uint32_t>(sender) & kNodeIdMask);
 }
 
-constexpr NodeId sender_of(std::uint32_t id) { return static_cast<NodeId>(id & kNodeIdMask); }
+constexpr NodeId sender_of(std::uint32_t id) {
+  return static_cast<NodeId>(id & kNodeIdMask);
+}
 constexpr std::uint8_t type_code_of(std::uint32_t id) {
   return static_cast<std::uint8_t>((id & kTypeMask) >> kTypeShift);
 }
 constexpr std::uint8_t priority_of(std::uint32_t id) {
   return static_cast<std::uint8_t>((id & kPriorityMask) >> kPriorityShift);
 }
-constexpr bool reserved_bits_clear(std::uint32_t id) { return (id & kReservedMask) == 0; }
+constexpr bool reserved_bits_clear(std::uint32_t id) {
+  return (id & kReservedMask) == 0;
+}
 
 }  // namespace swarm::can

@@ -41,21 +41,32 @@ struct SignalSpec {
   const ValueName* values = nullptr;
   std::uint8_t value_count = 0;
 
-  // Derived at compile time so that target code never touches double.
-  constexpr std::int64_t raw_min() const { return detail::round_half_away((minimum - offset) / scale); }
-  constexpr std::int64_t raw_max() const { return detail::round_half_away((maximum - offset) / scale); }
-  constexpr float scale_f() const { return static_cast<float>(scale); }
-  constexpr float offset_f() const { return static_cast<float>(offset); }
-  constexpr float min_f() const { return static_cast<float>(minimum); }
-  constexpr float max_f() const { return static_cast<float>(maximum); }
+  // Derived at compile time so that target code never touches double: the specs are
+  // constexpr objects, so these member initialisers run in the compiler and the codec only
+  // reads the stored results (computing them in the accessors would run soft-float double
+  // arithmetic at run time on targets without a double-precision FPU). Never initialise
+  // them explicitly.
+  std::int64_t raw_min_ = detail::round_half_away((minimum - offset) / scale);
+  std::int64_t raw_max_ = detail::round_half_away((maximum - offset) / scale);
+  float scale_f_ = static_cast<float>(scale);
+  float offset_f_ = static_cast<float>(offset);
+  float min_f_ = static_cast<float>(minimum);
+  float max_f_ = static_cast<float>(maximum);
+
+  constexpr std::int64_t raw_min() const { return raw_min_; }
+  constexpr std::int64_t raw_max() const { return raw_max_; }
+  constexpr float scale_f() const { return scale_f_; }
+  constexpr float offset_f() const { return offset_f_; }
+  constexpr float min_f() const { return min_f_; }
+  constexpr float max_f() const { return max_f_; }
 };
 
 struct MessageSpec {
   MessageType type;
   const char* name;
-  std::uint8_t priority;  // 0 wins arbitration
+  std::uint8_t priority;    // 0 wins arbitration
   std::uint16_t period_ms;  // nominal period while the message is active; 0 = on event only
-  const char* sender;  // who sends it, for the DBC and the docs
+  const char* sender;       // who sends it, for the DBC and the docs
   const char* comment;
   const SignalSpec* signals;
   std::uint8_t signal_count;
@@ -78,8 +89,8 @@ enum class Mode : std::uint8_t {
   SenseAvoid = 6,
   Failsafe = 7,
 };
-inline constexpr ValueName kModeNames[] = {{0, "standby"},    {1, "formation"}, {2, "avoidance"},
-                                           {3, "reshape"},    {4, "queue"},     {5, "turn_back"},
+inline constexpr ValueName kModeNames[] = {{0, "standby"},     {1, "formation"}, {2, "avoidance"},
+                                           {3, "reshape"},     {4, "queue"},     {5, "turn_back"},
                                            {6, "sense_avoid"}, {7, "failsafe"}};
 
 enum class Role : std::uint8_t { Follower = 0, Leader = 1, TemporaryLeader = 2 };

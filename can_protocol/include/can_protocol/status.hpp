@@ -18,14 +18,22 @@ inline constexpr std::uint8_t kStatusCount = 8;
 
 constexpr const char* to_string(Status s) {
   switch (s) {
-    case Status::Ok: return "ok";
-    case Status::NotExtended: return "not_extended";
-    case Status::UnknownId: return "unknown_id";
-    case Status::ReservedBits: return "reserved_bits";
-    case Status::WrongDlc: return "wrong_dlc";
-    case Status::BadCrc: return "bad_crc";
-    case Status::OutOfRange: return "out_of_range";
-    case Status::BadNodeId: return "bad_node_id";
+    case Status::Ok:
+      return "ok";
+    case Status::NotExtended:
+      return "not_extended";
+    case Status::UnknownId:
+      return "unknown_id";
+    case Status::ReservedBits:
+      return "reserved_bits";
+    case Status::WrongDlc:
+      return "wrong_dlc";
+    case Status::BadCrc:
+      return "bad_crc";
+    case Status::OutOfRange:
+      return "out_of_range";
+    case Status::BadNodeId:
+      return "bad_node_id";
   }
   return "?";
 }

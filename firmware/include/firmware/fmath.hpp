@@ -13,13 +13,23 @@ inline constexpr float kHalfPi = 1.57079632679490f;
 inline constexpr float kDegPerRad = 57.2957795130823f;
 inline constexpr float kRadPerDeg = 0.0174532925199433f;
 
-inline float abs(float x) { return x < 0.0f ? -x : x; }
-inline float min(float a, float b) { return b < a ? b : a; }
-inline float max(float a, float b) { return a < b ? b : a; }
-inline float clamp(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+inline float abs(float x) {
+  return x < 0.0f ? -x : x;
+}
+inline float min(float a, float b) {
+  return b < a ? b : a;
+}
+inline float max(float a, float b) {
+  return a < b ? b : a;
+}
+inline float clamp(float x, float lo, float hi) {
+  return x < lo ? lo : (x > hi ? hi : x);
+}
 
 // IEEE square root: correctly rounded on both x86 (sqrtss) and Cortex-M4F (vsqrt.f32).
-inline float sqrt(float x) { return x > 0.0f ? __builtin_sqrtf(x) : 0.0f; }
+inline float sqrt(float x) {
+  return x > 0.0f ? __builtin_sqrtf(x) : 0.0f;
+}
 
 inline std::int32_t round_to_int(float x) {
   return x >= 0.0f ? static_cast<std::int32_t>(x + 0.5f) : -static_cast<std::int32_t>(-x + 0.5f);
@@ -42,12 +52,14 @@ namespace detail {
 // |r| <= pi/4: Taylor series to the term below float precision.
 inline float sin_kernel(float r) {
   const float r2 = r * r;
-  return r * (1.0f + r2 * (-1.0f / 6 + r2 * (1.0f / 120 + r2 * (-1.0f / 5040 + r2 * (1.0f / 362880)))));
+  return r *
+         (1.0f + r2 * (-1.0f / 6 + r2 * (1.0f / 120 + r2 * (-1.0f / 5040 + r2 * (1.0f / 362880)))));
 }
 inline float cos_kernel(float r) {
   const float r2 = r * r;
   return 1.0f +
-         r2 * (-0.5f + r2 * (1.0f / 24 + r2 * (-1.0f / 720 + r2 * (1.0f / 40320 + r2 * (-1.0f / 3628800)))));
+         r2 * (-0.5f + r2 * (1.0f / 24 +
+                             r2 * (-1.0f / 720 + r2 * (1.0f / 40320 + r2 * (-1.0f / 3628800)))));
 }
 // sin and cos of a reduced to quadrant q and remainder r.
 inline void quadrant(float a, std::int32_t& q, float& r) {
@@ -64,10 +76,14 @@ inline float sin(float a) {
   float r = 0.0f;
   detail::quadrant(a, q, r);
   switch (q & 3) {
-    case 0: return detail::sin_kernel(r);
-    case 1: return detail::cos_kernel(r);
-    case 2: return -detail::sin_kernel(r);
-    default: return -detail::cos_kernel(r);
+    case 0:
+      return detail::sin_kernel(r);
+    case 1:
+      return detail::cos_kernel(r);
+    case 2:
+      return -detail::sin_kernel(r);
+    default:
+      return -detail::cos_kernel(r);
   }
 }
 
@@ -76,10 +92,14 @@ inline float cos(float a) {
   float r = 0.0f;
   detail::quadrant(a, q, r);
   switch (q & 3) {
-    case 0: return detail::cos_kernel(r);
-    case 1: return -detail::sin_kernel(r);
-    case 2: return -detail::cos_kernel(r);
-    default: return detail::sin_kernel(r);
+    case 0:
+      return detail::cos_kernel(r);
+    case 1:
+      return -detail::sin_kernel(r);
+    case 2:
+      return -detail::cos_kernel(r);
+    default:
+      return detail::sin_kernel(r);
   }
 }
 
@@ -93,7 +113,12 @@ inline float atan_unit(float x) {
   }
   const float x2 = x * x;
   const float p =
-      x * (1.0f + x2 * (-1.0f / 3 + x2 * (1.0f / 5 + x2 * (-1.0f / 7 + x2 * (1.0f / 9 + x2 * (-1.0f / 11 + x2 * (1.0f / 13 + x2 * (-1.0f / 15))))))));
+      x *
+      (1.0f + x2 * (-1.0f / 3 +
+                    x2 * (1.0f / 5 +
+                          x2 * (-1.0f / 7 +
+                                x2 * (1.0f / 9 +
+                                      x2 * (-1.0f / 11 + x2 * (1.0f / 13 + x2 * (-1.0f / 15))))))));
   return offset + p;
 }
 
@@ -106,6 +131,8 @@ inline float atan2(float y, float x) {
   return y < 0.0f ? -a : a;
 }
 
-inline float hypot(float x, float y) { return sqrt(x * x + y * y); }
+inline float hypot(float x, float y) {
+  return sqrt(x * x + y * y);
+}
 
 }  // namespace swarm::fw::fm

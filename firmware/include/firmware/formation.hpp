@@ -14,12 +14,16 @@ struct Offset {
 };
 
 struct VShape {
-  float spacing_m = 10.0f;     // between neighbours along a leg
-  float v_angle_rad = 0.61f;   // between each leg and the line behind the leader
+  float spacing_m = 10.0f;    // between neighbours along a leg
+  float v_angle_rad = 0.61f;  // between each leg and the line behind the leader
 };
 
-constexpr bool is_left_leg(std::uint8_t slot) { return slot >= 2 && slot % 2 == 0; }
-constexpr std::uint8_t rank_on_leg(std::uint8_t slot) { return static_cast<std::uint8_t>(slot / 2); }
+constexpr bool is_left_leg(std::uint8_t slot) {
+  return slot >= 2 && slot % 2 == 0;
+}
+constexpr std::uint8_t rank_on_leg(std::uint8_t slot) {
+  return static_cast<std::uint8_t>(slot / 2);
+}
 
 // The slot ahead on the same leg: 1 for slots 2 and 3, otherwise slot - 2 (d21, d31, d42...).
 constexpr std::uint8_t immediate_leader_slot(std::uint8_t slot) {

@@ -6,11 +6,11 @@
 namespace swarm::hal {
 
 struct CanCounters {
-  std::uint32_t tx_frames = 0;    // accepted for transmission
-  std::uint32_t rx_frames = 0;    // handed to the firmware
-  std::uint32_t tx_dropped = 0;   // send() refused: transmit queue full
-  std::uint32_t rx_dropped = 0;   // lost before the firmware read them: receive queue full
-  std::uint32_t bus_errors = 0;   // error frames, bus-off, driver errors
+  std::uint32_t tx_frames = 0;   // accepted for transmission
+  std::uint32_t rx_frames = 0;   // handed to the firmware
+  std::uint32_t tx_dropped = 0;  // send() refused: transmit queue full
+  std::uint32_t rx_dropped = 0;  // lost before the firmware read them: receive queue full
+  std::uint32_t bus_errors = 0;  // error frames, bus-off, driver errors
 };
 
 // Non-blocking CAN port of fixed-size classic frames.

@@ -1,0 +1,48 @@
+#pragma once
+// Parameters of one agent, fixed before the mission (on a vehicle: from its parameter store;
+// in the simulator: from the scenario file).
+#include <array>
+#include <cstdint>
+
+#include "can_protocol/identifier.hpp"
+#include "firmware/capacities.hpp"
+#include "firmware/formation.hpp"
+
+namespace swarm::fw {
+
+struct Point {
+  float x = 0.0f;
+  float y = 0.0f;
+};
+
+enum class Algorithm : std::uint8_t { Dfrpsr, SenseAvoid };
+
+struct AgentConfig {
+  can::NodeId id = 1;            // also the agent's initial slot; 1 is the swarm leader
+  std::uint8_t agent_count = 1;  // agents in the swarm (IDs 1..agent_count)
+  Algorithm algorithm = Algorithm::Dfrpsr;
+
+  VShape v{};                     // target V formation
+  float cruise_speed_mps = 2.0f;  // leader's ground speed along the route
+  float max_speed_mps = 4.0f;     // vehicle limit, never commanded beyond
+
+  std::array<Point, kMaxWaypoints> route{};  // leader's waypoints
+  std::uint8_t route_length = 0;
+  float waypoint_radius_m = 2.0f;
+
+  float slot_gain_per_s = 0.6f;  // P gain on slot error (velocity per metre)
+  float separation_m = 3.0f;     // always-on separation layer acts inside this distance
+  float separation_gain_per_s = 1.5f;
+
+  float safe_dist_m = 6.0f;  // Safe_dist of Algorithm 3
+  float queue_spacing_m = 8.0f;
+  float slot_tolerance_m = 1.0f;  // CShape == TShape when every agent is this close
+
+  // Rates as periods in controller ticks (Crazyflie-style decimation of one tick counter).
+  std::uint16_t state_period_ticks = 5;        // AgentPose + AgentMotion, 10 Hz at 50 Hz
+  std::uint16_t heartbeat_period_ticks = 50;   // 1 Hz
+  std::uint16_t offline_after_ticks = 150;     // no heartbeat for 3 s
+  std::uint16_t state_stale_after_ticks = 25;  // a neighbour's state older than 0.5 s is not used
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,68 @@
+#pragma once
+// The paper's top-level routine (Algorithm 1, "Navigation"), run by every agent each control
+// tick: ObsFlag from Obstacle_Detection; on an obstacle, Reshape&Avoidance and PSR <- true;
+// otherwise update TShape; update CShape; while PSR, Turn-Back towards TShape.
+//
+// Algorithm 3's case selection lives here in full. What each case then makes the agents fly
+// (queue following, collision avoidance) and Turn-Back's point set registration are the
+// DFRPSR issue's work; until then those phases fly the V slot with the separation layer, and
+// Turn-Back is only its termination test (CShape == TShape within the slot tolerance).
+#include <cstdint>
+
+#include "can_protocol/message_set.hpp"
+#include "firmware/agent_config.hpp"
+#include "firmware/obstacle_detection.hpp"
+#include "firmware/shape.hpp"
+
+namespace swarm::fw {
+
+// Algorithm 3's decision.
+struct ReshapeDecision {
+  can::ReshapeCase reshape_case = can::ReshapeCase::None;
+  can::Merge merge = can::Merge::None;
+  float heading_rad = 0.0f;  // heading to fly through the gap (case Gap)
+};
+
+// |ObsAng| below this counts as "neither negative nor positive": the leader is aligned.
+inline constexpr float kAlignedObsAngRad = 1.0f * 0.0174532925f;
+
+ReshapeDecision reshape_and_avoidance(const Detection& d, float own_heading_rad, float safe_dist_m);
+
+struct SwarmPose {
+  Point leader_position;
+  float leader_heading_rad = 0.0f;
+  bool known = false;
+};
+
+class Navigation {
+ public:
+  void reset() { *this = Navigation{}; }
+
+  // One pass of Algorithm 1's loop body.
+  void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+            const Shape& current, const AgentConfig& cfg);
+
+  // A reshape decided elsewhere (the leader's ReshapeCommand): the follower's entry into
+  // Reshape&Avoidance before its own sensor sees the obstacle.
+  void adopt(const ReshapeDecision& decision);
+
+  bool obs_flag() const { return obs_flag_; }
+  bool psr() const { return psr_; }
+  const ReshapeDecision& decision() const { return decision_; }
+  const Shape& tshape() const { return tshape_; }
+  const Shape& cshape() const { return cshape_; }
+  std::uint32_t reshape_count() const { return reshape_count_; }
+
+ private:
+  void update_tshape(const SwarmPose& leader, const AgentConfig& cfg);
+  void turn_back(const AgentConfig& cfg);
+
+  bool obs_flag_ = false;
+  bool psr_ = false;
+  ReshapeDecision decision_{};
+  Shape tshape_{};
+  Shape cshape_{};
+  std::uint32_t reshape_count_ = 0;
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,72 @@
+#pragma once
+// What this agent knows of the others, from their broadcasts: latest pose and motion with
+// the tick they arrived, heartbeat liveness, and the rolling-counter state per message.
+// Indexed by node ID; capacity kMaxAgents, IDs beyond it are rejected by the caller.
+#include <array>
+#include <cstdint>
+
+#include "can_protocol/messages.hpp"
+#include "can_protocol/sequence.hpp"
+#include "firmware/agent_config.hpp"
+#include "firmware/capacities.hpp"
+#include "hal/clock.hpp"
+
+namespace swarm::fw {
+
+struct NeighbourState {
+  Point position;  // extrapolated to the asking tick
+  Point velocity;
+  float heading_rad = 0.0f;
+  can::Mode mode = can::Mode::Standby;
+  can::NodeId leader = 0;
+  std::uint8_t slot = 0;
+};
+
+class NeighbourTable {
+ public:
+  // Sequence slots per message type that neighbours send.
+  enum Stream : std::uint8_t {
+    kPose,
+    kMotion,
+    kHeartbeat,
+    kReshape,
+    kObstacle,
+    kGap,
+    kSlot,
+    kStreamCount
+  };
+
+  // Counter check for a frame from `id` on `stream`; false for a stale repeat.
+  bool accept_sequence(can::NodeId id, Stream stream, std::uint8_t counter, std::uint32_t& lost,
+                       std::uint32_t& resyncs);
+
+  void on_pose(can::NodeId id, const can::AgentPose& m, hal::Tick now);
+  void on_motion(can::NodeId id, const can::AgentMotion& m, hal::Tick now);
+  void on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now);
+
+  // Heartbeat seen within offline_after ticks.
+  bool online(can::NodeId id, hal::Tick now, std::uint16_t offline_after) const;
+  // State (pose and motion) no older than stale_after ticks, extrapolated to `now`
+  // with the tick length dt_s. False if unknown or stale.
+  bool state(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
+             NeighbourState& out) const;
+  std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
+
+ private:
+  struct Entry {
+    can::AgentPose pose{};
+    can::AgentMotion motion{};
+    hal::Tick pose_tick = 0;
+    hal::Tick motion_tick = 0;
+    hal::Tick heartbeat_tick = 0;
+    bool has_pose = false;
+    bool has_motion = false;
+    bool has_heartbeat = false;
+    std::array<can::SequenceCheck, kStreamCount> sequence{};
+  };
+  static constexpr bool valid_id(can::NodeId id) { return id >= 1 && id <= kMaxAgents; }
+
+  std::array<Entry, kMaxAgents + 1> entries_{};  // index = node ID; 0 unused
+};
+
+}  // namespace swarm::fw

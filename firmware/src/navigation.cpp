@@ -1,0 +1,87 @@
+#include "firmware/navigation.hpp"
+
+#include "firmware/fmath.hpp"
+#include "firmware/formation.hpp"
+
+namespace swarm::fw {
+
+float max_deviation(const Shape& a, const Shape& b, std::uint8_t n) {
+  float worst = 0.0f;
+  for (std::uint8_t i = 0; i < n && i < kMaxAgents; ++i) {
+    if (!a.known[i] || !b.known[i]) return -1.0f;
+    const float dx = a.points(0, i) - b.points(0, i);
+    const float dy = a.points(1, i) - b.points(1, i);
+    worst = fm::max(worst, fm::hypot(dx, dy));
+  }
+  return worst;
+}
+
+ReshapeDecision reshape_and_avoidance(const Detection& d, float own_heading_rad,
+                                      float safe_dist_m) {
+  ReshapeDecision r;
+  if (!d.obs_flag) return r;
+  // STATE <- (Gap >= Safe_dist, ObsNum > 1)
+  const bool several = d.ahead > 1 && d.has_gap;
+  if (!several) {
+    r.reshape_case = can::ReshapeCase::SingleObstacle;  // (-, False): collision avoidance
+    return r;
+  }
+  if (d.gap.width_m < safe_dist_m) {
+    r.reshape_case = can::ReshapeCase::NarrowGap;  // (False, True): treated as one obstacle
+    return r;
+  }
+  r.reshape_case = can::ReshapeCase::Gap;  // (True, True): the legs merge into a queue
+  if (d.obs_ang_rad > kAlignedObsAngRad) {
+    r.merge = can::Merge::RightIntoLeft;
+  } else {
+    r.merge = can::Merge::LeftIntoRight;  // negative, or aligned: the hard-coded priority
+  }
+  r.heading_rad = fm::wrap_pi(own_heading_rad + d.obs_ang_rad);
+  return r;
+}
+
+void Navigation::adopt(const ReshapeDecision& decision) {
+  if (decision.reshape_case == can::ReshapeCase::None) return;
+  if (!psr_ || decision.reshape_case != decision_.reshape_case ||
+      decision.merge != decision_.merge) {
+    ++reshape_count_;
+  }
+  decision_ = decision;
+  psr_ = true;
+}
+
+void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+                      const Shape& current, const AgentConfig& cfg) {
+  obs_flag_ = detection.obs_flag;
+  if (obs_flag_) {
+    adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
+    obs_flag_ = false;
+  } else {
+    update_tshape(leader, cfg);
+  }
+  cshape_ = current;
+  if (psr_) turn_back(cfg);
+}
+
+void Navigation::update_tshape(const SwarmPose& leader, const AgentConfig& cfg) {
+  tshape_.clear();
+  if (!leader.known) return;
+  const float c = fm::cos(leader.leader_heading_rad);
+  const float s = fm::sin(leader.leader_heading_rad);
+  for (std::uint8_t slot = 1; slot <= cfg.agent_count && slot <= kMaxAgents; ++slot) {
+    const Offset o = slot_offset(slot, cfg.v);
+    tshape_.set(slot, leader.leader_position.x + c * o.forward_m - s * o.left_m,
+                leader.leader_position.y + s * o.forward_m + c * o.left_m);
+  }
+}
+
+void Navigation::turn_back(const AgentConfig& cfg) {
+  // Algorithm 4's exit test; the registration itself comes with the DFRPSR issue.
+  const float dev = max_deviation(cshape_, tshape_, cfg.agent_count);
+  if (dev >= 0.0f && dev <= cfg.slot_tolerance_m) {
+    psr_ = false;
+    decision_ = ReshapeDecision{};
+  }
+}
+
+}  // namespace swarm::fw

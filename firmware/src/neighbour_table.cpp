@@ -1,0 +1,78 @@
+#include "firmware/neighbour_table.hpp"
+
+#include "firmware/fmath.hpp"
+
+namespace swarm::fw {
+
+bool NeighbourTable::accept_sequence(can::NodeId id, Stream stream, std::uint8_t counter,
+                                     std::uint32_t& lost, std::uint32_t& resyncs) {
+  if (!valid_id(id) || stream >= kStreamCount) return false;
+  std::uint8_t missed = 0;
+  switch (entries_[id].sequence[stream].check(counter, missed)) {
+    case can::Sequence::Repeated:
+      return false;
+    case can::Sequence::Lost:
+      lost += missed;
+      return true;
+    case can::Sequence::Resync:
+      ++resyncs;
+      return true;
+    case can::Sequence::First:
+    case can::Sequence::Fresh:
+      return true;
+  }
+  return true;
+}
+
+void NeighbourTable::on_pose(can::NodeId id, const can::AgentPose& m, hal::Tick now) {
+  if (!valid_id(id)) return;
+  entries_[id].pose = m;
+  entries_[id].pose_tick = now;
+  entries_[id].has_pose = true;
+}
+
+void NeighbourTable::on_motion(can::NodeId id, const can::AgentMotion& m, hal::Tick now) {
+  if (!valid_id(id)) return;
+  entries_[id].motion = m;
+  entries_[id].motion_tick = now;
+  entries_[id].has_motion = true;
+}
+
+void NeighbourTable::on_heartbeat(can::NodeId id, const can::Heartbeat&, hal::Tick now) {
+  if (!valid_id(id)) return;
+  entries_[id].heartbeat_tick = now;
+  entries_[id].has_heartbeat = true;
+}
+
+bool NeighbourTable::online(can::NodeId id, hal::Tick now, std::uint16_t offline_after) const {
+  if (!valid_id(id)) return false;
+  const Entry& e = entries_[id];
+  return e.has_heartbeat && now - e.heartbeat_tick < offline_after;
+}
+
+std::uint8_t NeighbourTable::online_count(hal::Tick now, std::uint16_t offline_after) const {
+  std::uint8_t n = 0;
+  for (std::size_t id = 1; id <= kMaxAgents; ++id) {
+    if (online(static_cast<can::NodeId>(id), now, offline_after)) ++n;
+  }
+  return n;
+}
+
+bool NeighbourTable::state(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
+                           NeighbourState& out) const {
+  if (!valid_id(id)) return false;
+  const Entry& e = entries_[id];
+  if (!e.has_pose || !e.has_motion) return false;
+  if (now - e.pose_tick > stale_after || now - e.motion_tick > stale_after) return false;
+  // A frame received at tick k left its sender at tick k-1 at the latest: age counts from there.
+  const float age_s = static_cast<float>(now - e.pose_tick + 1u) * dt_s;
+  out.velocity = {e.motion.vx_mps, e.motion.vy_mps};
+  out.position = {e.pose.x_m + e.motion.vx_mps * age_s, e.pose.y_m + e.motion.vy_mps * age_s};
+  out.heading_rad = e.pose.heading_deg * fm::kRadPerDeg;
+  out.mode = e.motion.mode;
+  out.leader = e.motion.leader;
+  out.slot = e.motion.slot;
+  return true;
+}
+
+}  // namespace swarm::fw

@@ -1,0 +1,236 @@
+#include "firmware/agent_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "hal/sim/sim_hal.hpp"
+
+using namespace swarm;
+using namespace swarm::fw;
+
+namespace {
+
+AgentConfig follower_config(can::NodeId id, std::uint8_t n) {
+  AgentConfig c;
+  c.id = id;
+  c.agent_count = n;
+  c.v = VShape{10.0f, 0.6f};
+  c.route_length = 1;
+  c.route[0] = {1000.0f, 0.0f};
+  return c;
+}
+
+struct Node {
+  explicit Node(const AgentConfig& c) : hal(20000), controller(c, hal.hal()) {
+    hal.range.scan().range_m.fill(40.0f);
+    hal.range.scan().max_range_m = 40.0f;
+    hal.range.scan().valid = true;
+    set_fix(0.0f, 0.0f, 0.0f, 0.0f);
+  }
+  void set_fix(float x, float y, float vx, float vy) {
+    hal::LocalizationFix f;
+    f.x_m = x;
+    f.y_m = y;
+    f.vx_mps = vx;
+    f.vy_mps = vy;
+    f.valid = true;
+    hal.localization.set(f);
+  }
+  void step_at(hal::Tick t) {
+    hal.clock.set(t);
+    controller.step();
+  }
+  std::vector<can::Message> drain_tx() {
+    std::vector<can::Message> out;
+    while (hal.can.tx_pending()) {
+      can::Message m;
+      EXPECT_EQ(can::decode(hal.can.tx_head(), m), can::Status::Ok);
+      out.push_back(m);
+      hal.can.pop_tx_head();
+    }
+    return out;
+  }
+  hal::sim::SimHal hal;
+  AgentController controller;
+};
+
+can::Frame frame_of(const can::AgentPose& p, can::NodeId sender, std::uint8_t counter) {
+  can::Frame f;
+  EXPECT_EQ(can::encode(p, sender, counter, f), can::Status::Ok);
+  return f;
+}
+can::Frame frame_of(const can::AgentMotion& m, can::NodeId sender, std::uint8_t counter) {
+  can::Frame f;
+  EXPECT_EQ(can::encode(m, sender, counter, f), can::Status::Ok);
+  return f;
+}
+
+}  // namespace
+
+TEST(AgentController, BroadcastRatesOverOneSecond) {
+  Node n(follower_config(2, 3));
+  int pose = 0, motion = 0, heartbeat = 0;
+  for (hal::Tick t = 0; t < 50; ++t) {
+    n.step_at(t);
+    for (const can::Message& m : n.drain_tx()) {
+      EXPECT_EQ(m.sender, 2);
+      pose += m.type == can::MessageType::AgentPose;
+      motion += m.type == can::MessageType::AgentMotion;
+      heartbeat += m.type == can::MessageType::Heartbeat;
+    }
+  }
+  EXPECT_EQ(pose, 10);
+  EXPECT_EQ(motion, 10);
+  EXPECT_EQ(heartbeat, 1);
+  EXPECT_EQ(n.controller.diagnostics().steps, 50u);
+}
+
+TEST(AgentController, CountersRollPerMessageType) {
+  Node n(follower_config(2, 3));
+  std::vector<std::uint8_t> counters;
+  for (hal::Tick t = 0; t < 200; ++t) {
+    n.step_at(t);
+    for (const can::Message& m : n.drain_tx()) {
+      if (m.type == can::MessageType::AgentPose) counters.push_back(m.counter);
+    }
+  }
+  ASSERT_EQ(counters.size(), 40u);
+  for (std::size_t i = 1; i < counters.size(); ++i) {
+    EXPECT_EQ(counters[i], (counters[i - 1] + 1) % 16);
+  }
+}
+
+TEST(AgentController, FollowerWithoutLeaderHovers) {
+  Node n(follower_config(2, 3));
+  n.step_at(0);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Failsafe);
+  EXPECT_FLOAT_EQ(n.hal.motion.setpoint().vx_mps, 0.0f);
+  EXPECT_EQ(n.controller.diagnostics().leader_lost, 1u);
+}
+
+TEST(AgentController, FollowerFliesTowardsItsSlotBehindTheLeader) {
+  Node n(follower_config(2, 3));
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.step_at(0);
+  const ControllerStatus& s = n.controller.status();
+  EXPECT_EQ(s.mode, can::Mode::Formation);
+  EXPECT_EQ(s.leader, 1);
+  ASSERT_TRUE(s.target_valid);
+  const Offset o = slot_offset(2, VShape{10.0f, 0.6f});
+  EXPECT_NEAR(s.target.x, 20.0f + 2.0f * 0.02f + o.forward_m, 1e-4);
+  EXPECT_NEAR(s.target.y, o.left_m, 1e-4);
+  EXPECT_GT(n.hal.motion.setpoint().vx_mps, 2.0f);  // slot ahead of us: faster than the leader
+  EXPECT_GT(n.hal.motion.setpoint().vy_mps, 0.0f);  // left leg
+  EXPECT_EQ(n.hal.motion.commands(), 1u);
+}
+
+TEST(AgentController, SpeedIsNeverCommandedBeyondTheLimit) {
+  Node n(follower_config(2, 3));
+  n.hal.can.deliver(frame_of(can::AgentPose{500.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.step_at(0);
+  const hal::MotionSetpoint sp = n.hal.motion.setpoint();
+  EXPECT_LE(std::hypot(sp.vx_mps, sp.vy_mps), 4.0f + 1e-5f);
+}
+
+TEST(AgentController, RejectsOwnIdRepeatsBadFramesAndStrangers) {
+  Node n(follower_config(2, 3));
+  const can::Frame good = frame_of(can::AgentPose{1.0f, 1.0f, 0.0f}, 1, 5);
+  n.hal.can.deliver(good);
+  n.hal.can.deliver(good);                                              // stale repeat
+  n.hal.can.deliver(frame_of(can::AgentPose{1.0f, 1.0f, 0.0f}, 2, 0));  // claims our ID
+  n.hal.can.deliver(frame_of(can::AgentPose{1.0f, 1.0f, 0.0f}, 9, 0));  // not in the swarm
+  can::Frame bad = good;
+  bad.data[4] ^= 0x10;
+  n.hal.can.deliver(bad);
+  can::Frame short_dlc = good;
+  short_dlc.dlc = 5;
+  n.hal.can.deliver(short_dlc);
+  can::Frame unknown = good;
+  unknown.id = 0x1FFFFF00u | 1u;
+  n.hal.can.deliver(unknown);
+  n.step_at(0);
+  const Diagnostics& d = n.controller.diagnostics();
+  EXPECT_EQ(d.rx_frames, 7u);
+  EXPECT_EQ(d.rx_accepted, 1u);
+  EXPECT_EQ(d.rx_repeated, 1u);
+  EXPECT_EQ(d.rx_own_id, 1u);
+  EXPECT_EQ(d.rx_foreign_id, 1u);
+  EXPECT_EQ(d.rx_rejected[static_cast<int>(can::Status::BadCrc)], 1u);
+  EXPECT_EQ(d.rx_rejected[static_cast<int>(can::Status::WrongDlc)], 1u);
+  EXPECT_GE(d.rx_rejected[static_cast<int>(can::Status::UnknownId)] +
+                d.rx_rejected[static_cast<int>(can::Status::ReservedBits)],
+            1u);
+  EXPECT_EQ(d.rejected_total(), 6u);
+}
+
+TEST(AgentController, SkippedTicksAreOverrunsAndRepeatedTicksAreRefused) {
+  Node n(follower_config(2, 3));
+  n.step_at(0);
+  n.step_at(1);
+  n.step_at(1);
+  n.step_at(5);
+  EXPECT_EQ(n.controller.diagnostics().overruns, 3u);
+  EXPECT_EQ(n.controller.diagnostics().repeated_ticks, 1u);
+  EXPECT_EQ(n.controller.diagnostics().steps, 3u);
+}
+
+TEST(AgentController, InvalidLocalizationHoldsPosition) {
+  Node n(follower_config(2, 3));
+  n.hal.localization.set(hal::LocalizationFix{});
+  n.step_at(0);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Standby);
+  EXPECT_EQ(n.controller.diagnostics().localization_invalid, 1u);
+  for (const can::Message& m : n.drain_tx()) EXPECT_NE(m.type, can::MessageType::AgentPose);
+}
+
+TEST(AgentController, LeaderFliesTheRouteAtCruiseSpeedAndStopsAtTheEnd) {
+  AgentConfig c = follower_config(1, 3);
+  c.route_length = 2;
+  c.route[0] = {10.0f, 0.0f};
+  c.route[1] = {10.0f, 100.0f};
+  Node n(c);
+  n.step_at(0);
+  EXPECT_EQ(n.controller.status().role, can::Role::Leader);
+  EXPECT_NEAR(n.hal.motion.setpoint().vx_mps, 2.0f, 1e-5);
+  n.set_fix(9.0f, 0.0f, 2.0f, 0.0f);  // within the waypoint radius: next leg, north
+  n.step_at(1);
+  EXPECT_EQ(n.controller.status().waypoint, 1);
+  EXPECT_GT(n.hal.motion.setpoint().vy_mps, 1.9f);
+  n.set_fix(10.0f, 99.5f, 0.0f, 2.0f);
+  n.step_at(2);
+  EXPECT_TRUE(n.controller.status().route_done);
+  EXPECT_FLOAT_EQ(n.hal.motion.setpoint().vy_mps, 0.0f);
+}
+
+TEST(AgentController, SeparationLayerPushesAwayFromACloseNeighbour) {
+  Node n(follower_config(2, 3));
+  n.set_fix(0.0f, 0.0f, 0.0f, 0.0f);
+  // Leader far ahead-left so the slot pull is small sideways; agent 3 one metre to our right.
+  n.hal.can.deliver(frame_of(can::AgentPose{8.2f, -5.6f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{0.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.hal.can.deliver(frame_of(can::AgentPose{0.0f, -1.0f, 0.0f}, 3, 0));
+  n.hal.can.deliver(frame_of(
+      can::AgentMotion{0.0f, 0.0f, can::Mode::Formation, can::Role::Follower, 1, 3}, 3, 0));
+  n.step_at(0);
+  EXPECT_GT(n.hal.motion.setpoint().vy_mps, 1.0f);  // pushed to the left, away from agent 3
+}
+
+TEST(AgentController, FollowerAdoptsTheLeadersReshapeCommand) {
+  Node n(follower_config(3, 3));
+  can::Frame f;
+  ASSERT_EQ(can::encode(can::ReshapeCommand{1, can::ReshapeCase::Gap, can::Merge::RightIntoLeft,
+                                            can::Phase::Reshape, 8.0f, 10.0f},
+                        1, 0, f),
+            can::Status::Ok);
+  n.hal.can.deliver(f);
+  n.step_at(0);
+  EXPECT_TRUE(n.controller.navigation().psr());
+  EXPECT_EQ(n.controller.navigation().decision().merge, can::Merge::RightIntoLeft);
+}
