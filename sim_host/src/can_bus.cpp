@@ -1,1 +1,304 @@
-// can_bus: to be written
+#include "sim_host/can_bus.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "can_protocol/identifier.hpp"
+
+namespace swarm::sim {
+
+namespace {
+
+constexpr std::uint32_t kStandardIdMask = (1u << 11) - 1u;
+constexpr std::uint32_t kExtendedIdMask = (1u << 29) - 1u;
+
+// Bits after the CRC sequence that are never stuffed: CRC delimiter, ACK slot, ACK delimiter,
+// end of frame, interframe space.
+constexpr char kTrailer[] = "1011111111111";
+constexpr std::uint32_t kTrailerBits = sizeof(kTrailer) - 1;
+static_assert(kTrailerBits == 13);
+
+// Fixed-capacity bit sequence: the longest unstuffed stream (extended ID, 8 bytes) is
+// 54 + 64 = 118 bits, the longest stuffed one 118 + 29 = 147.
+class Bits {
+ public:
+  void push(std::uint32_t value, std::uint32_t count) {
+    for (std::uint32_t i = count; i-- > 0;)
+      bits_[size_++] = static_cast<std::uint8_t>((value >> i) & 1u);
+  }
+  std::span<const std::uint8_t> view() const { return {bits_.data(), size_}; }
+  std::size_t size() const { return size_; }
+
+ private:
+  std::array<std::uint8_t, 160> bits_{};
+  std::size_t size_ = 0;
+};
+
+std::uint32_t masked_id(const can::Frame& f) {
+  return f.id & (f.extended ? kExtendedIdMask : kStandardIdMask);
+}
+
+std::uint32_t data_bytes(const can::Frame& f) {
+  return std::min<std::uint32_t>(f.dlc, can::kMaxDlc);
+}
+
+// SOF .. CRC sequence, unstuffed.
+Bits stuffable_bits(const can::Frame& f) {
+  Bits b;
+  const std::uint32_t id = masked_id(f);
+  b.push(0, 1);  // SOF
+  if (f.extended) {
+    b.push(id >> 18, 11);       // base identifier
+    b.push(1, 1);               // SRR, recessive
+    b.push(1, 1);               // IDE, recessive: extended format
+    b.push(id & 0x3FFFFu, 18);  // identifier extension
+    b.push(0, 1);               // RTR, dominant: data frame
+    b.push(0, 2);               // r1, r0
+  } else {
+    b.push(id, 11);
+    b.push(0, 1);  // RTR, dominant: data frame
+    b.push(0, 1);  // IDE, dominant: standard format
+    b.push(0, 1);  // r0
+  }
+  b.push(f.dlc & 0xFu, 4);
+  for (std::uint32_t i = 0; i < data_bytes(f); ++i) b.push(f.data[i], 8);
+  b.push(can_crc15(b.view()), 15);
+  return b;
+}
+
+// Walks the stuffed stream: calls emit(bit) for every bit on the wire, returns the stuff count.
+template <typename Emit>
+std::uint32_t stuff(std::span<const std::uint8_t> bits, Emit&& emit) {
+  std::uint32_t stuffed = 0;
+  std::uint8_t run_value = 2;  // none yet
+  std::uint32_t run_length = 0;
+  for (const std::uint8_t bit : bits) {
+    emit(bit);
+    if (bit == run_value) {
+      ++run_length;
+    } else {
+      run_value = bit;
+      run_length = 1;
+    }
+    if (run_length == 5) {  // five equal bits: a complementary one follows, and starts a run
+      run_value = static_cast<std::uint8_t>(bit ^ 1u);
+      run_length = 1;
+      emit(run_value);
+      ++stuffed;
+    }
+  }
+  return stuffed;
+}
+
+// The arbitration field as the bits a node sends while it can still lose: for a standard
+// frame ID[10:0], RTR, IDE; for an extended one ID[28:18], SRR, IDE, ID[17:0], RTR.
+Bits arbitration_bits(const can::Frame& f) {
+  Bits b;
+  const std::uint32_t id = masked_id(f);
+  if (f.extended) {
+    b.push(id >> 18, 11);
+    b.push(0b11, 2);  // SRR, IDE
+    b.push(id & 0x3FFFFu, 18);
+    b.push(0, 1);  // RTR
+  } else {
+    b.push(id, 11);
+    b.push(0b00, 2);  // RTR, IDE
+  }
+  return b;
+}
+
+}  // namespace
+
+std::uint16_t can_crc15(std::span<const std::uint8_t> bits) {
+  std::uint32_t crc = 0;
+  for (const std::uint8_t bit : bits) {
+    const std::uint32_t next = (bit & 1u) ^ ((crc >> 14) & 1u);
+    crc = (crc << 1) & 0x7FFFu;
+    if (next != 0) crc ^= 0x4599u;
+  }
+  return static_cast<std::uint16_t>(crc);
+}
+
+std::uint32_t frame_bits(const can::Frame& frame, std::uint32_t* stuff_bits) {
+  const Bits b = stuffable_bits(frame);
+  const std::uint32_t stuffed = stuff(b.view(), [](std::uint8_t) {});
+  if (stuff_bits != nullptr) *stuff_bits = stuffed;
+  return static_cast<std::uint32_t>(b.size()) + stuffed + kTrailerBits;
+}
+
+std::string frame_wire_bits(const can::Frame& frame) {
+  const Bits b = stuffable_bits(frame);
+  std::string out;
+  out.reserve(b.size() + 32 + kTrailerBits);
+  stuff(b.view(), [&out](std::uint8_t bit) { out.push_back(bit != 0 ? '1' : '0'); });
+  out += kTrailer;
+  return out;
+}
+
+std::uint64_t bits_to_ns(std::uint64_t bits, std::uint32_t bitrate_bps) {
+  return (bits * 1'000'000'000ull + bitrate_bps / 2) / bitrate_bps;
+}
+
+bool wins_arbitration(const can::Frame& a, const can::Frame& b) {
+  const Bits x = arbitration_bits(a);
+  const Bits y = arbitration_bits(b);
+  const auto xs = x.view();
+  const auto ys = y.view();
+  const std::size_t n = std::min(xs.size(), ys.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (xs[i] != ys[i]) return xs[i] == 0;  // dominant wins
+  }
+  // A standard and an extended field always differ by the IDE bit, so equal common bits
+  // mean the same format and identifier.
+  return false;
+}
+
+CanBus::CanBus(CanBusConfig config) : config_(config) {
+  if (config_.bitrate_bps == 0) throw std::invalid_argument("CanBus: bitrate must be positive");
+}
+
+bool CanBus::inject(const can::Frame& frame) {
+  if (external_.size() >= config_.external_queue_capacity) {
+    ++stats_.external_dropped;
+    return false;
+  }
+  // After every queued frame that this one does not beat: FIFO among equals.
+  auto pos = std::find_if(external_.begin(), external_.end(), [&frame](const ExternalEntry& e) {
+    return wins_arbitration(frame, e.frame);
+  });
+  external_.insert(pos, ExternalEntry{frame, std::nullopt});
+  ++stats_.external_frames;
+  return true;
+}
+
+void CanBus::track_new_frames(std::span<hal::sim::SimCanPort* const> ports,
+                              std::uint64_t window_start) {
+  if (port_state_.size() < ports.size()) port_state_.resize(ports.size());
+  for (std::size_t i = 0; i < ports.size(); ++i) {
+    PortState& s = port_state_[i];
+    if (s.port != ports[i]) s = PortState{ports[i], {}, 0};
+    if (s.port == nullptr) continue;
+    const std::size_t depth = s.port->tx_depth();
+    if (depth > s.tracked) {
+      s.batches.push_back(Batch{window_start, depth - s.tracked});
+      s.tracked = depth;
+    }
+    while (s.tracked > depth) {  // someone else drained the queue: forget the oldest
+      Batch& front = s.batches.front();
+      const std::size_t n = std::min(front.count, s.tracked - depth);
+      front.count -= n;
+      s.tracked -= n;
+      if (front.count == 0) s.batches.pop_front();
+    }
+  }
+  for (ExternalEntry& e : external_) {
+    if (!e.seen_ns) e.seen_ns = window_start;
+  }
+}
+
+void CanBus::complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports,
+                      std::vector<DeliveredFrame>& delivered) {
+  for (std::size_t i = 0; i < ports.size(); ++i) {
+    if (i != f.sender && ports[i] != nullptr) ports[i]->deliver(f.frame);
+  }
+  delivered.push_back(DeliveredFrame{f.frame, f.sender, f.end_ns});
+  ++stats_.frames;
+  stats_.bits += f.bits;
+  stats_.stuff_bits += f.stuff_bits;
+  ++stats_.frames_by_type[can::type_code_of(f.frame.id)];
+}
+
+void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_t window_start_ns,
+                      std::uint64_t window_end_ns, std::vector<DeliveredFrame>& delivered) {
+  if (window_end_ns < window_start_ns) {
+    throw std::invalid_argument("CanBus::transfer: window ends before it starts");
+  }
+  if (window_start_ns < last_window_end_) {
+    throw std::invalid_argument("CanBus::transfer: window overlaps the previous one");
+  }
+  last_window_end_ = window_end_ns;
+  track_new_frames(ports, window_start_ns);
+
+  std::uint64_t busy = 0;
+  std::uint64_t t = window_start_ns;
+
+  // The frame left on the wire by the previous window.
+  if (in_flight_) {
+    const InFlight f = *in_flight_;
+    if (f.end_ns > window_start_ns) busy += std::min(f.end_ns, window_end_ns) - window_start_ns;
+    if (f.end_ns > window_end_ns) {
+      t = window_end_ns;  // still on the wire: nothing else can start in this window
+    } else {
+      in_flight_.reset();
+      complete(f, ports, delivered);
+      t = std::max(t, f.end_ns);
+    }
+  }
+
+  constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max() - 1;
+  while (!in_flight_ && t < window_end_ns) {
+    // Arbitration between the heads of all queues; index order breaks ties, external last.
+    std::size_t winner = kNone;
+    const can::Frame* best = nullptr;
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+      if (ports[i] == nullptr || !ports[i]->tx_pending()) continue;
+      const can::Frame& head = ports[i]->tx_head();
+      if (best == nullptr || wins_arbitration(head, *best)) {
+        best = &head;
+        winner = i;
+      }
+    }
+    if (!external_.empty() &&
+        (best == nullptr || wins_arbitration(external_.front().frame, *best))) {
+      best = &external_.front().frame;
+      winner = kExternalSender;
+    }
+    if (best == nullptr) break;  // idle until the next window
+
+    InFlight f{*best, winner, t, 0, 0, 0};
+    f.bits = frame_bits(f.frame, &f.stuff_bits);
+    f.end_ns = t + bits_to_ns(f.bits, config_.bitrate_bps);
+
+    std::uint64_t pending_since = window_start_ns;
+    if (winner == kExternalSender) {
+      pending_since = external_.front().seen_ns.value_or(window_start_ns);
+      external_.pop_front();
+    } else {
+      PortState& s = port_state_[winner];
+      if (!s.batches.empty()) {
+        pending_since = s.batches.front().seen_ns;
+        if (--s.batches.front().count == 0) s.batches.pop_front();
+        --s.tracked;
+      }
+      ports[winner]->pop_tx_head();
+    }
+    stats_.max_queue_wait_ns = std::max(stats_.max_queue_wait_ns, t - pending_since);
+
+    busy += std::min(f.end_ns, window_end_ns) - t;
+    if (f.end_ns <= window_end_ns) {
+      complete(f, ports, delivered);
+      t = f.end_ns;
+    } else {
+      in_flight_ = f;
+    }
+  }
+
+  const std::uint64_t length = window_end_ns - window_start_ns;
+  stats_.busy_ns += busy;
+  stats_.elapsed_ns += length;
+  ++stats_.windows;
+  stats_.last_window_load =
+      length == 0 ? 0.0 : static_cast<double>(busy) / static_cast<double>(length);
+  stats_.max_window_load = std::max(stats_.max_window_load, stats_.last_window_load);
+
+  stats_.tx_dropped = 0;
+  stats_.rx_dropped = 0;
+  for (hal::sim::SimCanPort* p : ports) {
+    if (p == nullptr) continue;
+    const hal::CanCounters c = p->counters();
+    stats_.tx_dropped += c.tx_dropped;
+    stats_.rx_dropped += c.rx_dropped;
+  }
+}
+
+}  // namespace swarm::sim

@@ -14,8 +14,8 @@ constexpr std::uint8_t crc8_update(std::uint8_t crc, const std::uint8_t* bytes, 
   for (std::size_t i = 0; i < n; ++i) {
     crc = static_cast<std::uint8_t>(crc ^ bytes[i]);
     for (int bit = 0; bit < 8; ++bit) {
-      crc = (crc & 0x80u) != 0 ? static_cast<std::uint8_t>((crc << 1) ^ 0x1Du)
-                               : static_cast<std::uint8_t>(crc << 1);
+      const unsigned shifted = static_cast<unsigned>(crc) << 1u;
+      crc = static_cast<std::uint8_t>((crc & 0x80u) != 0 ? (shifted ^ 0x1Du) : shifted);
     }
   }
   return crc;

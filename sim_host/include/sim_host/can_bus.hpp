@@ -1,0 +1,167 @@
+#pragma once
+// The simulated CAN bus of the lockstep host.
+//
+// Lockstep contract (determinism by construction): during tick k every node's firmware step
+// queues frames in its own hal::sim::SimCanPort; afterwards the host calls
+// CanBus::transfer() for the window [window_start, window_end) of that tick. The bus then
+// replays classic CAN: whenever it is idle it arbitrates between the heads of all transmit
+// queues (lowest arbitration field wins, compared bit by bit as on the wire), and the winner
+// occupies the bus for its exact stuffed length including the interframe space. A frame
+// completing at t_end <= window_end is delivered to every other port in this window; one
+// still on the wire at window_end is "in flight" and is delivered by the next transfer().
+// So a frame queued at tick k reaches the other nodes no earlier than their step at k+1.
+//
+// Nothing depends on the order in which nodes queued their frames, on wall-clock time or on
+// container iteration order: the result is a function of the queue contents alone.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "can_protocol/frame.hpp"
+#include "hal/sim/sim_can_port.hpp"
+
+namespace swarm::sim {
+
+// --- the bitstream of one frame (ISO 11898-1 classic data frame) ------------------------------
+
+// CRC-15/CAN (polynomial 0x4599, initial value 0) over a sequence of bits, one per element
+// (0 or 1), first bit on the wire first.
+std::uint16_t can_crc15(std::span<const std::uint8_t> bits);
+
+// Exact number of bit times the frame occupies the bus: SOF, arbitration and control fields,
+// data, CRC sequence with every stuff bit inserted, then CRC delimiter, ACK slot, ACK
+// delimiter, 7-bit EOF and the 3-bit interframe space. The number of stuff bits goes to
+// *stuff_bits when given. The identifier is masked to 11 or 29 bits; a DLC above 8 is sent
+// as is and carries 8 data bytes, as ISO 11898-1 specifies.
+std::uint32_t frame_bits(const can::Frame& frame, std::uint32_t* stuff_bits = nullptr);
+
+// The same frame as the bus levels of its bit times, '0' dominant and '1' recessive, stuff
+// bits included, the ACK slot as acknowledged by a receiver ('0'), interframe space last.
+// size() == frame_bits(frame).
+std::string frame_wire_bits(const can::Frame& frame);
+
+// Duration of `bits` bit times in ns, rounded to the nearest ns (halves up).
+std::uint64_t bits_to_ns(std::uint64_t bits, std::uint32_t bitrate_bps);
+
+// True when `a` wins arbitration against `b`: the first differing bit of the arbitration
+// fields (identifier, RTR or SRR, IDE, extended identifier, RTR) is dominant in `a`. So a
+// standard frame beats an extended frame with the same 11 leading identifier bits. Identical
+// arbitration fields (same ID and format) are a tie: false both ways.
+bool wins_arbitration(const can::Frame& a, const can::Frame& b);
+
+// --- the bus ----------------------------------------------------------------------------------
+
+struct CanBusConfig {
+  std::uint32_t bitrate_bps = 1'000'000;
+  std::size_t external_queue_capacity = 256;  // frames inject()ed but not yet sent
+};
+
+// Sender index of a frame that came in through CanBus::inject().
+inline constexpr std::size_t kExternalSender = std::numeric_limits<std::size_t>::max();
+
+// One frame as the bus completed it, in bus order: what the candump log records.
+struct DeliveredFrame {
+  can::Frame frame;
+  std::size_t sender = 0;      // index into the ports of transfer(), or kExternalSender
+  std::uint64_t t_end_ns = 0;  // end of its interframe space
+
+  friend bool operator==(const DeliveredFrame&, const DeliveredFrame&) = default;
+};
+
+struct BusStats {
+  std::uint64_t frames = 0;      // transmissions completed
+  std::uint64_t bits = 0;        // their bit times, stuff bits and interframe space included
+  std::uint64_t stuff_bits = 0;  // stuff bits among them
+  std::uint64_t busy_ns = 0;     // time the bus was occupied inside the simulated windows
+  std::uint64_t elapsed_ns = 0;  // total length of the simulated windows
+  std::uint64_t windows = 0;     // transfer() calls
+  double max_window_load = 0.0;  // highest busy fraction of one window
+  double last_window_load = 0.0;
+  // Longest time from the window start of the transfer() in which a frame was first seen
+  // queued to the start of its transmission. The bus sees only the head of a port's queue, so
+  // a node's frames are matched to the windows they appeared in first-in first-out: exact
+  // unless a node's newer frame overtakes an older frame of the same node that is still
+  // waiting, where the figure is a lower bound. Injected frames are tracked exactly.
+  std::uint64_t max_queue_wait_ns = 0;
+  std::array<std::uint64_t, 256> frames_by_type{};  // by can::type_code_of(id); standard IDs at 0
+  // Sums of the ports' own counters as of the end of the last transfer().
+  std::uint64_t tx_dropped = 0;
+  std::uint64_t rx_dropped = 0;
+  std::uint64_t external_frames = 0;   // inject() calls accepted
+  std::uint64_t external_dropped = 0;  // inject() calls refused: external queue full
+
+  // Busy fraction over all simulated windows.
+  double load() const {
+    return elapsed_ns == 0 ? 0.0 : static_cast<double>(busy_ns) / static_cast<double>(elapsed_ns);
+  }
+};
+
+class CanBus {
+ public:
+  // Throws std::invalid_argument for a zero bitrate.
+  explicit CanBus(CanBusConfig config);
+
+  // Simulates the bus over [window_start_ns, window_end_ns). ports[i] is node i's port
+  // (nullptr entries take no part); pass the same ports in the same order every call.
+  // A frame may start only before window_end_ns. Completed frames are popped from their
+  // sender, delivered to every other port (the sender does not receive its own frame) and
+  // appended to `delivered`. Windows must not overlap or go backwards (std::invalid_argument).
+  //
+  // A frame that wins arbitration leaves its port's queue then: it is in the controller's
+  // shift register, so a frame still in flight at window_end no longer counts in its
+  // sender's tx_depth() during the next firmware step.
+  void transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_t window_start_ns,
+                std::uint64_t window_end_ns, std::vector<DeliveredFrame>& delivered);
+
+  // Queues a frame of an external node (e.g. a SocketCAN mirror). It competes in arbitration
+  // like a port, from the next transfer() on; among identical arbitration fields the ports
+  // go first. False (and counted) when the external queue is full.
+  bool inject(const can::Frame& frame);
+
+  const BusStats& stats() const { return stats_; }
+  const CanBusConfig& config() const { return config_; }
+  bool in_flight() const { return in_flight_.has_value(); }
+  std::size_t external_depth() const { return external_.size(); }
+
+ private:
+  struct Batch {
+    std::uint64_t seen_ns;
+    std::size_t count;
+  };
+  struct PortState {
+    hal::sim::SimCanPort* port = nullptr;
+    std::deque<Batch> batches;  // frames of the port's queue by the window they appeared in
+    std::size_t tracked = 0;    // sum of batches[].count
+  };
+  struct ExternalEntry {
+    can::Frame frame;
+    std::optional<std::uint64_t> seen_ns;
+  };
+  struct InFlight {
+    can::Frame frame;
+    std::size_t sender;
+    std::uint64_t start_ns;
+    std::uint64_t end_ns;
+    std::uint32_t bits;
+    std::uint32_t stuff_bits;
+  };
+
+  void track_new_frames(std::span<hal::sim::SimCanPort* const> ports, std::uint64_t window_start);
+  void complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports,
+                std::vector<DeliveredFrame>& delivered);
+
+  CanBusConfig config_;
+  std::vector<PortState> port_state_;
+  std::deque<ExternalEntry> external_;  // kept in arbitration order, FIFO among equals
+  std::optional<InFlight> in_flight_;
+  std::uint64_t last_window_end_ = 0;
+  BusStats stats_;
+};
+
+}  // namespace swarm::sim
