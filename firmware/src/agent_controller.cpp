@@ -251,14 +251,16 @@ void AgentController::fly_slot(hal::Tick now) {
     followed = 1;
     offset = slot_offset(status_.slot, cfg_.v);
     if (!table_.state(1, now, cfg_.state_stale_after_ticks, dt_s(), ref)) {
-      ++diag_.leader_lost;
-      status_.mode = can::Mode::Failsafe;
+      // Before the first leader broadcast we are waiting (Standby); after it, lost (Failsafe).
+      if (had_reference_) ++diag_.leader_lost;
+      status_.mode = had_reference_ ? can::Mode::Failsafe : can::Mode::Standby;
       status_.leader = 0;
       status_.target_valid = false;
       status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // no reference: hover in place
       return;
     }
   }
+  had_reference_ = true;
   status_.leader = followed;
   const Point o = rotate(offset, ref.heading_rad);
   status_.target = {ref.position.x + o.x, ref.position.y + o.y};

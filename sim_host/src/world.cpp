@@ -1,1 +1,256 @@
-// world: to be written
+#include "sim_host/world.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+namespace swarm::sim {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDegToRad = kPi / 180.0;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kBeams = hal::kRangeBeams;
+constexpr double kBeamStepRad = static_cast<double>(hal::kBeamStepDeg) * kDegToRad;
+constexpr double kFirstBeamRad = static_cast<double>(hal::kFirstBeamDeg) * kDegToRad;
+
+// scan() culls beams by angle modulo a full turn.
+static_assert(static_cast<double>(kBeams) * static_cast<double>(hal::kBeamStepDeg) == 360.0,
+              "the range sensor's beams must cover the full circle");
+
+// Reduced to [-pi, pi].
+double wrap_pi(double a) {
+  return std::remainder(a, 2.0 * kPi);
+}
+
+// Reduced to [0, 2 pi).
+double wrap_two_pi(double a) {
+  const double r = std::fmod(a, 2.0 * kPi);
+  return r < 0.0 ? r + 2.0 * kPi : r;
+}
+
+Vec2 limit_norm(Vec2 v, double max_norm) {
+  const double n = norm(v);
+  return n > max_norm ? (max_norm / n) * v : v;
+}
+
+// Slack on the segment parameter, so that a ray through a shared vertex cannot slip
+// between the two edges by rounding.
+constexpr double kEdgeSlack = 1e-12;
+
+// Distance along the ray o + t d (|d| = 1, t >= 0) to the segment a + u e (0 <= u <= 1),
+// +infinity when the ray misses it.
+double ray_hit(Vec2 o, Vec2 d, Vec2 a, Vec2 e) {
+  const Vec2 w = a - o;
+  const double denom = cross(d, e);
+  if (denom != 0.0) {
+    const double t = cross(w, e) / denom;
+    const double u = cross(w, d) / denom;
+    if (t >= 0.0 && u >= -kEdgeSlack && u <= 1.0 + kEdgeSlack) return t > 0.0 ? t : 0.0;  // not -0
+    return kInf;
+  }
+  // Parallel: a hit only when collinear, at the nearer end of the segment (0 if o is on it).
+  if (cross(w, d) != 0.0) return kInf;
+  const double ta = dot(w, d);
+  const double tb = dot(w + e, d);
+  if (std::max(ta, tb) < 0.0) return kInf;
+  return std::max(std::min(ta, tb), 0.0);
+}
+
+}  // namespace
+
+fw::VShape formation_shape(const Scenario& s) {
+  fw::VShape v;
+  v.spacing_m = static_cast<float>(s.spacing_m);
+  // Converted in double, rounded to float once.
+  v.v_angle_rad = static_cast<float>(s.v_angle_deg * kDegToRad);
+  return v;
+}
+
+Vec2 start_position(const Scenario& s, std::size_t i) {
+  const auto slot = static_cast<std::uint8_t>(i + 1);
+  const fw::Offset o = fw::slot_offset(slot, formation_shape(s));
+  const double forward = static_cast<double>(o.forward_m);
+  const double left = static_cast<double>(o.left_m);
+  const double h = s.heading_deg * kDegToRad;
+  const double c = std::cos(h);
+  const double sn = std::sin(h);
+  return s.start + Vec2{c * forward - sn * left, sn * forward + c * left};
+}
+
+World::World(const Scenario& s) : scenario_(s) {
+  if (s.agents > 127) throw std::invalid_argument("World: more than 127 agents");
+  const double h = s.heading_deg * kDegToRad;
+  const Vec2 v0 = s.cruise_speed_mps * Vec2{std::cos(h), std::sin(h)};
+  vehicles_.reserve(s.agents);
+  localization_rng_.reserve(s.agents);
+  range_rng_.reserve(s.agents);
+  for (std::size_t i = 0; i < s.agents; ++i) {
+    vehicles_.push_back({start_position(s, i), v0, wrap_pi(h)});
+    localization_rng_.emplace_back(s.seed, 1000 + i);
+    range_rng_.emplace_back(s.seed, 2000 + i);
+  }
+
+  for (const Obstacle& ob : scenario_.obstacles) {
+    const std::size_t n = ob.vertices.size();
+    if (n == 0) continue;
+    ObstacleBounds b;
+    b.first_edge = edges_.size();
+    b.edge_count = n;
+    Vec2 lo = ob.vertices[0];
+    Vec2 hi = ob.vertices[0];
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec2 p = ob.vertices[k];
+      const Vec2 q = ob.vertices[(k + 1) % n];
+      edges_.push_back({p, q - p});
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
+    }
+    b.centre = 0.5 * (lo + hi);
+    for (const Vec2& p : ob.vertices) b.radius = std::max(b.radius, distance(p, b.centre));
+    bounds_.push_back(b);
+  }
+}
+
+void World::integrate(std::size_t i, const hal::MotionSetpoint& sp, double dt_s) {
+  if (!(dt_s > 0.0)) return;
+  VehicleState& v = vehicles_[i];
+  const double vmax = scenario_.max_speed_mps;
+
+  Vec2 target{static_cast<double>(sp.vx_mps), static_cast<double>(sp.vy_mps)};
+  if (!std::isfinite(target.x) || !std::isfinite(target.y)) target = v.velocity;
+  target = limit_norm(target, vmax);
+  const Vec2 dv = limit_norm(target - v.velocity, scenario_.max_accel_mps2 * dt_s);
+  v.velocity = limit_norm(v.velocity + dv, vmax);
+  v.position = v.position + dt_s * v.velocity;
+
+  const double heading_sp = static_cast<double>(sp.heading_rad);
+  if (std::isfinite(heading_sp)) {
+    const double max_turn = scenario_.max_turn_rate_dps * kDegToRad * dt_s;
+    const double err = wrap_pi(heading_sp - v.heading_rad);
+    v.heading_rad = wrap_pi(v.heading_rad + std::clamp(err, -max_turn, max_turn));
+  }
+}
+
+hal::LocalizationFix World::localize(std::size_t i) {
+  const VehicleState& v = vehicles_[i];
+  Vec2 p = v.position;
+  const double sigma = scenario_.position_noise_m;
+  if (sigma > 0.0) {
+    Rng& rng = localization_rng_[i];
+    const double nx = rng.normal();
+    const double ny = rng.normal();
+    p = p + Vec2{sigma * nx, sigma * ny};
+  }
+  hal::LocalizationFix fix;
+  fix.x_m = static_cast<float>(p.x);
+  fix.y_m = static_cast<float>(p.y);
+  fix.vx_mps = static_cast<float>(v.velocity.x);
+  fix.vy_mps = static_cast<float>(v.velocity.y);
+  fix.heading_rad = static_cast<float>(v.heading_rad);
+  fix.valid = true;
+  return fix;
+}
+
+double World::beam_bearing_rad(double heading_rad, std::size_t beam) {
+  const double deg = static_cast<double>(hal::kFirstBeamDeg) +
+                     static_cast<double>(beam) * static_cast<double>(hal::kBeamStepDeg);
+  return heading_rad + deg * kDegToRad;
+}
+
+double World::cast_ray(Vec2 origin, double angle_rad, double max_range) const {
+  const Vec2 d{std::cos(angle_rad), std::sin(angle_rad)};
+  double best = max_range;
+  for (const ObstacleBounds& b : bounds_) {
+    if (distance(origin, b.centre) - b.radius > best) continue;  // every hit would be farther
+    for (std::size_t k = b.first_edge; k < b.first_edge + b.edge_count; ++k) {
+      best = std::min(best, ray_hit(origin, d, edges_[k].a, edges_[k].e));
+    }
+  }
+  return best;
+}
+
+// Gives exactly what cast_ray() gives for each beam, faster: obstacles whose bounding circle
+// is out of range are skipped, and each remaining edge is tested only against the beams
+// inside the angle it subtends (plus one beam either side), with the same ray test and the
+// same beam directions as cast_ray(). A beam's direction is computed only when needed.
+void World::scan(std::size_t i, hal::RangeScan& out) {
+  const VehicleState& v = vehicles_[i];
+  const Vec2 o = v.position;
+  const double max_range = scenario_.sensor_range_m;
+
+  std::array<double, kBeams> range;
+  range.fill(max_range);
+  std::array<Vec2, kBeams> dir;
+  std::array<bool, kBeams> have_dir{};
+  const auto beam_dir = [&](std::size_t j) -> Vec2 {
+    if (!have_dir[j]) {
+      const double a = beam_bearing_rad(v.heading_rad, j);
+      dir[j] = {std::cos(a), std::sin(a)};
+      have_dir[j] = true;
+    }
+    return dir[j];
+  };
+  const auto test_beam = [&](std::size_t j, const Edge& edge) {
+    range[j] = std::min(range[j], ray_hit(o, beam_dir(j), edge.a, edge.e));
+  };
+
+  const double beam0 = v.heading_rad + kFirstBeamRad;  // bearing of beam 0
+  const auto n_beams = static_cast<long>(kBeams);
+  for (const ObstacleBounds& b : bounds_) {
+    if (distance(o, b.centre) - b.radius > max_range) continue;
+    for (std::size_t k = b.first_edge; k < b.first_edge + b.edge_count; ++k) {
+      const Edge& edge = edges_[k];
+      if (distance_to_segment(o, edge.a, edge.a + edge.e) > max_range) continue;
+      const Vec2 pa = edge.a - o;
+      const Vec2 pb = pa + edge.e;
+      const double c = cross(pa, pb);
+      // Nearly on the edge's line (or on a vertex): the subtended angle is ill-conditioned.
+      if (std::abs(c) <= 1e-9 * norm(pa) * norm(pb)) {
+        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, edge);
+        continue;
+      }
+      // The edge subtends less than pi, counter-clockwise from `from` to `to`.
+      const Vec2 from = c > 0.0 ? pa : pb;
+      const Vec2 to = c > 0.0 ? pb : pa;
+      const double start = std::atan2(from.y, from.x);
+      const double span = wrap_two_pi(std::atan2(to.y, to.x) - start);
+      const double rel = wrap_two_pi(start - beam0);
+      const auto j0 = static_cast<long>(std::floor(rel / kBeamStepRad)) - 1;
+      const auto j1 = static_cast<long>(std::ceil((rel + span) / kBeamStepRad)) + 1;
+      if (j1 - j0 + 1 >= n_beams) {
+        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, edge);
+        continue;
+      }
+      for (long j = j0; j <= j1; ++j) {
+        test_beam(static_cast<std::size_t>(((j % n_beams) + n_beams) % n_beams), edge);
+      }
+    }
+  }
+
+  const double sigma = scenario_.range_noise_m;
+  for (std::size_t j = 0; j < kBeams; ++j) {
+    double r = range[j];
+    if (sigma > 0.0 && r < max_range) {
+      r = std::clamp(r + sigma * range_rng_[i].normal(), 0.0, max_range);
+    }
+    out.range_m[j] = static_cast<float>(r);
+  }
+  out.max_range_m = static_cast<float>(max_range);
+  out.valid = true;
+}
+
+double World::clearance(Vec2 p) const {
+  double d = kInf;
+  for (const Edge& e : edges_) d = std::min(d, distance_to_segment(p, e.a, e.a + e.e));
+  for (const Obstacle& ob : scenario_.obstacles) {
+    if (ob.vertices.size() >= 3 && inside_polygon(p, ob.vertices)) return -d;
+  }
+  return d;
+}
+
+}  // namespace swarm::sim

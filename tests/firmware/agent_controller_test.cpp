@@ -102,11 +102,20 @@ TEST(AgentController, CountersRollPerMessageType) {
   }
 }
 
-TEST(AgentController, FollowerWithoutLeaderHovers) {
+TEST(AgentController, FollowerWaitsForTheLeaderThenFailsSafeWhenItIsLost) {
   Node n(follower_config(2, 3));
   n.step_at(0);
-  EXPECT_EQ(n.controller.status().mode, can::Mode::Failsafe);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Standby);  // never heard: waiting
   EXPECT_FLOAT_EQ(n.hal.motion.setpoint().vx_mps, 0.0f);
+  EXPECT_EQ(n.controller.diagnostics().leader_lost, 0u);
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.step_at(1);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Formation);
+  n.step_at(1 + 26);  // leader silent beyond the 25-tick staleness bound
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Failsafe);
+  EXPECT_FLOAT_EQ(n.hal.motion.setpoint().vx_mps, 0.0f);  // no reference: hover in place
   EXPECT_EQ(n.controller.diagnostics().leader_lost, 1u);
 }
 

@@ -15,8 +15,9 @@
 namespace {
 
 swarm::test::AllocationCounts count_firmware_allocations(const std::string& file) {
-  const swarm::sim::Scenario s = swarm::sim::load_scenario(
-      std::string(SWARM_SOURCE_DIR) + "/" + file, static_cast<std::uint32_t>(swarm::fw::kMaxAgents));
+  const swarm::sim::Scenario s =
+      swarm::sim::load_scenario(std::string(SWARM_SOURCE_DIR) + "/" + file,
+                                static_cast<std::uint32_t>(swarm::fw::kMaxAgents));
   swarm::sim::Simulation sim(s, {});
   std::vector<swarm::sim::DeliveredFrame> delivered;
   delivered.reserve(4096);
@@ -57,5 +58,5 @@ TEST(FirmwareNoHeap, TheCounterSeesAnAllocationInsideTheArmedRegion) {
   std::vector<int>* v = new std::vector<int>(100);
   const swarm::test::AllocationCounts c = swarm::test::disarm();
   delete v;
-  EXPECT_GE(c.allocations(), 2u);
+  EXPECT_GE(c.allocations(), 1u);  // the compiler may merge the two allocations
 }

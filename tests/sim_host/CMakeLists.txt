@@ -1,1 +1,16 @@
 # tests/sim_host
+
+# CAN bus model and candump log writer
+swarm_gtest(can_bus_test unit can_bus_test.cpp)
+target_link_libraries(can_bus_test PRIVATE sim_host)
+swarm_gtest(candump_log_test unit candump_log_test.cpp)
+target_link_libraries(candump_log_test PRIVATE sim_host)
+
+# Random numbers, scenario files, world model
+swarm_gtest(rng_test unit rng_test.cpp)
+target_link_libraries(rng_test PRIVATE sim_host)
+swarm_gtest(scenario_test unit scenario_test.cpp)
+target_link_libraries(scenario_test PRIVATE sim_host)
+target_compile_definitions(scenario_test PRIVATE SWARM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+swarm_gtest(world_test unit world_test.cpp)
+target_link_libraries(world_test PRIVATE sim_host)

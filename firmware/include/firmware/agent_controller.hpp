@@ -83,6 +83,7 @@ class AgentController {
   Counters counters_;
   ReshapeDecision commanded_{};  // last ReshapeCommand from the leader (followers)
   std::uint8_t reshape_epoch_ = 0;
+  bool had_reference_ = false;  // a leader state was ever available (followers)
 };
 
 }  // namespace swarm::fw

@@ -56,9 +56,9 @@ struct Scenario {
   std::string interface = "vcan0";  // name written in the candump log
 
   // [dfrpsr]
-  double safe_dist_m = 6.0;        // Safe_dist of Algorithm 3: narrowest gap worth flying through
-  double queue_spacing_m = 8.0;    // spacing behind the temporary leader in the queue
-  double slot_tolerance_m = 1.0;   // CShape matches TShape when every agent is this close
+  double safe_dist_m = 6.0;       // Safe_dist of Algorithm 3: narrowest gap worth flying through
+  double queue_spacing_m = 8.0;   // spacing behind the temporary leader in the queue
+  double slot_tolerance_m = 1.0;  // CShape matches TShape when every agent is this close
 
   // [safety]: bounds the tests assert
   double separation_m = 3.0;  // minimum distance between two agents

@@ -1,0 +1,71 @@
+#pragma once
+// Everything a run leaves behind, written as the run goes (so an interrupted run keeps what
+// it wrote): the candump -L log of every frame on the bus, the CSV trace of every agent's
+// state per tick, and at the end a JSON summary of the metrics.
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "sim_host/candump_log.hpp"
+#include "sim_host/simulation.hpp"
+
+namespace swarm::sim {
+
+struct RecorderOptions {
+  std::string out_dir;     // created if missing
+  bool trace = true;       // trace.csv
+  double settle_s = 20.0;  // slot errors count from here on ("steady state")
+};
+
+// Ground-truth slot error of agent i: distance from its V slot around the true leader pose.
+double slot_error_m(const Simulation& sim, std::size_t i);
+
+class RunRecorder {
+ public:
+  // Throws std::runtime_error when an output file cannot be created.
+  RunRecorder(const Simulation& sim, RecorderOptions options);
+  ~RunRecorder();
+
+  // After step_controllers(): the world at t_k and the setpoints decided at t_k.
+  void sample(const Simulation& sim);
+  // After finish_tick(): the frames the bus completed in that tick.
+  void frames(const std::vector<DeliveredFrame>& delivered);
+  // Flushes the log and trace, writes metrics.json, returns the metrics.
+  nlohmann::json finish(const Simulation& sim);
+
+  const std::string& log_path() const { return log_path_; }
+  const std::string& trace_path() const { return trace_path_; }
+  const std::string& metrics_path() const { return metrics_path_; }
+
+ private:
+  struct Stat {
+    double sum = 0, sum_sq = 0, max = 0;
+    std::uint64_t n = 0;
+    void add(double v);
+    nlohmann::json json() const;
+  };
+  RecorderOptions options_;
+  std::string log_path_, trace_path_, metrics_path_;
+  std::unique_ptr<CandumpLogWriter> log_;
+  std::ofstream trace_;
+  std::vector<char> trace_buffer_;
+
+  Stat slot_error_;
+  std::vector<Stat> slot_error_by_agent_;
+  std::vector<double> path_length_;
+  std::vector<Vec2> last_position_;
+  double min_separation_ = 1e300;
+  std::size_t min_sep_a_ = 0, min_sep_b_ = 0;
+  double min_sep_t_ = 0;
+  double min_clearance_ = 1e300;
+  std::size_t min_clear_agent_ = 0;
+  double min_clear_t_ = 0;
+  std::uint64_t separation_violation_ticks_ = 0;
+  std::uint64_t clearance_violation_ticks_ = 0;
+  std::uint64_t samples_ = 0;
+};
+
+}  // namespace swarm::sim

@@ -1,0 +1,78 @@
+#pragma once
+// The lockstep simulator: N firmware instances, each behind its own simulated HAL, one
+// world, one CAN bus. One tick k:
+//
+//   prepare_tick()      clock <- k, localization fix and range scan of the world at t_k
+//                       into every node's mailboxes
+//   step_controllers()  every AgentController::step(), in index order, shuffled, or on
+//                       several threads: each touches only its own node, so the order
+//                       cannot change the result
+//   finish_tick()       the world integrates every setpoint over the step; the bus carries
+//                       the frames queued in tick k over [t_k, t_k+1): they are received
+//                       at tick k+1 at the earliest
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "firmware/agent_controller.hpp"
+#include "hal/sim/sim_hal.hpp"
+#include "sim_host/can_bus.hpp"
+#include "sim_host/rng.hpp"
+#include "sim_host/scenario.hpp"
+#include "sim_host/world.hpp"
+
+namespace swarm::sim {
+
+enum class StepOrder { InOrder, Shuffled };
+
+struct SimulationOptions {
+  StepOrder order = StepOrder::InOrder;
+  unsigned threads = 1;  // controller steps spread over this many threads
+};
+
+class Simulation {
+ public:
+  Simulation(const Scenario& scenario, SimulationOptions options);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  void prepare_tick();
+  void step_controllers();
+  void finish_tick(std::vector<DeliveredFrame>& delivered);
+  void step(std::vector<DeliveredFrame>& delivered);
+
+  std::uint64_t tick() const { return tick_; }
+  std::uint64_t total_ticks() const { return total_ticks_; }
+  bool finished() const { return tick_ >= total_ticks_; }
+  double time_s() const { return static_cast<double>(tick_) * dt_s_; }
+  double dt_s() const { return dt_s_; }
+  std::uint64_t tick_ns() const { return tick_ns_; }
+
+  std::size_t agents() const { return nodes_.size(); }
+  const Scenario& scenario() const { return scenario_; }
+  const World& world() const { return world_; }
+  const fw::AgentController& controller(std::size_t i) const;
+  const hal::sim::SimHal& node_hal(std::size_t i) const;
+  CanBus& bus() { return bus_; }
+  const CanBus& bus() const { return bus_; }
+
+ private:
+  struct Node;
+  void step_range(std::size_t first, std::size_t stride);
+
+  Scenario scenario_;
+  SimulationOptions options_;
+  World world_;
+  CanBus bus_;
+  std::vector<std::unique_ptr<Node>> nodes_;
+  std::vector<hal::sim::SimCanPort*> ports_;
+  std::vector<std::size_t> order_;
+  Rng order_rng_;
+  std::uint64_t tick_ = 0;
+  std::uint64_t total_ticks_ = 0;
+  std::uint64_t tick_ns_ = 0;
+  double dt_s_ = 0.0;
+};
+
+}  // namespace swarm::sim

@@ -1,0 +1,48 @@
+#include "sim_host/agent_setup.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "sim_host/world.hpp"
+
+namespace swarm::sim {
+
+std::uint16_t ticks_for_ms(const Scenario& s, std::uint32_t ms) {
+  const std::uint32_t t = (ms + s.step_ms / 2) / s.step_ms;
+  return static_cast<std::uint16_t>(t == 0 ? 1 : (t > 65535 ? 65535 : t));
+}
+
+fw::AgentConfig agent_config(const Scenario& s, std::size_t index) {
+  if (s.agents > fw::kMaxAgents) {
+    throw ScenarioError(s.path + ": swarm.agents: " + std::to_string(s.agents) +
+                        " exceeds the firmware's capacity of " + std::to_string(fw::kMaxAgents));
+  }
+  if (s.route.size() > fw::kMaxWaypoints) {
+    throw ScenarioError(s.path + ": mission.route: " + std::to_string(s.route.size()) +
+                        " waypoints exceed the firmware's capacity of " +
+                        std::to_string(fw::kMaxWaypoints));
+  }
+  fw::AgentConfig c;
+  c.id = static_cast<can::NodeId>(index + 1);
+  c.agent_count = static_cast<std::uint8_t>(s.agents);
+  c.algorithm =
+      s.algorithm == Algorithm::SenseAvoid ? fw::Algorithm::SenseAvoid : fw::Algorithm::Dfrpsr;
+  c.v = formation_shape(s);
+  c.cruise_speed_mps = static_cast<float>(s.cruise_speed_mps);
+  c.max_speed_mps = static_cast<float>(s.max_speed_mps);
+  for (std::size_t i = 0; i < s.route.size(); ++i) {
+    c.route[i] = {static_cast<float>(s.route[i].x), static_cast<float>(s.route[i].y)};
+  }
+  c.route_length = static_cast<std::uint8_t>(s.route.size());
+  c.separation_m = static_cast<float>(s.separation_m);
+  c.safe_dist_m = static_cast<float>(s.safe_dist_m);
+  c.queue_spacing_m = static_cast<float>(s.queue_spacing_m);
+  c.slot_tolerance_m = static_cast<float>(s.slot_tolerance_m);
+  c.state_period_ticks = ticks_for_ms(s, 100);
+  c.heartbeat_period_ticks = ticks_for_ms(s, 1000);
+  c.offline_after_ticks = ticks_for_ms(s, 3000);
+  c.state_stale_after_ticks = ticks_for_ms(s, 500);
+  return c;
+}
+
+}  // namespace swarm::sim

@@ -1,0 +1,231 @@
+#include "sim_host/run_recorder.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include "can_protocol/status.hpp"
+#include "firmware/formation.hpp"
+
+namespace swarm::sim {
+namespace {
+
+std::string join(const std::string& dir, const char* name) {
+  return (std::filesystem::path(dir) / name).string();
+}
+
+// Rounded to a decimal quantum (1e-6, 1e-9) so the JSON prints short, exact-looking numbers.
+double round_to(double v, double q) {
+  return std::round(v / q) / std::round(1.0 / q);
+}
+
+}  // namespace
+
+void RunRecorder::Stat::add(double v) {
+  sum += v;
+  sum_sq += v * v;
+  max = std::max(max, v);
+  ++n;
+}
+
+nlohmann::json RunRecorder::Stat::json() const {
+  if (n == 0) return {{"samples", 0}};
+  const double mean = sum / static_cast<double>(n);
+  return {{"samples", n},
+          {"mean", round_to(mean, 1e-6)},
+          {"rms", round_to(std::sqrt(sum_sq / static_cast<double>(n)), 1e-6)},
+          {"max", round_to(max, 1e-6)}};
+}
+
+double slot_error_m(const Simulation& sim, std::size_t i) {
+  if (i == 0) return 0.0;
+  const VehicleState& leader = sim.world().vehicle(0);
+  const fw::Offset o =
+      fw::slot_offset(static_cast<std::uint8_t>(i + 1), formation_shape(sim.scenario()));
+  const double c = std::cos(leader.heading_rad), s = std::sin(leader.heading_rad);
+  const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
+                  leader.position.y + s * o.forward_m + c * o.left_m};
+  return distance(sim.world().vehicle(i).position, slot);
+}
+
+RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
+    : options_(std::move(options)) {
+  std::error_code ec;
+  std::filesystem::create_directories(options_.out_dir, ec);
+  if (ec) throw std::runtime_error(options_.out_dir + ": cannot create: " + ec.message());
+  log_path_ = join(options_.out_dir, "frames.log");
+  trace_path_ = join(options_.out_dir, "trace.csv");
+  metrics_path_ = join(options_.out_dir, "metrics.json");
+  log_ = std::make_unique<CandumpLogWriter>(log_path_, sim.scenario().interface);
+  if (options_.trace) {
+    trace_buffer_.resize(1 << 16);
+    trace_.rdbuf()->pubsetbuf(trace_buffer_.data(),
+                              static_cast<std::streamsize>(trace_buffer_.size()));
+    trace_.open(trace_path_, std::ios::out | std::ios::trunc);
+    if (!trace_) throw std::runtime_error(trace_path_ + ": cannot create");
+    trace_ << "tick,t_s,agent,x_m,y_m,vx_mps,vy_mps,heading_deg,mode,role,leader,slot,"
+              "setpoint_vx_mps,setpoint_vy_mps,slot_error_m,rx_rejected,tx_refused\n";
+  }
+  slot_error_by_agent_.resize(sim.agents());
+  path_length_.assign(sim.agents(), 0.0);
+  for (std::size_t i = 0; i < sim.agents(); ++i)
+    last_position_.push_back(sim.world().vehicle(i).position);
+}
+
+RunRecorder::~RunRecorder() = default;
+
+void RunRecorder::sample(const Simulation& sim) {
+  const double t = sim.time_s();
+  const World& w = sim.world();
+  const std::size_t n = sim.agents();
+  for (std::size_t i = 0; i < n; ++i) {
+    const VehicleState& v = w.vehicle(i);
+    path_length_[i] += distance(v.position, last_position_[i]);
+    last_position_[i] = v.position;
+    const double err = slot_error_m(sim, i);
+    if (i > 0 && t >= options_.settle_s) {
+      slot_error_.add(err);
+      slot_error_by_agent_[i].add(err);
+    }
+    const double clear = w.clearance(v.position);
+    if (clear < min_clearance_) {
+      min_clearance_ = clear;
+      min_clear_agent_ = i;
+      min_clear_t_ = t;
+    }
+    if (clear < sim.scenario().clearance_m) ++clearance_violation_ticks_;
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double d = distance(v.position, w.vehicle(j).position);
+      if (d < min_separation_) {
+        min_separation_ = d;
+        min_sep_a_ = i;
+        min_sep_b_ = j;
+        min_sep_t_ = t;
+      }
+      if (d < sim.scenario().separation_m) ++separation_violation_ticks_;
+    }
+    if (options_.trace) {
+      const fw::AgentController& c = sim.controller(i);
+      const fw::ControllerStatus& s = c.status();
+      char line[320];
+      std::snprintf(line, sizeof line,
+                    "%llu,%.3f,%zu,%.4f,%.4f,%.4f,%.4f,%.3f,%u,%u,%u,%u,%.4f,%.4f,%.4f,%u,%u\n",
+                    static_cast<unsigned long long>(sim.tick()), t, i + 1, v.position.x,
+                    v.position.y, v.velocity.x, v.velocity.y, v.heading_rad * 180.0 / M_PI,
+                    static_cast<unsigned>(s.mode), static_cast<unsigned>(s.role),
+                    static_cast<unsigned>(s.leader), static_cast<unsigned>(s.slot),
+                    static_cast<double>(s.setpoint.vx_mps), static_cast<double>(s.setpoint.vy_mps),
+                    err, c.diagnostics().rejected_total(), c.diagnostics().tx_refused);
+      trace_ << line;
+    }
+  }
+  ++samples_;
+}
+
+void RunRecorder::frames(const std::vector<DeliveredFrame>& delivered) {
+  log_->write(delivered);
+}
+
+nlohmann::json RunRecorder::finish(const Simulation& sim) {
+  log_->flush();
+  if (options_.trace) {
+    trace_.flush();
+    if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
+  }
+  const Scenario& s = sim.scenario();
+  nlohmann::json m;
+  m["scenario"] = s.name;
+  m["file"] = s.path;
+  m["algorithm"] = to_string(s.algorithm);
+  m["seed"] = s.seed;
+  m["agents"] = s.agents;
+  m["step_ms"] = s.step_ms;
+  m["ticks"] = sim.tick();
+  m["simulated_s"] = round_to(sim.time_s(), 1e-9);
+  nlohmann::json formation;
+  formation["settle_s"] = options_.settle_s;
+  formation["slot_error_m"] = slot_error_.json();
+  nlohmann::json per_agent = nlohmann::json::array();
+  for (std::size_t i = 1; i < sim.agents(); ++i) {
+    per_agent.push_back({{"agent", i + 1}, {"slot_error_m", slot_error_by_agent_[i].json()}});
+  }
+  formation["by_agent"] = per_agent;
+  double final_max = 0;
+  for (std::size_t i = 1; i < sim.agents(); ++i)
+    final_max = std::max(final_max, slot_error_m(sim, i));
+  formation["final_slot_error_max_m"] = round_to(final_max, 1e-6);
+  m["formation"] = formation;
+
+  nlohmann::json safety;
+  if (sim.agents() > 1) {
+    safety["min_separation_m"] = round_to(min_separation_, 1e-6);
+    safety["min_separation_pair"] = {min_sep_a_ + 1, min_sep_b_ + 1};
+    safety["min_separation_t_s"] = round_to(min_sep_t_, 1e-6);
+  }
+  safety["separation_bound_m"] = s.separation_m;
+  safety["separation_violation_ticks"] = separation_violation_ticks_;
+  if (!s.obstacles.empty()) {
+    safety["min_clearance_m"] = round_to(min_clearance_, 1e-6);
+    safety["min_clearance_agent"] = min_clear_agent_ + 1;
+    safety["min_clearance_t_s"] = round_to(min_clear_t_, 1e-6);
+  }
+  safety["clearance_bound_m"] = s.clearance_m;
+  safety["clearance_violation_ticks"] = clearance_violation_ticks_;
+  m["safety"] = safety;
+
+  const BusStats& b = sim.bus().stats();
+  nlohmann::json by_type = nlohmann::json::object();
+  for (std::size_t t = 0; t < b.frames_by_type.size(); ++t) {
+    if (b.frames_by_type[t] == 0) continue;
+    const can::MessageSpec* spec = can::find_spec(static_cast<can::MessageType>(t));
+    by_type[spec != nullptr ? spec->name : std::to_string(t)] = b.frames_by_type[t];
+  }
+  m["bus"] = {{"bitrate_bps", s.bitrate_bps},
+              {"frames", b.frames},
+              {"bits", b.bits},
+              {"stuff_bits", b.stuff_bits},
+              {"load", round_to(b.load(), 1e-9)},
+              {"max_window_load", round_to(b.max_window_load, 1e-9)},
+              {"max_queue_wait_ns", b.max_queue_wait_ns},
+              {"tx_dropped", b.tx_dropped},
+              {"rx_dropped", b.rx_dropped},
+              {"frames_by_message", by_type}};
+
+  nlohmann::json agents = nlohmann::json::array();
+  for (std::size_t i = 0; i < sim.agents(); ++i) {
+    const fw::Diagnostics& d = sim.controller(i).diagnostics();
+    nlohmann::json rejected = nlohmann::json::object();
+    for (std::uint8_t k = 1; k < can::kStatusCount; ++k) {
+      if (d.rx_rejected[k] != 0)
+        rejected[can::to_string(static_cast<can::Status>(k))] = d.rx_rejected[k];
+    }
+    const VehicleState& v = sim.world().vehicle(i);
+    agents.push_back(
+        {{"id", i + 1},
+         {"path_length_m", round_to(path_length_[i], 1e-6)},
+         {"final_position_m", {round_to(v.position.x, 1e-6), round_to(v.position.y, 1e-6)}},
+         {"steps", d.steps},
+         {"overruns", d.overruns},
+         {"rx_frames", d.rx_frames},
+         {"rx_accepted", d.rx_accepted},
+         {"rx_rejected", rejected},
+         {"rx_own_id", d.rx_own_id},
+         {"rx_foreign_id", d.rx_foreign_id},
+         {"rx_repeated", d.rx_repeated},
+         {"rx_lost", d.rx_lost},
+         {"rx_resync", d.rx_resync},
+         {"tx_frames", d.tx_frames},
+         {"tx_refused", d.tx_refused},
+         {"encode_errors", d.encode_errors},
+         {"leader_lost_steps", d.leader_lost}});
+  }
+  m["agent_diagnostics"] = agents;
+
+  std::ofstream out(metrics_path_, std::ios::out | std::ios::trunc);
+  out << m.dump(2) << '\n';
+  if (!out) throw std::runtime_error(metrics_path_ + ": write failed");
+  return m;
+}
+
+}  // namespace swarm::sim
