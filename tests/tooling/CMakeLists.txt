@@ -1,1 +1,26 @@
-# tests/tooling
+# tests/tooling: the host tools (candump format, swarm_decode, swarm_dbc artefacts) and the
+# independent python-can + canmatrix cross-check of the decoder.
+include(${CMAKE_CURRENT_SOURCE_DIR}/SwarmPythonDecodeTest.cmake)
+
+swarm_gtest(tooling_tests unit candump_format_test.cpp decode_output_test.cpp)
+target_link_libraries(tooling_tests PRIVATE candump_format swarm_decode_output can_protocol)
+
+# A sample log written through our encoder and format_candump_line, then cross-checked.
+add_executable(write_sample_log write_sample_log.cpp)
+target_link_libraries(write_sample_log PRIVATE candump_format can_protocol)
+swarm_host(write_sample_log)
+
+set(SWARM_SAMPLE_LOG ${CMAKE_CURRENT_BINARY_DIR}/sample.log)
+add_test(NAME tooling.write_sample_log COMMAND write_sample_log ${SWARM_SAMPLE_LOG})
+set_tests_properties(tooling.write_sample_log PROPERTIES LABELS integration
+                     FIXTURES_SETUP swarm_sample_log)
+swarm_python_decode_test(tooling.decode_sample_log_with_python ${SWARM_SAMPLE_LOG}
+                         FIXTURES_REQUIRED swarm_sample_log)
+
+# swarm_decode's command line: exit codes, stdin, malformed lines, --summary.
+add_test(NAME tooling.swarm_decode_cli
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/swarm_decode_cli_test.py
+                 --decoder $<TARGET_FILE:swarm_decode> --dbc-tool $<TARGET_FILE:swarm_dbc>
+                 --log ${SWARM_SAMPLE_LOG})
+set_tests_properties(tooling.swarm_decode_cli PROPERTIES LABELS integration
+                     FIXTURES_REQUIRED swarm_sample_log)
