@@ -1,9 +1,13 @@
 # The agent controller: fixed-step, allocation-free, behind the HAL.
 add_library(firmware STATIC
   src/agent_controller.cpp
+  src/leader.cpp
+  src/follower.cpp
+  src/avoidance.cpp
   src/navigation.cpp
   src/neighbour_table.cpp
   src/obstacle_detection.cpp
+  src/registration.cpp
 )
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)

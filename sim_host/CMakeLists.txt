@@ -9,6 +9,7 @@ add_library(sim_host STATIC
   src/simulation.cpp
   src/run_recorder.cpp
   src/run.cpp
+  src/mission_metrics.cpp
 )
 target_include_directories(sim_host PUBLIC include)
 find_package(tomlplusplus REQUIRED)

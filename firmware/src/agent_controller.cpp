@@ -8,13 +8,6 @@ namespace {
 
 constexpr float kDegPerRad = fm::kDegPerRad;
 
-Point rotate(Offset o, float heading) {
-  const float c = fm::cos(heading);
-  const float s = fm::sin(heading);
-  return {c * o.forward_m - s * o.left_m, s * o.forward_m + c * o.left_m};
-}
-
-// Limits a velocity to a speed, keeping its direction.
 Point limit(Point v, float max_speed) {
   const float speed = fm::hypot(v.x, v.y);
   if (speed <= max_speed || speed <= 0.0f) return v;
@@ -26,16 +19,43 @@ std::uint8_t saturate8(std::uint32_t v) {
   return v > 255u ? std::uint8_t{255} : static_cast<std::uint8_t>(v);
 }
 
+NeighbourTable::Stream stream_of(can::MessageType t) {
+  switch (t) {
+    case can::MessageType::AgentPose:
+      return NeighbourTable::kPose;
+    case can::MessageType::AgentMotion:
+      return NeighbourTable::kMotion;
+    case can::MessageType::Heartbeat:
+      return NeighbourTable::kHeartbeat;
+    case can::MessageType::ReshapeCommand:
+      return NeighbourTable::kReshape;
+    case can::MessageType::ObstacleReport:
+      return NeighbourTable::kObstacle;
+    case can::MessageType::GapReport:
+      return NeighbourTable::kGap;
+    case can::MessageType::SlotAssignment:
+      return NeighbourTable::kSlot;
+    case can::MessageType::Sync:
+      break;
+  }
+  return NeighbourTable::kStreamCount;
+}
+
 }  // namespace
 
 AgentController::AgentController(const AgentConfig& config, hal::Hal hal)
     : cfg_(config), hal_(hal) {
-  status_.slot = cfg_.id;
+  slots_.reset(cfg_.agent_count);
+  status_.slot = slots_.slot_of(cfg_.id);
   status_.role = cfg_.id == 1 ? can::Role::Leader : can::Role::Follower;
 }
 
 float AgentController::dt_s() const {
   return static_cast<float>(hal_.clock.tick_period_us()) * 1.0e-6f;
+}
+
+bool AgentController::neighbour(can::NodeId id, hal::Tick now, NeighbourState& out) const {
+  return table_.state(id, now, cfg_.state_stale_after_ticks, dt_s(), out);
 }
 
 void AgentController::step() {
@@ -57,7 +77,22 @@ void AgentController::step() {
   receive(now);
   fix_ = hal_.localization.read();
   hal_.range.read(scan_);
-  control(now);
+  if (!fix_.valid) {
+    ++diag_.localization_invalid;
+    status_.mode = can::Mode::Standby;
+    status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // hold until we know where we are
+    hal_.motion.command(status_.setpoint);
+  } else {
+    detection_ = detect_obstacles(scan_, DetectionParams{0.0f, 3.0f, cfg_.safe_dist_m});
+    if (cfg_.id == 1) {
+      lead(now);
+    } else {
+      follow(now);
+    }
+  }
+  status_.phase = phase_;
+  status_.epoch = epoch_;
+  status_.slot = slots_.slot_of(cfg_.id);
   broadcast(now);
 }
 
@@ -93,33 +128,8 @@ void AgentController::dispatch(const can::Message& m, hal::Tick now) {
     ++diag_.rx_foreign_id;
     return;
   }
-  NeighbourTable::Stream stream = NeighbourTable::kPose;
-  switch (m.type) {
-    case can::MessageType::AgentPose:
-      stream = NeighbourTable::kPose;
-      break;
-    case can::MessageType::AgentMotion:
-      stream = NeighbourTable::kMotion;
-      break;
-    case can::MessageType::Heartbeat:
-      stream = NeighbourTable::kHeartbeat;
-      break;
-    case can::MessageType::ReshapeCommand:
-      stream = NeighbourTable::kReshape;
-      break;
-    case can::MessageType::ObstacleReport:
-      stream = NeighbourTable::kObstacle;
-      break;
-    case can::MessageType::GapReport:
-      stream = NeighbourTable::kGap;
-      break;
-    case can::MessageType::SlotAssignment:
-      stream = NeighbourTable::kSlot;
-      break;
-    case can::MessageType::Sync:
-      return;
-  }
-  if (!table_.accept_sequence(m.sender, stream, m.counter, diag_.rx_lost, diag_.rx_resync)) {
+  if (!table_.accept_sequence(m.sender, stream_of(m.type), m.counter, diag_.rx_lost,
+                              diag_.rx_resync)) {
     ++diag_.rx_repeated;
     return;
   }
@@ -135,24 +145,47 @@ void AgentController::dispatch(const can::Message& m, hal::Tick now) {
       table_.on_heartbeat(m.sender, m.heartbeat, now);
       break;
     case can::MessageType::ReshapeCommand:
-      if (m.sender == 1 && cfg_.algorithm == Algorithm::Dfrpsr) {
-        // The leader's decision reaches followers before their own sensors see the obstacle.
-        commanded_.reshape_case = m.reshape.reshape_case;
-        commanded_.merge = m.reshape.merge;
-        commanded_.heading_rad = m.reshape.heading_deg * fm::kRadPerDeg;
-        nav_.adopt(commanded_);
-      }
+      if (m.sender == 1) on_reshape_command(m.reshape);
+      break;
+    case can::MessageType::SlotAssignment:
+      if (m.sender == 1) on_slot_assignment(m.slot);
       break;
     case can::MessageType::ObstacleReport:
     case can::MessageType::GapReport:
-    case can::MessageType::SlotAssignment:
-      break;  // used by the DFRPSR reshaping and Turn-Back (next issue)
+      break;  // informative: the ReshapeCommand carries what followers act on
     case can::MessageType::Sync:
       break;
   }
 }
 
-// --- control -------------------------------------------------------------------------------
+// The leader's word on the swarm's phase. Followers start reshaping on it before their own
+// sensors see the obstacle.
+void AgentController::on_reshape_command(const can::ReshapeCommand& m) {
+  if (cfg_.id == 1 || cfg_.algorithm != Algorithm::Dfrpsr) return;
+  const bool new_episode = m.epoch != epoch_;
+  if (new_episode) {
+    epoch_ = m.epoch;
+    assignment_applied_ = false;
+    nav_.finish();
+  }
+  if (m.phase == can::Phase::Formation) {
+    if (nav_.psr()) nav_.finish();
+    phase_ = can::Phase::Formation;
+    return;
+  }
+  nav_.adopt(ReshapeDecision{m.reshape_case, m.merge, m.heading_deg * fm::kRadPerDeg});
+  phase_ = m.phase;
+}
+
+void AgentController::on_slot_assignment(const can::SlotAssignment& m) {
+  if (cfg_.id == 1 || m.epoch != epoch_ || m.agent_count != cfg_.agent_count) return;
+  if (collector_.add(m.epoch, m.agent, m.slot, m.agent_count) &&
+      slots_.assign(collector_.slots(), collector_.count())) {
+    assignment_applied_ = true;
+  }
+}
+
+// --- shared by leader and followers --------------------------------------------------------
 
 bool AgentController::leader_pose(hal::Tick now, SwarmPose& out) const {
   if (cfg_.id == 1) {
@@ -160,7 +193,7 @@ bool AgentController::leader_pose(hal::Tick now, SwarmPose& out) const {
     return fix_.valid;
   }
   NeighbourState s;
-  if (!table_.state(1, now, cfg_.state_stale_after_ticks, dt_s(), s)) {
+  if (!neighbour(1, now, s)) {
     out.known = false;
     return false;
   }
@@ -176,144 +209,88 @@ Shape AgentController::current_shape(hal::Tick now) const {
       continue;
     }
     NeighbourState s;
-    if (table_.state(id, now, cfg_.state_stale_after_ticks, dt_s(), s)) {
-      shape.set(id, s.position.x, s.position.y);
-    }
+    if (neighbour(id, now, s)) shape.set(id, s.position.x, s.position.y);
   }
   return shape;
 }
 
-void AgentController::control(hal::Tick now) {
-  if (!fix_.valid) {
-    ++diag_.localization_invalid;
-    status_.mode = can::Mode::Standby;
-    status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // hold position until we know where we are
-    hal_.motion.command(status_.setpoint);
-    return;
-  }
-  const DetectionParams dp{0.0f, 3.0f, cfg_.safe_dist_m};
-  detection_ = detect_obstacles(scan_, dp);
-  SwarmPose leader;
-  leader_pose(now, leader);
-  nav_.step(detection_, fix_.heading_rad, leader, current_shape(now), cfg_);
-
-  if (cfg_.id == 1) {
-    fly_route(now);
-  } else {
-    fly_slot(now);
-  }
-  hal_.motion.command(status_.setpoint);
-}
-
-void AgentController::fly_route(hal::Tick now) {
-  status_.role = can::Role::Leader;
-  status_.leader = 0;
-  status_.slot = 1;
-  status_.mode = nav_.psr() ? can::Mode::Reshape : can::Mode::Formation;
-  // Advance past every waypoint already within reach.
-  while (status_.waypoint < cfg_.route_length) {
-    const Point w = cfg_.route[status_.waypoint];
-    if (fm::hypot(w.x - fix_.x_m, w.y - fix_.y_m) > cfg_.waypoint_radius_m) break;
-    ++status_.waypoint;
-  }
-  if (status_.waypoint >= cfg_.route_length) {
-    status_.route_done = true;
-    status_.target_valid = false;
-    status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // destination reached: hover
-    return;
-  }
-  const Point w = cfg_.route[status_.waypoint];
-  status_.target = w;
-  status_.target_valid = true;
-  const float dx = w.x - fix_.x_m;
-  const float dy = w.y - fix_.y_m;
-  const float d = fm::hypot(dx, dy);
-  // Constant ground speed (the paper's assumption), slowing only for the final waypoint.
-  float speed = cfg_.cruise_speed_mps;
-  if (status_.waypoint + 1u == cfg_.route_length) speed = fm::min(speed, 0.5f * d);
-  Point v{dx / d * speed, dy / d * speed};
-  keep_separation(now, v);
-  v = limit(v, cfg_.max_speed_mps);
-  status_.setpoint = {v.x, v.y, fm::atan2(dy, dx)};
-}
-
-void AgentController::fly_slot(hal::Tick now) {
-  status_.role = can::Role::Follower;
-  status_.slot = cfg_.id;
-  status_.mode = nav_.psr() ? can::Mode::Reshape : can::Mode::Formation;
-  // Hold the slot one spacing behind the immediate leader on the leg (d21, d31, d42, ...);
-  // if its state is not available, hold the slot relative to the swarm leader instead.
-  const std::uint8_t ahead = immediate_leader_slot(status_.slot);
-  NeighbourState ref;
-  Offset offset = offset_from_immediate_leader(status_.slot, cfg_.v);
-  can::NodeId followed = ahead;
-  if (!table_.state(ahead, now, cfg_.state_stale_after_ticks, dt_s(), ref)) {
-    followed = 1;
-    offset = slot_offset(status_.slot, cfg_.v);
-    if (!table_.state(1, now, cfg_.state_stale_after_ticks, dt_s(), ref)) {
-      // Before the first leader broadcast we are waiting (Standby); after it, lost (Failsafe).
-      if (had_reference_) ++diag_.leader_lost;
-      status_.mode = had_reference_ ? can::Mode::Failsafe : can::Mode::Standby;
-      status_.leader = 0;
-      status_.target_valid = false;
-      status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // no reference: hover in place
-      return;
-    }
-  }
-  had_reference_ = true;
-  status_.leader = followed;
-  const Point o = rotate(offset, ref.heading_rad);
-  status_.target = {ref.position.x + o.x, ref.position.y + o.y};
-  status_.target_valid = true;
-  // Leader's velocity as feed-forward plus a proportional pull onto the slot.
-  Point v{ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-          ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
-  keep_separation(now, v);
-  v = limit(v, cfg_.max_speed_mps);
-  const float speed = fm::hypot(v.x, v.y);
-  const float heading = speed > 0.2f ? fm::atan2(v.y, v.x) : ref.heading_rad;
-  status_.setpoint = {v.x, v.y, heading};
-}
-
-// Always-on separation layer: inside separation_m of another agent, push straight away from
-// it, harder the closer it is. Acts on the broadcast states of all neighbours.
-void AgentController::keep_separation(hal::Tick now, Point& v) {
+// Every velocity leaves through here: the separation layer between agents (always on),
+// obstacle avoidance on our own scan (always on), the vehicle's speed limit.
+void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_slow) {
+  // Separation: within twice the separation distance of another agent, take away (more the
+  // closer it is) the part of our velocity that closes in on it relative to its own; inside
+  // the separation distance, push straight away as well. Both agents of a pair do the same.
+  const float reach = 2.0f * cfg_.separation_m;
+  Point push_total{0.0f, 0.0f};
   for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
     if (id == cfg_.id) continue;
     NeighbourState s;
-    if (!table_.state(id, now, cfg_.state_stale_after_ticks, dt_s(), s)) {
-      continue;
-    }
-    const float dx = fix_.x_m - s.position.x;
-    const float dy = fix_.y_m - s.position.y;
+    if (!neighbour(id, now, s)) continue;
+    const float dx = s.position.x - fix_.x_m;
+    const float dy = s.position.y - fix_.y_m;
     const float d = fm::hypot(dx, dy);
-    if (d >= cfg_.separation_m || d <= 1.0e-3f) continue;
-    const float push = cfg_.separation_gain_per_s * (cfg_.separation_m - d);
-    v.x += dx / d * push;
-    v.y += dy / d * push;
+    if (d >= reach || d <= 1.0e-3f) continue;
+    const Point n{dx / d, dy / d};  // towards the neighbour
+    const float closing = (v.x - s.velocity.x) * n.x + (v.y - s.velocity.y) * n.y;
+    const float k = fm::clamp((reach - d) / (reach - cfg_.separation_m), 0.0f, 1.0f);
+    if (closing > 0.0f) {
+      v.x -= k * closing * n.x;
+      v.y -= k * closing * n.y;
+    }
+    if (d < cfg_.separation_m) {
+      const float push = cfg_.separation_gain_per_s * (cfg_.separation_m - d);
+      push_total.x -= n.x * push;
+      push_total.y -= n.y * push;
+    }
   }
+  // Obstacle avoidance on the velocity that respects the neighbours.
+  AvoidParams ap;
+  ap.corridor_half_width_m = cfg_.avoid_half_width_m;
+  const AvoidResult a = avoid_obstacles(scan_, fix_.heading_rad, v, ap, avoid_state_);
+  v = a.velocity;
+  status_.avoiding = a.active;
+  // Then the push from agents already too close, which avoidance must not cancel out.
+  v.x += push_total.x;
+  v.y += push_total.y;
+  v = limit(v, cfg_.max_speed_mps);
+  const float speed = fm::hypot(v.x, v.y);
+  status_.setpoint = {v.x, v.y, speed > 0.2f ? fm::atan2(v.y, v.x) : heading_if_slow};
+  hal_.motion.command(status_.setpoint);
 }
 
 // --- transmitting --------------------------------------------------------------------------
 
 template <typename M>
-void AgentController::send(const M& message, std::uint8_t& counter) {
+bool AgentController::send(const M& message, std::uint8_t& counter) {
   can::Frame f;
   const can::Status st = can::encode(message, cfg_.id, counter, f);
   if (st != can::Status::Ok) {
     ++diag_.encode_errors;
-    return;
+    return false;
   }
   counter = static_cast<std::uint8_t>((counter + 1u) & 0x0Fu);
-  if (hal_.can.send(f)) {
-    ++diag_.tx_frames;
-  } else {
+  if (!hal_.can.send(f)) {
     ++diag_.tx_refused;
+    return false;
+  }
+  ++diag_.tx_frames;
+  return true;
+}
+
+void AgentController::send_slot_assignments() {
+  const std::uint8_t n = cfg_.agent_count;
+  for (std::uint8_t k = 0; k < cfg_.slot_frames_per_tick && assignment_frames_left_ > 0; ++k) {
+    const auto agent = static_cast<can::NodeId>(assignment_cursor_ % n + 1u);
+    assignment_cursor_ = static_cast<std::uint8_t>((assignment_cursor_ + 1u) % n);
+    send(can::SlotAssignment{epoch_, agent, slots_.slot_of(agent), n}, counters_.slot);
+    --assignment_frames_left_;
   }
 }
 
 void AgentController::broadcast(hal::Tick now) {
   const auto phase = static_cast<std::uint16_t>(cfg_.id);
+  const bool leader = cfg_.id == 1 && cfg_.algorithm == Algorithm::Dfrpsr;
+  if (leader) send_slot_assignments();
   if (rate_due(now, cfg_.state_period_ticks, phase)) {
     if (fix_.valid) {
       send(can::AgentPose{fix_.x_m, fix_.y_m, fix_.heading_rad * kDegPerRad}, counters_.pose);
@@ -321,8 +298,7 @@ void AgentController::broadcast(hal::Tick now) {
     send(can::AgentMotion{fix_.vx_mps, fix_.vy_mps, status_.mode, status_.role, status_.leader,
                           status_.slot},
          counters_.motion);
-    if (cfg_.id == 1 && cfg_.algorithm == Algorithm::Dfrpsr &&
-        (detection_.obs_flag || nav_.psr())) {
+    if (leader) {
       const Detection& d = detection_;
       if (d.obs_flag) {
         send(can::ObstacleReport{d.count > 15 ? std::uint8_t{15} : d.count,
@@ -332,14 +308,13 @@ void AgentController::broadcast(hal::Tick now) {
                                  d.obs_ang_rad * kDegPerRad},
              counters_.obstacle);
       }
-      if (d.obs_flag && d.has_gap) {
-        const Point c = rotate({d.gap.centre.x, d.gap.centre.y}, fix_.heading_rad);
-        send(can::GapReport{fix_.x_m + c.x, fix_.y_m + c.y, fm::min(d.gap.width_m, 102.375f)},
+      if (gap_.latched && phase_ != can::Phase::Formation) {
+        send(can::GapReport{gap_.centre.x, gap_.centre.y, fm::min(gap_.width_m, 102.375f)},
              counters_.gap);
       }
+      // Every period, so a follower that missed one frame is right again 100 ms later.
       const ReshapeDecision& r = nav_.decision();
-      send(can::ReshapeCommand{reshape_epoch_, r.reshape_case, r.merge,
-                               nav_.psr() ? can::Phase::Reshape : can::Phase::Formation,
+      send(can::ReshapeCommand{epoch_, r.reshape_case, r.merge, phase_,
                                fm::min(cfg_.queue_spacing_m, 25.5f), r.heading_rad * kDegPerRad},
            counters_.reshape);
     }
@@ -351,8 +326,9 @@ void AgentController::broadcast(hal::Tick now) {
     if (fix_.valid) health |= can::kHealthLocalization;
     if (scan_.valid) health |= can::kHealthRangeSensor;
     const hal::CanCounters cc = hal_.can.counters();
-    if (cc.bus_errors != 0 || cc.rx_dropped != 0 || cc.tx_dropped != 0)
+    if (cc.bus_errors != 0 || cc.rx_dropped != 0 || cc.tx_dropped != 0) {
       health |= can::kHealthCanErrors;
+    }
     if (diag_.overruns != 0) health |= can::kHealthOverrun;
     if (diag_.leader_lost != 0) health |= can::kHealthNeighbourLost;
     send(can::Heartbeat{static_cast<std::uint32_t>(up_us / 1000000u), health, status_.mode,

@@ -42,46 +42,61 @@ ReshapeDecision reshape_and_avoidance(const Detection& d, float own_heading_rad,
 
 void Navigation::adopt(const ReshapeDecision& decision) {
   if (decision.reshape_case == can::ReshapeCase::None) return;
-  if (!psr_ || decision.reshape_case != decision_.reshape_case ||
-      decision.merge != decision_.merge) {
-    ++reshape_count_;
+  if (psr_) {
+    // One episode, one decision: the merge direction is latched (ObsAng changes sign as the
+    // leader aligns); only an upgrade to the gap case (a second obstacle comes into view)
+    // changes it. The heading through the gap follows the latest detection.
+    const bool upgrade = decision.reshape_case == can::ReshapeCase::Gap &&
+                         decision_.reshape_case != can::ReshapeCase::Gap;
+    if (!upgrade) {
+      if (decision_.reshape_case == can::ReshapeCase::Gap &&
+          decision.reshape_case == can::ReshapeCase::Gap) {
+        decision_.heading_rad = decision.heading_rad;
+      }
+      return;
+    }
   }
+  ++reshape_count_;
   decision_ = decision;
   psr_ = true;
 }
 
-void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
-                      const Shape& current, const AgentConfig& cfg) {
-  obs_flag_ = detection.obs_flag;
-  if (obs_flag_) {
-    adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
-    obs_flag_ = false;
-  } else {
-    update_tshape(leader, cfg);
-  }
-  cshape_ = current;
-  if (psr_) turn_back(cfg);
+void Navigation::finish() {
+  psr_ = false;
+  decision_ = ReshapeDecision{};
 }
 
-void Navigation::update_tshape(const SwarmPose& leader, const AgentConfig& cfg) {
+void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+                      const Shape& current, const SlotTable& slots, const AgentConfig& cfg,
+                      bool decide, bool turn_back) {
+  obs_flag_ = detection.obs_flag;
+  if (obs_flag_) {
+    if (decide) adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
+    obs_flag_ = false;
+  } else {
+    update_tshape(leader, slots, cfg);
+  }
+  cshape_ = current;
+  if (psr_ && turn_back) turn_back_check(cfg);
+}
+
+void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
+                               const AgentConfig& cfg) {
   tshape_.clear();
   if (!leader.known) return;
   const float c = fm::cos(leader.leader_heading_rad);
   const float s = fm::sin(leader.leader_heading_rad);
-  for (std::uint8_t slot = 1; slot <= cfg.agent_count && slot <= kMaxAgents; ++slot) {
-    const Offset o = slot_offset(slot, cfg.v);
-    tshape_.set(slot, leader.leader_position.x + c * o.forward_m - s * o.left_m,
+  for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
+    const Offset o = slot_offset(slots.slot_of(id), cfg.v);
+    tshape_.set(id, leader.leader_position.x + c * o.forward_m - s * o.left_m,
                 leader.leader_position.y + s * o.forward_m + c * o.left_m);
   }
 }
 
-void Navigation::turn_back(const AgentConfig& cfg) {
-  // Algorithm 4's exit test; the registration itself comes with the DFRPSR issue.
+void Navigation::turn_back_check(const AgentConfig& cfg) {
+  // Algorithm 4's exit: TShape == CShape, within the slot tolerance for every agent.
   const float dev = max_deviation(cshape_, tshape_, cfg.agent_count);
-  if (dev >= 0.0f && dev <= cfg.slot_tolerance_m) {
-    psr_ = false;
-    decision_ = ReshapeDecision{};
-  }
+  if (dev >= 0.0f && dev <= cfg.slot_tolerance_m) finish();
 }
 
 }  // namespace swarm::fw

@@ -76,8 +76,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     }
   }
   d.count = count;
-  d.obs_flag = count > 0;
-  if (!d.obs_flag) return d;
+  if (count == 0) return d;
 
   // Bearing order, right to left (the sweep already runs counter-clockwise from `start`,
   // which may sit anywhere): a small insertion sort on the right edges.
@@ -97,6 +96,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     if (o.ahead) ++d.ahead;
     if (o.distance_m < d.obstacles[nearest_index].distance_m) nearest_index = i;
   }
+  d.obs_flag = d.ahead > 0;
   d.nearest_m = d.obstacles[nearest_index].distance_m;
   const DetectedObstacle& near = d.obstacles[nearest_index];
   d.obs_ang_rad = fm::wrap_pi(0.5f * (near.right_edge_rad + near.left_edge_rad));
@@ -109,16 +109,26 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     const DetectedObstacle& l = d.obstacles[i + 1];
     if (!r.ahead || !l.ahead) continue;
     Gap g;
+    g.right_point = r.left_point;
+    g.left_point = l.right_point;
     g.width_m = distance(r.left_point, l.right_point);
     g.centre = {0.5f * (r.left_point.x + l.right_point.x),
                 0.5f * (r.left_point.y + l.right_point.y)};
     if (g.centre.x <= 0.0f) continue;
     g.bearing_rad = fm::atan2(g.centre.y, g.centre.x);
     g.distance_m = fm::hypot(g.centre.x, g.centre.y);
+    // Wide enough first; then the nearest (the next passage on the way); a tie within 2 m
+    // goes to the one closest to the heading.
     const bool wide = g.width_m >= p.safe_dist_m;
     const bool best_wide = d.has_gap && d.gap.width_m >= p.safe_dist_m;
-    const bool better = !d.has_gap || (wide && !best_wide) ||
-                        (wide == best_wide && fm::abs(g.bearing_rad) < fm::abs(d.gap.bearing_rad));
+    bool better = !d.has_gap || (wide && !best_wide);
+    if (!better && d.has_gap && wide == best_wide) {
+      if (fm::abs(g.distance_m - d.gap.distance_m) > 2.0f) {
+        better = g.distance_m < d.gap.distance_m;
+      } else {
+        better = fm::abs(g.bearing_rad) < fm::abs(d.gap.bearing_rad);
+      }
+    }
     if (better) {
       d.gap = g;
       d.has_gap = true;

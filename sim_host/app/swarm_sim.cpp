@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1u, 64u));
   app.add_option("--order", order, "controller step order within a tick")
       ->check(CLI::IsMember({"in", "shuffled"}));
+  std::string algorithm;
+  app.add_option("--algorithm", algorithm, "override the scenario's algorithm")
+      ->check(CLI::IsMember({"dfrpsr", "sense_avoid"}));
   app.add_flag("--no-trace", no_trace, "do not write trace.csv");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
   try {
@@ -62,6 +65,9 @@ int main(int argc, char** argv) {
   }
   if (seed_opt->count() > 0) scenario.seed = seed;
   if (dur_opt->count() > 0) scenario.duration_s = duration;
+  if (!algorithm.empty()) {
+    scenario.algorithm = algorithm == "sense_avoid" ? Algorithm::SenseAvoid : Algorithm::Dfrpsr;
+  }
   if (out_dir.empty()) out_dir = "out/" + scenario.name;
 
   try {

@@ -42,7 +42,8 @@ double slot_error_m(const Simulation& sim, std::size_t i) {
   if (i == 0) return 0.0;
   const VehicleState& leader = sim.world().vehicle(0);
   const fw::Offset o =
-      fw::slot_offset(static_cast<std::uint8_t>(i + 1), formation_shape(sim.scenario()));
+      fw::slot_offset(sim.controller(i).slots().slot_of(static_cast<can::NodeId>(i + 1)),
+                      formation_shape(sim.scenario()));
   const double c = std::cos(leader.heading_rad), s = std::sin(leader.heading_rad);
   const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
                   leader.position.y + s * o.forward_m + c * o.left_m};
@@ -120,6 +121,7 @@ void RunRecorder::sample(const Simulation& sim) {
       trace_ << line;
     }
   }
+  mission_.sample(sim);
   ++samples_;
 }
 
@@ -173,6 +175,7 @@ nlohmann::json RunRecorder::finish(const Simulation& sim) {
   safety["clearance_bound_m"] = s.clearance_m;
   safety["clearance_violation_ticks"] = clearance_violation_ticks_;
   m["safety"] = safety;
+  m["mission"] = mission_.json(sim);
 
   const BusStats& b = sim.bus().stats();
   nlohmann::json by_type = nlohmann::json::object();

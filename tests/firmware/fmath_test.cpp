@@ -43,3 +43,86 @@ TEST(Fmath, WrapPiAndDegenerateInputs) {
   EXPECT_EQ(fm::round_to_int(-2.5f), -3);
   EXPECT_EQ(fm::round_to_int(2.5f), 3);
 }
+
+// Relative error of fm::exp against the double-precision exponential, over the whole finite
+// range and densely around 0, where the reduction leaves r = x.
+TEST(Fmath, ExpMatchesLibmWithinFewUlps) {
+  double worst = 0;
+  for (int i = -870000; i <= 887000; ++i) {
+    const float x = static_cast<float>(i) * 1.0e-4f;  // -87 .. 88.7
+    const double ref = std::exp(static_cast<double>(x));
+    worst = std::fmax(worst, std::fabs(static_cast<double>(fm::exp(x)) - ref) / ref);
+  }
+  for (int i = -100000; i <= 100000; ++i) {
+    const float x = static_cast<float>(i) * 1.0e-6f;
+    const double ref = std::exp(static_cast<double>(x));
+    worst = std::fmax(worst, std::fabs(static_cast<double>(fm::exp(x)) - ref) / ref);
+  }
+  EXPECT_LT(worst, 2.5e-7);  // ~ 2 float ulps
+}
+
+TEST(Fmath, ExpEdgesAndSpecialValues) {
+  EXPECT_EQ(fm::exp(0.0f), 1.0f);
+  EXPECT_EQ(fm::exp(-0.0f), 1.0f);
+  EXPECT_TRUE(std::isinf(fm::exp(88.8f)));
+  EXPECT_TRUE(std::isinf(fm::exp(1e30f)));
+  EXPECT_TRUE(std::isfinite(fm::exp(88.72283f)));
+  EXPECT_NEAR(fm::exp(88.72283f) / 3.4028e38, 1.0, 1e-4);
+  EXPECT_EQ(fm::exp(-104.0f), 0.0f);
+  EXPECT_EQ(fm::exp(-1e30f), 0.0f);
+  EXPECT_TRUE(std::isnan(fm::exp(NAN)));
+  // Subnormal results: within one subnormal step (their absolute resolution is 1.4e-45).
+  for (float x = -103.0f; x < -87.5f; x += 0.37f) {
+    EXPECT_NEAR(fm::exp(x), std::exp(static_cast<double>(x)),
+                1.5e-45 + 3e-7 * std::exp(static_cast<double>(x)))
+        << x;
+  }
+  // exp is monotonic: consecutive floats never decrease.
+  float prev = fm::exp(-5.0f);
+  for (float x = std::nextafter(-5.0f, 0.0f); x < -4.99f; x = std::nextafter(x, 0.0f)) {
+    const float e = fm::exp(x);
+    ASSERT_GE(e, prev) << x;
+    prev = e;
+  }
+}
+
+TEST(Fmath, LogMatchesLibmWithinFewUlps) {
+  // Absolute error near 1 (where ln x -> 0) and relative error elsewhere, over every binade
+  // from the subnormals to the largest float.
+  double worst_rel = 0, worst_abs = 0;
+  for (int e = -149; e <= 127; ++e) {
+    for (int i = 0; i < 4096; ++i) {
+      const float x = std::ldexp(1.0f + static_cast<float>(i) / 4096.0f, e);
+      if (!(x > 0.0f) || std::isinf(x)) continue;
+      const double ref = std::log(static_cast<double>(x));
+      const double err = std::fabs(static_cast<double>(fm::log(x)) - ref);
+      if (std::fabs(ref) > 0.5) {
+        worst_rel = std::fmax(worst_rel, err / std::fabs(ref));
+      } else {
+        worst_abs = std::fmax(worst_abs, err);
+      }
+    }
+  }
+  for (int i = -100000; i <= 100000; ++i) {  // densely around 1
+    const float x = 1.0f + static_cast<float>(i) * 2.0e-6f;
+    const double ref = std::log(static_cast<double>(x));
+    const double err = std::fabs(static_cast<double>(fm::log(x)) - ref);
+    worst_rel = std::fmax(worst_rel, ref == 0.0 ? err : err / std::fabs(ref));
+  }
+  EXPECT_LT(worst_rel, 2.5e-7);
+  EXPECT_LT(worst_abs, 6e-8);
+}
+
+TEST(Fmath, LogEdgesAndSpecialValues) {
+  EXPECT_EQ(fm::log(1.0f), 0.0f);
+  EXPECT_NEAR(fm::log(2.0f), 0.693147180559945, 6e-8);
+  EXPECT_TRUE(std::isinf(fm::log(0.0f)) && fm::log(0.0f) < 0.0f);
+  EXPECT_TRUE(std::isinf(fm::log(INFINITY)) && fm::log(INFINITY) > 0.0f);
+  EXPECT_TRUE(std::isnan(fm::log(-1.0f)));
+  EXPECT_TRUE(std::isnan(fm::log(NAN)));
+  EXPECT_NEAR(fm::log(1.4e-45f), std::log(1.4e-45), 1e-4);  // smallest subnormal
+  // log inverts exp to a few ulps.
+  for (float x = -80.0f; x < 80.0f; x += 0.173f) {
+    EXPECT_NEAR(fm::log(fm::exp(x)), x, 1e-6 + 4e-7 * std::fabs(x)) << x;
+  }
+}

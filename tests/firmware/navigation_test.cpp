@@ -15,6 +15,12 @@ AgentConfig config(std::uint8_t n) {
   return c;
 }
 
+SlotTable slots(std::uint8_t n) {
+  SlotTable t;
+  t.reset(n);
+  return t;
+}
+
 Detection gap_detection() {
   Detection d;
   d.obs_flag = true;
@@ -30,7 +36,8 @@ Detection gap_detection() {
 TEST(Navigation, TShapeIsTheVAroundTheLeader) {
   Navigation nav;
   const AgentConfig c = config(3);
-  nav.step(Detection{}, 0.0f, SwarmPose{{100.0f, 50.0f}, 0.0f, true}, Shape{}, c);
+  nav.step(Detection{}, 0.0f, SwarmPose{{100.0f, 50.0f}, 0.0f, true}, Shape{}, slots(3), c, true,
+           true);
   ASSERT_TRUE(nav.tshape().known[0] && nav.tshape().known[2]);
   EXPECT_FLOAT_EQ(nav.tshape().points(0, 0), 100.0f);
   const Offset o3 = slot_offset(3, c.v);
@@ -43,11 +50,11 @@ TEST(Navigation, PsrLifeCycle) {
   Navigation nav;
   const AgentConfig c = config(3);
   const SwarmPose leader{{0.0f, 0.0f}, 0.0f, true};
-  nav.step(Detection{}, 0.0f, leader, Shape{}, c);
+  nav.step(Detection{}, 0.0f, leader, Shape{}, slots(3), c, true, true);
   const Shape target = nav.tshape();
 
   // ObsFlag -> Reshape&Avoidance, PSR <- true, ObsFlag reset within the pass.
-  nav.step(gap_detection(), 0.0f, leader, Shape{}, c);
+  nav.step(gap_detection(), 0.0f, leader, Shape{}, slots(3), c, true, true);
   EXPECT_TRUE(nav.psr());
   EXPECT_FALSE(nav.obs_flag());
   EXPECT_EQ(nav.decision().reshape_case, can::ReshapeCase::Gap);
@@ -57,13 +64,13 @@ TEST(Navigation, PsrLifeCycle) {
   // Out of the gap, shape still distorted: Turn-Back keeps PSR.
   Shape off = target;
   off.points(0, 1) += 5.0f;
-  nav.step(Detection{}, 0.0f, leader, off, c);
+  nav.step(Detection{}, 0.0f, leader, off, slots(3), c, true, true);
   EXPECT_TRUE(nav.psr());
 
   // CShape matches TShape within tolerance: PSR clears.
   Shape near = target;
   near.points(0, 1) += 0.5f;
-  nav.step(Detection{}, 0.0f, leader, near, c);
+  nav.step(Detection{}, 0.0f, leader, near, slots(3), c, true, true);
   EXPECT_FALSE(nav.psr());
   EXPECT_EQ(nav.decision().reshape_case, can::ReshapeCase::None);
 }
@@ -72,11 +79,11 @@ TEST(Navigation, MissingAgentKeepsPsr) {
   Navigation nav;
   const AgentConfig c = config(3);
   const SwarmPose leader{{0.0f, 0.0f}, 0.0f, true};
-  nav.step(gap_detection(), 0.0f, leader, Shape{}, c);
-  nav.step(Detection{}, 0.0f, leader, Shape{}, c);
+  nav.step(gap_detection(), 0.0f, leader, Shape{}, slots(3), c, true, true);
+  nav.step(Detection{}, 0.0f, leader, Shape{}, slots(3), c, true, true);
   Shape partial = nav.tshape();
   partial.known[2] = false;
-  nav.step(Detection{}, 0.0f, leader, partial, c);
+  nav.step(Detection{}, 0.0f, leader, partial, slots(3), c, true, true);
   EXPECT_TRUE(nav.psr());
   EXPECT_LT(max_deviation(partial, nav.tshape(), 3), 0.0f);
 }

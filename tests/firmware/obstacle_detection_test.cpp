@@ -114,7 +114,8 @@ TEST(ObstacleDetection, ObstacleBehindWrapsAroundAndIsNotAhead) {
   const Detection d = detect(s);
   ASSERT_EQ(d.count, 1);
   EXPECT_EQ(d.ahead, 0);
-  EXPECT_EQ(reshape_and_avoidance(d, 0.0f, 6.0f).reshape_case, can::ReshapeCase::SingleObstacle);
+  EXPECT_FALSE(d.obs_flag);  // behind us: no threat, no reshaping
+  EXPECT_EQ(reshape_and_avoidance(d, 0.0f, 6.0f).reshape_case, can::ReshapeCase::None);
 }
 
 TEST(ObstacleDetection, SurroundedIsOneObstacle) {

@@ -34,7 +34,10 @@ struct AgentConfig {
   float separation_m = 3.0f;     // always-on separation layer acts inside this distance
   float separation_gain_per_s = 1.5f;
 
-  float safe_dist_m = 6.0f;  // Safe_dist of Algorithm 3
+  float avoid_half_width_m = 2.0f;  // obstacle avoidance corridor: clearance plus margin
+  float gap_lookahead_m = 6.0f;     // leader's pursuit point along the gap axis
+  float exit_margin_m = 3.0f;       // an agent this far past the exit line is out
+  float safe_dist_m = 6.0f;         // Safe_dist of Algorithm 3
   float queue_spacing_m = 8.0f;
   float slot_tolerance_m = 1.0f;  // CShape == TShape when every agent is this close
 
@@ -43,6 +46,9 @@ struct AgentConfig {
   std::uint16_t heartbeat_period_ticks = 50;   // 1 Hz
   std::uint16_t offline_after_ticks = 150;     // no heartbeat for 3 s
   std::uint16_t state_stale_after_ticks = 25;  // a neighbour's state older than 0.5 s is not used
+  std::uint16_t registration_levels_per_tick = 4;  // Turn-Back annealing spread over steps
+  std::uint8_t slot_frames_per_tick = 4;           // SlotAssignment frames sent per tick
+  std::uint8_t slot_repeats = 3;                   // each agent's frame is sent this often
 };
 
 }  // namespace swarm::fw

@@ -3,22 +3,32 @@
 // number of instances can live in one process; everything it senses or does goes through
 // the HAL it is given. step() runs once per tick of the HAL clock:
 //
-//   every tick      receive and decode frames, read sensors, Navigation (Algorithm 1),
-//                   formation control, motion setpoint
-//   state period    AgentPose + AgentMotion          (10 Hz by default)
-//   heartbeat period Heartbeat                        (1 Hz)
-//   leader only     ObstacleReport, GapReport, ReshapeCommand at the state period while
-//                   an obstacle is in range or a reshape holds
+//   every tick        receive and decode frames; read sensors; Obstacle_Detection and
+//                     Navigation (Algorithm 1); fly (leader: route or gap passage; follower:
+//                     V slot, queue place or Turn-Back slot); obstacle avoidance and the
+//                     separation layer; motion setpoint
+//   state period      AgentPose + AgentMotion (10 Hz by default); the leader adds its
+//                     ReshapeCommand and, with obstacles ahead, ObstacleReport and GapReport
+//   heartbeat period  Heartbeat (1 Hz)
+//   Turn-Back         the leader registers CShape onto TShape (TPS-RPM, spread over steps)
+//                     and sends the SlotAssignment set, a few frames per tick
+//
+// Swarm phases (the leader's ReshapeCommand carries them; docs/ALGORITHM.md):
+//   Formation -> Reshape (obstacles ahead: gap -> queue, else avoidance) -> TurnBack (every
+//   agent past the exit line: registration, new slots) -> Formation (CShape == TShape).
 #include <array>
 #include <cstdint>
 
 #include "can_protocol/messages.hpp"
 #include "firmware/agent_config.hpp"
+#include "firmware/avoidance.hpp"
 #include "firmware/diagnostics.hpp"
 #include "firmware/navigation.hpp"
 #include "firmware/neighbour_table.hpp"
 #include "firmware/obstacle_detection.hpp"
 #include "firmware/rate_group.hpp"
+#include "firmware/registration.hpp"
+#include "firmware/slot_table.hpp"
 #include "hal/hal.hpp"
 
 namespace swarm::fw {
@@ -27,13 +37,32 @@ namespace swarm::fw {
 struct ControllerStatus {
   can::Mode mode = can::Mode::Standby;
   can::Role role = can::Role::Follower;
+  can::Phase phase = can::Phase::Formation;  // swarm phase as this agent knows it
   std::uint8_t slot = 0;
-  can::NodeId leader = 0;  // node followed (0: none, the swarm leader)
-  Point target;            // slot position aimed at (followers), waypoint (leader)
+  can::NodeId leader = 0;  // node followed: immediate leader (V) or temporary leader (queue)
+  Point target;            // position aimed at
   bool target_valid = false;
+  bool avoiding = false;  // the avoidance layer changed the velocity this step
   hal::MotionSetpoint setpoint;
   std::uint8_t waypoint = 0;  // leader: index of the route point flown to
   bool route_done = false;
+  std::uint8_t epoch = 0;  // reshape episode
+};
+
+// The gap the leader is flying through, world frame.
+struct GapTrack {
+  bool latched = false;
+  Point centre;
+  Point axis{1.0f, 0.0f};  // unit, direction of passage
+  float width_m = 0.0f;
+  bool passed = false;  // the leader is through
+};
+
+// Where the leader left the obstacles: every agent beyond it (along `axis`) is out.
+struct ExitLine {
+  bool known = false;
+  Point point;
+  Point axis{1.0f, 0.0f};
 };
 
 class AgentController {
@@ -50,24 +79,46 @@ class AgentController {
   const Navigation& navigation() const { return nav_; }
   const NeighbourTable& neighbours() const { return table_; }
   const Detection& detection() const { return detection_; }
+  const SlotTable& slots() const { return slots_; }
+  const GapTrack& gap() const { return gap_; }
+  const ExitLine& exit_line() const { return exit_; }
+  const Registration& registration() const { return registration_; }
 
  private:
   struct Counters {  // rolling counter per message type we send
-    std::uint8_t pose = 0, motion = 0, heartbeat = 0, obstacle = 0, gap = 0, reshape = 0;
+    std::uint8_t pose = 0, motion = 0, heartbeat = 0, obstacle = 0, gap = 0, reshape = 0, slot = 0;
   };
 
+  // agent_controller.cpp: the step, receiving, sending
   void receive(hal::Tick now);
   void dispatch(const can::Message& m, hal::Tick now);
-  void control(hal::Tick now);
-  void fly_route(hal::Tick now);
-  void fly_slot(hal::Tick now);
-  void keep_separation(hal::Tick now, Point& v);
+  void on_reshape_command(const can::ReshapeCommand& m);
+  void on_slot_assignment(const can::SlotAssignment& m);
   void broadcast(hal::Tick now);
+  void send_slot_assignments();
   template <typename M>
-  void send(const M& message, std::uint8_t& counter);
+  bool send(const M& message, std::uint8_t& counter);
   bool leader_pose(hal::Tick now, SwarmPose& out) const;
   Shape current_shape(hal::Tick now) const;
   float dt_s() const;
+  bool neighbour(can::NodeId id, hal::Tick now, NeighbourState& out) const;
+  void finish_velocity(hal::Tick now, Point v, float heading_if_slow);
+
+  // leader.cpp: route, gap passage, the swarm's phases, Turn-Back registration
+  void lead(hal::Tick now);
+  void start_episode(const ReshapeDecision& d);
+  void track_gap();
+  void track_exit(hal::Tick now);
+  bool all_out(hal::Tick now) const;
+  void start_registration(hal::Tick now);
+  Point route_velocity();
+  Point gap_velocity();
+
+  // follower.cpp: V slot, queue place, Turn-Back slot
+  void follow(hal::Tick now);
+  bool fly_v_slot(hal::Tick now, Point& v, float& heading);
+  bool fly_queue(hal::Tick now, Point& v, float& heading);
+  bool fly_turn_back_slot(hal::Tick now, Point& v, float& heading);
 
   AgentConfig cfg_;
   hal::Hal hal_;
@@ -77,13 +128,29 @@ class AgentController {
   ControllerStatus status_;
   NeighbourTable table_;
   Navigation nav_;
+  SlotTable slots_;
+  SlotAssignmentCollector collector_;
   hal::RangeScan scan_{};
   Detection detection_{};
   hal::LocalizationFix fix_{};
   Counters counters_;
-  ReshapeDecision commanded_{};  // last ReshapeCommand from the leader (followers)
-  std::uint8_t reshape_epoch_ = 0;
+  AvoidState avoid_state_;
   bool had_reference_ = false;  // a leader state was ever available (followers)
+
+  // Swarm phase as the leader commands it (followers) or decides it (leader).
+  can::Phase phase_ = can::Phase::Formation;
+  std::uint8_t epoch_ = 0;
+  bool assignment_applied_ = false;  // Turn-Back slots of this epoch in force
+
+  // Leader only.
+  GapTrack gap_;
+  ExitLine exit_;
+  Registration registration_;
+  bool registering_ = false;
+  std::array<std::uint8_t, kMaxAgents + 1> assigned_{};  // slot per agent from the registration
+  std::uint8_t assignment_frames_left_ = 0;              // SlotAssignment frames still to send
+  std::uint8_t assignment_cursor_ = 0;
+  std::uint16_t formation_announce_ = 0;  // ticks we keep telling "formation" after an episode
 };
 
 }  // namespace swarm::fw

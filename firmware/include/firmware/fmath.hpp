@@ -3,6 +3,7 @@
 // sin/cos/atan2; these polynomial versions give the same bits on the host and the target
 // (with -ffp-contract=off), so a processor-in-the-loop run can match the simulation exactly.
 // Accuracy: a few float ulps over the whole range (tests/firmware/fmath_test.cpp).
+#include <bit>
 #include <cstdint>
 
 namespace swarm::fw::fm {
@@ -133,6 +134,66 @@ inline float atan2(float y, float x) {
 
 inline float hypot(float x, float y) {
   return sqrt(x * x + y * y);
+}
+
+inline constexpr float kLn2 = 0.693147180559945f;
+
+namespace detail {
+// 2^k as a float for -126 <= k <= 127, built from its bits.
+inline float pow2(std::int32_t k) {
+  return std::bit_cast<float>(static_cast<std::uint32_t>(k + 127) << 23);
+}
+// ln 2 split for the reductions: kLn2Hi has 8 significant bits, so k * kLn2Hi is exact.
+inline constexpr float kLn2Hi = 0.69140625f;
+inline constexpr float kLn2Lo = 1.74093055995e-3f;  // ln 2 - kLn2Hi, rounded to float
+}  // namespace detail
+
+// e^x. x = k ln2 + r with |r| <= ln2/2 (Cody-Waite), e^r by its Taylor series to r^7/7!
+// (the next term is below 6e-9 relative), then the exponent added in two exact factors so
+// that subnormal results and 2^128 * (r < 0) stay representable. NaN gives NaN, overflow
+// +inf, underflow 0.
+inline float exp(float x) {
+  if (x != x) return x;
+  if (x > 88.7228317f) return __builtin_inff();
+  if (x < -103.972084f) return 0.0f;
+  const std::int32_t k = round_to_int(x * 1.44269504088896f);
+  const float kf = static_cast<float>(k);
+  const float r = (x - kf * detail::kLn2Hi) - kf * detail::kLn2Lo;
+  const float p =
+      1.0f +
+      r * (1.0f +
+           r * (0.5f +
+                r * (1.0f / 6 +
+                     r * (1.0f / 24 + r * (1.0f / 120 + r * (1.0f / 720 + r * (1.0f / 5040)))))));
+  const std::int32_t k1 = k / 2;
+  return p * detail::pow2(k1) * detail::pow2(k - k1);
+}
+
+// Natural logarithm. x = 2^e m with sqrt(1/2) <= m < sqrt(2); ln m = 2 atanh(s) with
+// s = (m-1)/(m+1), |s| <= 0.1716, by its series to s^9 (next term below 1e-9). Subnormal x is
+// scaled up first. x < 0 or NaN gives NaN, 0 gives -inf, +inf gives +inf.
+inline float log(float x) {
+  if (!(x >= 0.0f)) return __builtin_nanf("");
+  if (x == 0.0f) return -__builtin_inff();
+  if (x > 3.40282347e38f) return x;
+  std::int32_t e = 0;
+  if (x < 1.17549435e-38f) {
+    x *= 8388608.0f;  // 2^23
+    e = -23;
+  }
+  const std::uint32_t bits = std::bit_cast<std::uint32_t>(x);
+  e += static_cast<std::int32_t>(bits >> 23) - 127;
+  float m = std::bit_cast<float>((bits & 0x007FFFFFu) | 0x3F800000u);  // [1, 2)
+  if (m > 1.41421356f) {
+    m *= 0.5f;
+    ++e;
+  }
+  const float s = (m - 1.0f) / (m + 1.0f);
+  const float s2 = s * s;
+  const float lm =
+      2.0f * s * (1.0f + s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
+  const float ef = static_cast<float>(e);
+  return ef * detail::kLn2Hi + (lm + ef * detail::kLn2Lo);
 }
 
 }  // namespace swarm::fw::fm

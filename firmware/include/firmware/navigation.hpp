@@ -3,16 +3,17 @@
 // tick: ObsFlag from Obstacle_Detection; on an obstacle, Reshape&Avoidance and PSR <- true;
 // otherwise update TShape; update CShape; while PSR, Turn-Back towards TShape.
 //
-// Algorithm 3's case selection lives here in full. What each case then makes the agents fly
-// (queue following, collision avoidance) and Turn-Back's point set registration are the
-// DFRPSR issue's work; until then those phases fly the V slot with the separation layer, and
-// Turn-Back is only its termination test (CShape == TShape within the slot tolerance).
+// Navigation holds the routine's flags and shapes and makes Algorithm 3's decision; what the
+// decision makes each agent fly (gap passage, queue, avoidance, Turn-Back registration) is
+// the controller's (agent_controller.hpp). On followers the decision is the leader's, adopted
+// from its ReshapeCommand, so the swarm acts on one decision.
 #include <cstdint>
 
 #include "can_protocol/message_set.hpp"
 #include "firmware/agent_config.hpp"
 #include "firmware/obstacle_detection.hpp"
 #include "firmware/shape.hpp"
+#include "firmware/slot_table.hpp"
 
 namespace swarm::fw {
 
@@ -38,13 +39,18 @@ class Navigation {
  public:
   void reset() { *this = Navigation{}; }
 
-  // One pass of Algorithm 1's loop body.
+  // One pass of Algorithm 1's loop body. `decide`: this agent makes the Reshape&Avoidance
+  // decision from its own detection (the leader); `turn_back`: Turn-Back has its slots and
+  // PSR may clear once CShape matches TShape.
   void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
-            const Shape& current, const AgentConfig& cfg);
+            const Shape& current, const SlotTable& slots, const AgentConfig& cfg, bool decide,
+            bool turn_back);
 
   // A reshape decided elsewhere (the leader's ReshapeCommand): the follower's entry into
   // Reshape&Avoidance before its own sensor sees the obstacle.
   void adopt(const ReshapeDecision& decision);
+  // The leader declared the formation regained: PSR <- false.
+  void finish();
 
   bool obs_flag() const { return obs_flag_; }
   bool psr() const { return psr_; }
@@ -54,8 +60,8 @@ class Navigation {
   std::uint32_t reshape_count() const { return reshape_count_; }
 
  private:
-  void update_tshape(const SwarmPose& leader, const AgentConfig& cfg);
-  void turn_back(const AgentConfig& cfg);
+  void update_tshape(const SwarmPose& leader, const SlotTable& slots, const AgentConfig& cfg);
+  void turn_back_check(const AgentConfig& cfg);
 
   bool obs_flag_ = false;
   bool psr_ = false;

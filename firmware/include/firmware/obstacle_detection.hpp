@@ -22,6 +22,8 @@ struct DetectedObstacle {
 };
 
 struct Gap {
+  Point right_point;         // facing edge of the obstacle on the right, body frame
+  Point left_point;          // facing edge of the obstacle on the left
   float width_m = 0.0f;      // between the facing edges of two neighbouring obstacles
   Point centre;              // body frame
   float bearing_rad = 0.0f;  // of the centre: ObsAng when several obstacles are seen

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sim_host/candump_log.hpp"
+#include "sim_host/mission_metrics.hpp"
 #include "sim_host/simulation.hpp"
 
 namespace swarm::sim {
@@ -20,7 +21,8 @@ struct RecorderOptions {
   double settle_s = 20.0;  // slot errors count from here on ("steady state")
 };
 
-// Ground-truth slot error of agent i: distance from its V slot around the true leader pose.
+// Ground-truth slot error of agent i: distance from the V slot it holds (its controller's slot
+// table) around the true leader pose.
 double slot_error_m(const Simulation& sim, std::size_t i);
 
 class RunRecorder {
@@ -66,6 +68,7 @@ class RunRecorder {
   std::uint64_t separation_violation_ticks_ = 0;
   std::uint64_t clearance_violation_ticks_ = 0;
   std::uint64_t samples_ = 0;
+  MissionMetrics mission_;
 };
 
 }  // namespace swarm::sim

@@ -1,0 +1,42 @@
+#pragma once
+// Sense & avoid on the agent's own range scan (the paper's collision avoidance, which it
+// takes from earlier work; this is our design, docs/ALGORITHM.md):
+//
+//   The returns of the scan are points around the agent. A direction is free when no return
+//   lies in the corridor ahead along it: length max(min_lookahead, speed * lookahead_s),
+//   half-width corridor_half_width (the clearance we want from obstacles plus the vehicle).
+//   If the desired velocity's direction is free it is flown as is. Otherwise the free
+//   direction closest to it is flown at the same speed, searched in steps on the side chosen
+//   at the start of the manoeuvre first (so the agent does not dither between two ways
+//   around), then on the other. No free direction within max_deviation: stop and hover.
+//   Independently, a return closer than the corridor half-width pushes straight away from it.
+#include <cstdint>
+
+#include "firmware/agent_config.hpp"
+#include "hal/range_sensor.hpp"
+
+namespace swarm::fw {
+
+struct AvoidParams {
+  float corridor_half_width_m = 2.0f;
+  float lookahead_s = 3.0f;
+  float min_lookahead_m = 6.0f;
+  float step_rad = 5.0f * 0.0174532925f;
+  float max_deviation_rad = 150.0f * 0.0174532925f;
+  float push_gain_per_s = 2.0f;
+};
+
+struct AvoidState {
+  std::int8_t side = 0;  // +1 turning left (counter-clockwise), -1 right, 0 not avoiding
+};
+
+struct AvoidResult {
+  Point velocity;        // world frame
+  bool active = false;   // the desired velocity was changed
+  bool blocked = false;  // no free direction: hovering
+};
+
+AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
+                            const AvoidParams& p, AvoidState& state);
+
+}  // namespace swarm::fw

@@ -1,0 +1,127 @@
+#pragma once
+// Turn-Back's point set registration (the paper's Section "Turn-Back Function", eq. (1),
+// Algorithm 4): thin-plate-spline robust point matching, TPS-RPM (Chui & Rangarajan), with
+// deterministic annealing, hardened at the end into a one-to-one assignment of the agents
+// (source points X = CShape) to the V slots (target points V = TShape). docs/REGISTRATION.md
+// describes the algorithm, its parameters, cost and measured quality.
+//
+// Everything is bounded by kMaxAgents and lives inside the object (no heap, nothing large on
+// the stack); run() spreads the annealing over as many calls as the caller likes.
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "firmware/capacities.hpp"
+
+namespace swarm::fw {
+
+struct RegistrationParams {
+  // Temperatures: squared distances are divided by them. > 0: in m^2. 0: automatic.
+  // < 0: relative, |t_initial| times the mean squared distance between the points of X and
+  // of V, |t_final| times t_initial. Automatic: t_initial = 0.1 x that mean (below the
+  // critical temperature at which, with lambda = 0, the warped targets collapse onto the
+  // centroid and forget V; docs/REGISTRATION.md), t_final = 1e-4 x t_initial.
+  float t_initial = 0.0f;
+  float t_final = 0.0f;
+  float anneal_rate = 0.93f;  // T <- T * anneal_rate per level, clamped to [0.5, 0.995]
+  std::uint8_t sinkhorn_iterations = 20;        // row + column normalisations per soft-assign
+  std::uint8_t iterations_per_temperature = 1;  // alternations of soft-assign and TPS solve
+  // Bending weight lambda of eq. (1), in the normalised frame (X and V centred together and
+  // scaled to unit rms radius). 0 is the paper's setting.
+  float lambda = 0.0f;
+  // Chui & Rangarajan's annealed bending weight: lambda(T) = lambda + lambda_anneal * T/T0.
+  // Refactors the TPS system every level. Measured worse here (docs/REGISTRATION.md).
+  float lambda_anneal = 0.0f;
+  // Weight of an anchor term anchor * sum_j |f(v_j) - v_j|^2 added to eq. (1): it keeps the
+  // warp near the identity, so that the soft-assign weighs the agents' real travel. 0 is the
+  // paper's setting; 100 gave the optimal assignment in every quality-test instance.
+  float anchor = 0.0f;
+  // Ridge added to the TPS system (normalised frame): +regulariser on the kernel diagonal and
+  // -regulariser on the affine block, so coincident targets or a collinear V (n <= 3, a pinned
+  // pair) still give a nonsingular system. Tiny against the kernel entries (~1).
+  float regulariser = 1.0e-4f;
+  // Weight of the outlier row and column relative to a perfect match at t_initial (the
+  // outlier cost -t_initial * ln(outlier_weight) then stays fixed). 0: no outlier row or
+  // column, the default: every agent must get a slot.
+  float outlier_weight = 0.0f;
+  // Pin source point 0 (the leader) to target 0 (slot 1) and register only the others.
+  bool pin_first = true;
+};
+
+struct RegistrationResult {
+  std::uint8_t n = 0;
+  // slot_of[i] = 0-based index of the target point assigned to source point i; a
+  // permutation of 0..n-1 for every input.
+  std::array<std::uint8_t, kMaxAgents> slot_of{};
+  bool converged = false;          // every hardened entry of M was >= 0.5 (M was near-hard)
+  std::uint16_t temperatures = 0;  // annealing levels run
+  float final_temperature = 0.0f;  // m^2
+  float min_assigned_weight = 0.0f;  // smallest m_ij of the hardened assignment
+  std::uint8_t non_finite_inputs = 0;  // NaN/inf coordinates replaced by the centroid
+};
+
+class Registration {
+ public:
+  static constexpr int kN = static_cast<int>(kMaxAgents);
+  static constexpr int kM = kN + 1;  // soft-assign matrix with the outlier row and column
+  static constexpr int kS = kN + 3;  // TPS system: n kernel rows + 3 affine rows
+
+  // Starts a registration of n source points (x0, y0, x1, y1, ...) onto n target points.
+  // n > kMaxAgents is clamped. Cheap: copies and normalises the points.
+  void start(const float* src_xy, const float* dst_xy, std::uint8_t n,
+             const RegistrationParams& p);
+  // Runs at most `budget` annealing levels (the first level also factors the TPS system, the
+  // last also hardens M); returns true when the registration is done.
+  bool run(std::uint16_t budget);
+  bool done() const { return phase_ == Phase::Done; }
+  const RegistrationResult& result() const { return result_; }
+  // Levels the annealing schedule has in total (known after start()).
+  std::uint16_t levels() const { return levels_; }
+
+  // start() and run() to completion.
+  const RegistrationResult& solve(const float* src_xy, const float* dst_xy, std::uint8_t n,
+                                  const RegistrationParams& p);
+
+ private:
+  enum class Phase : std::uint8_t { Idle, Anneal, Done };
+  using Points = Eigen::Matrix<float, 2, kN>;
+  using Vec = Eigen::Matrix<float, kN, 1>;
+
+  void level();
+  void soft_assign(float t);
+  void tps_update(float lambda);
+  void factor(float lambda);
+  void harden();
+  void finish_trivial();
+
+  RegistrationParams p_{};
+  RegistrationResult result_{};
+  Phase phase_ = Phase::Idle;
+  std::uint8_t n_ = 0;    // points in the problem
+  std::uint8_t off_ = 0;  // 1 when point 0 is pinned
+  std::uint8_t k_ = 0;    // points registered (n_ - off_)
+  std::uint16_t levels_ = 0;
+  std::uint16_t level_ = 0;
+  float t0_ = 0.0f;  // normalised temperatures
+  float t_ = 0.0f;
+  float rate_ = 0.93f;
+  float scale_ = 1.0f;           // normalised = (metres - centre) * scale
+  float outlier_cost_ = 0.0f;    // normalised; < 0: no outliers
+  float factored_lambda_ = -1.0f;
+
+  Points x_;   // sources, normalised
+  Points v_;   // targets, normalised
+  Points fv_;  // f(v_j): the warped targets
+  Points y_;   // soft correspondences of the targets
+  Vec alpha_;  // dual potentials of the rows (sources) and columns (targets)
+  Vec beta_;
+  Vec r_;  // Sinkhorn scalings
+  Vec c_;
+  Eigen::Matrix<float, kM, kM> m_;  // kernel, then the soft-assign matrix M
+  Eigen::Matrix<float, kS, kS> lu_;  // TPS system, LU-factored in place
+  Eigen::Matrix<float, kS, 2> rhs_;
+  std::array<std::uint8_t, kS> perm_{};
+};
+
+}  // namespace swarm::fw

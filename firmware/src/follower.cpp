@@ -1,0 +1,122 @@
+// A follower: its V slot behind its immediate leader, its place in the queue behind its
+// temporary leader, and its Turn-Back slot, as the swarm's phase asks.
+#include "firmware/agent_controller.hpp"
+#include "firmware/fmath.hpp"
+#include "firmware/formation.hpp"
+#include "firmware/queue.hpp"
+
+namespace swarm::fw {
+namespace {
+
+Point rotate(Offset o, float heading) {
+  const float c = fm::cos(heading), s = fm::sin(heading);
+  return {c * o.forward_m - s * o.left_m, s * o.forward_m + c * o.left_m};
+}
+
+}  // namespace
+
+void AgentController::follow(hal::Tick now) {
+  status_.role = can::Role::Follower;
+  SwarmPose leader;
+  leader_pose(now, leader);
+  nav_.step(detection_, fix_.heading_rad, leader, current_shape(now), slots_, cfg_, false, false);
+
+  Point v{0.0f, 0.0f};
+  float heading = fix_.heading_rad;
+  bool ok = false;
+  can::Mode mode = can::Mode::Formation;
+  const bool dfrpsr = cfg_.algorithm == Algorithm::Dfrpsr;
+  const bool queue = dfrpsr && phase_ != can::Phase::Formation &&
+                     nav_.decision().reshape_case == can::ReshapeCase::Gap;
+  if (dfrpsr && phase_ == can::Phase::TurnBack && assignment_applied_) {
+    ok = fly_turn_back_slot(now, v, heading);
+    mode = can::Mode::TurnBack;
+  } else if (queue) {
+    ok = fly_queue(now, v, heading);
+    mode = status_.target_valid &&
+                   fm::hypot(status_.target.x - fix_.x_m, status_.target.y - fix_.y_m) < 1.5f
+               ? can::Mode::Queue
+               : can::Mode::Reshape;
+  } else {
+    ok = fly_v_slot(now, v, heading);
+    if (dfrpsr && phase_ != can::Phase::Formation) mode = can::Mode::Reshape;
+  }
+  if (!ok) {
+    // No reference at all: before the first leader broadcast we are waiting (Standby); after
+    // it, lost (Failsafe). Either way hover in place.
+    if (had_reference_) ++diag_.leader_lost;
+    status_.mode = had_reference_ ? can::Mode::Failsafe : can::Mode::Standby;
+    status_.leader = 0;
+    status_.target_valid = false;
+    status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};
+    hal_.motion.command(status_.setpoint);
+    return;
+  }
+  had_reference_ = true;
+  finish_velocity(now, v, heading);
+  if (status_.avoiding) mode = dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid;
+  status_.mode = mode;
+}
+
+// The V: one spacing back along the leg from the agent holding the slot ahead (d21, d31, d42,
+// ...); if its state is not available, the slot relative to the swarm leader instead.
+bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
+  const std::uint8_t slot = slots_.slot_of(cfg_.id);
+  const can::NodeId ahead = slots_.agent_of(immediate_leader_slot(slot));
+  NeighbourState ref;
+  Offset offset = offset_from_immediate_leader(slot, cfg_.v);
+  can::NodeId followed = ahead;
+  if (!neighbour(ahead, now, ref)) {
+    followed = 1;
+    offset = slot_offset(slot, cfg_.v);
+    if (!neighbour(1, now, ref)) return false;
+  }
+  status_.leader = followed;
+  const Point o = rotate(offset, ref.heading_rad);
+  status_.target = {ref.position.x + o.x, ref.position.y + o.y};
+  status_.target_valid = true;
+  // The reference's velocity as feed-forward plus a proportional pull onto the slot.
+  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
+       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  heading = ref.heading_rad;
+  return true;
+}
+
+// The queue: queue spacing behind the temporary leader, along its direction of travel, so
+// the queue traces the leader's path through the gap. The protocol is the paper's, on slot
+// numbers (equal to IDs until a Turn-Back has reassigned the slots).
+bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
+  const std::uint8_t slot = slots_.slot_of(cfg_.id);
+  const can::NodeId tl =
+      slots_.agent_of(temporary_leader(slot, nav_.decision().merge, cfg_.agent_count));
+  NeighbourState ref;
+  if (tl == 0 || !neighbour(tl, now, ref)) return fly_v_slot(now, v, heading);
+  status_.leader = tl;
+  const float speed = fm::hypot(ref.velocity.x, ref.velocity.y);
+  const Point dir = speed > 0.3f ? Point{ref.velocity.x / speed, ref.velocity.y / speed}
+                                 : Point{fm::cos(ref.heading_rad), fm::sin(ref.heading_rad)};
+  status_.target = {ref.position.x - dir.x * cfg_.queue_spacing_m,
+                    ref.position.y - dir.y * cfg_.queue_spacing_m};
+  status_.target_valid = true;
+  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
+       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  heading = ref.heading_rad;
+  return true;
+}
+
+// Turn-Back: straight to the slot the registration gave us, relative to the swarm leader
+// (the shortest path), with the leader's velocity as feed-forward.
+bool AgentController::fly_turn_back_slot(hal::Tick now, Point& v, float& heading) {
+  NeighbourState ref;
+  if (!neighbour(1, now, ref)) return false;
+  status_.leader = 1;
+  const Point o = rotate(slot_offset(slots_.slot_of(cfg_.id), cfg_.v), ref.heading_rad);
+  status_.target = {ref.position.x + o.x, ref.position.y + o.y};
+  status_.target_valid = true;
+  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
+       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  heading = ref.heading_rad;
+  return true;
+}
+
+}  // namespace swarm::fw

@@ -1,0 +1,392 @@
+#include "firmware/registration.hpp"
+
+#include "firmware/fmath.hpp"
+
+namespace swarm::fw {
+
+namespace {
+
+constexpr float kTiny = 1.0e-30f;          // floor of Sinkhorn sums and LU pivots
+constexpr float kMaxCoordinate = 1.0e7f;   // m; beyond (or NaN/inf) a coordinate is invalid
+constexpr std::uint16_t kMaxLevels = 2000;
+
+bool valid(float v) {
+  return v >= -kMaxCoordinate && v <= kMaxCoordinate;  // false for NaN
+}
+bool finite(float v) {
+  return v == v && v < 3.0e38f && v > -3.0e38f;
+}
+// A weight parameter: NaN and negative values become 0, absurd ones are capped.
+float weight(float v) {
+  return v > 0.0f ? fm::min(v, 1.0e6f) : 0.0f;
+}
+
+// TPS kernel U(r) = r^2 ln r = q ln(q) / 2 with q = r^2; U(0) = 0.
+float tps_kernel(float q) {
+  return q > 0.0f ? 0.5f * q * fm::log(q) : 0.0f;
+}
+
+}  // namespace
+
+void Registration::start(const float* src_xy, const float* dst_xy, std::uint8_t n,
+                         const RegistrationParams& p) {
+  if (n > kN) n = static_cast<std::uint8_t>(kN);
+  if (src_xy == nullptr || dst_xy == nullptr) n = 0;
+  p_ = p;
+  result_ = RegistrationResult{};
+  result_.n = n;
+  off_ = (p.pin_first && n >= 1) ? 1 : 0;
+  k_ = static_cast<std::uint8_t>(n - off_);
+  level_ = 0;
+  levels_ = 0;
+  factored_lambda_ = -1.0f;
+  for (std::uint8_t i = 0; i < n; ++i) result_.slot_of[i] = i;
+  if (k_ <= 1) {
+    result_.converged = true;
+    result_.min_assigned_weight = 1.0f;
+    phase_ = Phase::Done;
+    return;
+  }
+
+  // Centre and scale over the registered points. Invalid coordinates (NaN, inf, beyond
+  // kMaxCoordinate) become the centre of the valid ones: every input gets a defined answer.
+  float sum[2] = {0.0f, 0.0f};
+  float count[2] = {0.0f, 0.0f};
+  for (int i = off_; i < n; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      const float s = src_xy[2 * i + a];
+      const float d = dst_xy[2 * i + a];
+      if (valid(s)) {
+        sum[a] += s;
+        count[a] += 1.0f;
+      }
+      if (valid(d)) {
+        sum[a] += d;
+        count[a] += 1.0f;
+      }
+    }
+  }
+  float centre[2];
+  for (int a = 0; a < 2; ++a) centre[a] = count[a] > 0.0f ? sum[a] / count[a] : 0.0f;
+  float ss = 0.0f;
+  for (int i = 0; i < k_; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      float s = src_xy[2 * (i + off_) + a];
+      float d = dst_xy[2 * (i + off_) + a];
+      if (!valid(s)) {
+        s = centre[a];
+        ++result_.non_finite_inputs;
+      }
+      if (!valid(d)) {
+        d = centre[a];
+        ++result_.non_finite_inputs;
+      }
+      x_(a, i) = s - centre[a];
+      v_(a, i) = d - centre[a];
+      ss += x_(a, i) * x_(a, i) + v_(a, i) * v_(a, i);
+    }
+  }
+  const float rms = fm::sqrt(ss / (2.0f * static_cast<float>(k_)));
+  scale_ = rms > 1.0e-6f ? 1.0f / rms : 1.0f;
+  for (int i = 0; i < k_; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      x_(a, i) *= scale_;
+      v_(a, i) *= scale_;
+    }
+  }
+
+  // Temperature schedule, normalised (squared distances in units of the rms radius).
+  float mean_d = 0.0f;
+  for (int j = 0; j < k_; ++j) {
+    for (int i = 0; i < k_; ++i) {
+      const float dx = x_(0, i) - v_(0, j);
+      const float dy = x_(1, i) - v_(1, j);
+      mean_d += dx * dx + dy * dy;
+    }
+  }
+  mean_d /= static_cast<float>(k_) * static_cast<float>(k_);
+  const float s2 = scale_ * scale_;
+  if (p.t_initial > 0.0f) {
+    t0_ = p.t_initial * s2;
+  } else if (p.t_initial < 0.0f) {
+    t0_ = -p.t_initial * mean_d;
+  } else {
+    t0_ = 0.1f * mean_d;
+  }
+  if (!(t0_ > 1.0e-12f && t0_ < 1.0e12f)) t0_ = 0.1f;
+  float tf = t0_ * 1.0e-4f;
+  if (p.t_final > 0.0f) {
+    tf = p.t_final * s2;
+  } else if (p.t_final < 0.0f) {
+    tf = -p.t_final * t0_;
+  }
+  if (!(tf > 0.0f) || tf > t0_) tf = t0_;
+  rate_ = p.anneal_rate == p.anneal_rate ? fm::clamp(p.anneal_rate, 0.5f, 0.995f) : 0.93f;
+  levels_ = 1;
+  for (float t = t0_ * rate_; t >= tf && levels_ < kMaxLevels; t *= rate_) ++levels_;
+  t_ = t0_;
+  const float w = p.outlier_weight;
+  outlier_cost_ = w > 0.0f ? (w < 1.0f ? -t0_ * fm::log(w) : 0.0f) : -1.0f;
+
+  lambda_ = weight(p.lambda);
+  lambda_anneal_ = weight(p.lambda_anneal);
+  anchor_ = weight(p.anchor);
+  eps_ = fm::min(weight(p.regulariser), 1.0f);
+  fv_ = v_;
+  alpha_.setZero();
+  beta_.setZero();
+  phase_ = Phase::Anneal;
+}
+
+bool Registration::run(std::uint16_t budget) {
+  while (phase_ == Phase::Anneal && budget > 0) {
+    level();
+    --budget;
+  }
+  return done();
+}
+
+const RegistrationResult& Registration::solve(const float* src_xy, const float* dst_xy,
+                                              std::uint8_t n, const RegistrationParams& p) {
+  start(src_xy, dst_xy, n, p);
+  while (!run(0xFFFF)) {
+  }
+  return result_;
+}
+
+// One temperature level: soft-assign and TPS update, iterations_per_temperature times.
+void Registration::level() {
+  // With the anchor, eq. (1) + anchor * sum |f(v_j) - v_j|^2 equals (1 + anchor) times the TPS
+  // fit to (y_j + anchor v_j) / (1 + anchor) with bending weight lambda / (1 + anchor).
+  const float lambda = (lambda_ + lambda_anneal_ * (t_ / t0_)) / (1.0f + anchor_);
+  if (lambda != factored_lambda_) factor(lambda);
+  const int iters = p_.iterations_per_temperature > 0 ? p_.iterations_per_temperature : 1;
+  for (int it = 0; it < iters; ++it) {
+    soft_assign(t_);
+    tps_update(lambda);
+  }
+  ++result_.temperatures;
+  result_.final_temperature = t_ / (scale_ * scale_);
+  t_ *= rate_;
+  ++level_;
+  if (level_ >= levels_) {
+    harden();
+    phase_ = Phase::Done;
+  }
+}
+
+// m_ <- M, the soft-assign matrix at temperature t for the current warp fv_: the kernel
+// exp(-(d_ij - alpha_i - beta_j)/t), d_ij = |x_i - f(v_j)|^2, scaled by Sinkhorn to unit row
+// and column sums (the outlier row and column are not normalised themselves), the scalings
+// then absorbed into the potentials alpha, beta. Before exponentiating, the potentials are
+// shifted so that every row and every column has a reduced cost of exactly 0 (an entry of 1):
+// a diagonal scaling, which leaves Sinkhorn's answer unchanged but keeps every row and column
+// clear of underflow at any temperature.
+void Registration::soft_assign(float t) {
+  const int k = k_;
+  for (int j = 0; j < k; ++j) {
+    for (int i = 0; i < k; ++i) {
+      const float dx = x_(0, i) - fv_(0, j);
+      const float dy = x_(1, i) - fv_(1, j);
+      m_(i, j) = (dx * dx + dy * dy) - alpha_(i) - beta_(j);
+    }
+  }
+  for (int i = 0; i < k; ++i) {
+    float lo = m_(i, 0);
+    for (int j = 1; j < k; ++j) lo = fm::min(lo, m_(i, j));
+    if (!finite(lo)) lo = 0.0f;
+    alpha_(i) += lo;
+    for (int j = 0; j < k; ++j) m_(i, j) -= lo;
+  }
+  const float inv_t = 1.0f / t;
+  for (int j = 0; j < k; ++j) {
+    float lo = m_(0, j);
+    for (int i = 1; i < k; ++i) lo = fm::min(lo, m_(i, j));
+    if (!finite(lo)) lo = 0.0f;
+    beta_(j) += lo;
+    for (int i = 0; i < k; ++i) m_(i, j) = fm::exp(-(m_(i, j) - lo) * inv_t);
+  }
+  const bool outliers = outlier_cost_ >= 0.0f;
+  for (int i = 0; i < k; ++i) {
+    m_(i, k) = outliers
+                   ? fm::exp(fm::clamp((alpha_(i) - outlier_cost_) * inv_t, -100.0f, 60.0f))
+                   : 0.0f;
+    m_(k, i) = outliers
+                   ? fm::exp(fm::clamp((beta_(i) - outlier_cost_) * inv_t, -100.0f, 60.0f))
+                   : 0.0f;
+  }
+  m_(k, k) = 0.0f;
+
+  for (int j = 0; j < k; ++j) c_(j) = 1.0f;
+  const int sweeps = p_.sinkhorn_iterations > 0 ? p_.sinkhorn_iterations : 1;
+  for (int s = 0; s < sweeps; ++s) {
+    for (int i = 0; i < k; ++i) {
+      float sum = m_(i, k);
+      for (int j = 0; j < k; ++j) sum += m_(i, j) * c_(j);
+      r_(i) = 1.0f / (sum > kTiny ? sum : kTiny);
+    }
+    for (int j = 0; j < k; ++j) {
+      float sum = m_(k, j);
+      for (int i = 0; i < k; ++i) sum += r_(i) * m_(i, j);
+      c_(j) = 1.0f / (sum > kTiny ? sum : kTiny);
+    }
+  }
+  for (int j = 0; j < k; ++j) {
+    for (int i = 0; i < k; ++i) m_(i, j) *= r_(i) * c_(j);
+    m_(k, j) *= c_(j);
+    beta_(j) += t * fm::log(c_(j));
+  }
+  for (int i = 0; i < k; ++i) {
+    m_(i, k) *= r_(i);
+    alpha_(i) += t * fm::log(r_(i));
+  }
+}
+
+// The TPS of eq. (1) through the soft correspondences y_j = sum_i m_ij x_i / sum_i m_ij
+// (pulled towards v_j by the anchor): the system [K + lambda I, P; P^T, 0] [w; a] = [y; 0]
+// (with the ridge of factor()), then f(v_j) = y_j - lambda w_j, its first n rows: for
+// lambda = 0 the interpolation f(v_j) = y_j.
+void Registration::tps_update(float lambda) {
+  const int k = k_;
+  const float mix = 1.0f / (1.0f + anchor_);
+  for (int j = 0; j < k; ++j) {
+    float mass = 0.0f, sx = 0.0f, sy = 0.0f;
+    for (int i = 0; i < k; ++i) {
+      mass += m_(i, j);
+      sx += m_(i, j) * x_(0, i);
+      sy += m_(i, j) * x_(1, i);
+    }
+    float yx = fv_(0, j), yy = fv_(1, j);
+    if (mass > kTiny) {
+      yx = sx / mass;
+      yy = sy / mass;
+    }
+    if (anchor_ > 0.0f) {
+      yx = (yx + anchor_ * v_(0, j)) * mix;
+      yy = (yy + anchor_ * v_(1, j)) * mix;
+    }
+    y_(0, j) = yx;
+    y_(1, j) = yy;
+    rhs_(j, 0) = yx;
+    rhs_(j, 1) = yy;
+  }
+  const int s = k + 3;
+  for (int a = k; a < s; ++a) {
+    rhs_(a, 0) = 0.0f;
+    rhs_(a, 1) = 0.0f;
+  }
+  // Row swaps, forward substitution (unit lower factor), back substitution (upper).
+  for (int a = 0; a < s; ++a) {
+    const int pa = perm_[static_cast<std::size_t>(a)];
+    for (int c = 0; c < 2 && pa != a; ++c) {
+      const float tmp = rhs_(a, c);
+      rhs_(a, c) = rhs_(pa, c);
+      rhs_(pa, c) = tmp;
+    }
+  }
+  bool ok = true;
+  for (int c = 0; c < 2; ++c) {
+    for (int a = 1; a < s; ++a) {
+      float acc = rhs_(a, c);
+      for (int b = 0; b < a; ++b) acc -= lu_(a, b) * rhs_(b, c);
+      rhs_(a, c) = acc;
+    }
+    for (int a = s - 1; a >= 0; --a) {
+      float acc = rhs_(a, c);
+      for (int b = a + 1; b < s; ++b) acc -= lu_(a, b) * rhs_(b, c);
+      rhs_(a, c) = acc / lu_(a, a);
+      ok = ok && finite(rhs_(a, c));
+    }
+  }
+  // A non-finite solution (it should not happen with the ridge) falls back to interpolation.
+  const float lam = ok ? lambda + eps_ : 0.0f;
+  for (int j = 0; j < k; ++j) {
+    fv_(0, j) = y_(0, j) - (ok ? lam * rhs_(j, 0) : 0.0f);
+    fv_(1, j) = y_(1, j) - (ok ? lam * rhs_(j, 1) : 0.0f);
+  }
+}
+
+// lu_ <- the LU factors (partial pivoting, row swaps in perm_) of the TPS system
+// [K + (lambda + eps) I, P; P^T, -eps I], P = [1 v], eps = the regulariser: with eps > 0 it is
+// nonsingular even for coincident targets (two equal kernel rows) or a collinear V (P of rank
+// 2), and otherwise moves f by O(eps).
+void Registration::factor(float lambda) {
+  factored_lambda_ = lambda;
+  const int k = k_;
+  const int s = k + 3;
+  for (int b = 0; b < k; ++b) {
+    for (int a = 0; a < k; ++a) {
+      const float dx = v_(0, a) - v_(0, b);
+      const float dy = v_(1, a) - v_(1, b);
+      lu_(a, b) = tps_kernel(dx * dx + dy * dy);
+    }
+    lu_(b, b) += lambda + eps_;
+    lu_(b, k) = 1.0f;
+    lu_(b, k + 1) = v_(0, b);
+    lu_(b, k + 2) = v_(1, b);
+    lu_(k, b) = 1.0f;
+    lu_(k + 1, b) = v_(0, b);
+    lu_(k + 2, b) = v_(1, b);
+  }
+  for (int a = k; a < s; ++a) {
+    for (int b = k; b < s; ++b) lu_(a, b) = a == b ? -eps_ : 0.0f;
+  }
+  for (int col = 0; col < s; ++col) {
+    int piv = col;
+    float best = fm::abs(lu_(col, col));
+    for (int a = col + 1; a < s; ++a) {
+      if (fm::abs(lu_(a, col)) > best) {
+        best = fm::abs(lu_(a, col));
+        piv = a;
+      }
+    }
+    perm_[static_cast<std::size_t>(col)] = static_cast<std::uint8_t>(piv);
+    for (int b = 0; b < s && piv != col; ++b) {
+      const float tmp = lu_(col, b);
+      lu_(col, b) = lu_(piv, b);
+      lu_(piv, b) = tmp;
+    }
+    if (!(fm::abs(lu_(col, col)) > kTiny)) lu_(col, col) = kTiny;
+    const float inv = 1.0f / lu_(col, col);
+    for (int a = col + 1; a < s; ++a) {
+      const float l = lu_(a, col) * inv;
+      lu_(a, col) = l;
+      if (l == 0.0f) continue;
+      for (int b = col + 1; b < s; ++b) lu_(a, b) -= l * lu_(col, b);
+    }
+  }
+}
+
+// M -> a permutation: repeatedly the largest remaining m_ij whose row and column are both
+// still free (ties: the lowest j, then the lowest i). A valid permutation for every M, NaN
+// entries included (they never win a comparison).
+void Registration::harden() {
+  const int k = k_;
+  std::array<bool, kMaxAgents> row_used{};
+  std::array<bool, kMaxAgents> col_used{};
+  float min_w = 1.0f;
+  for (int pass = 0; pass < k; ++pass) {
+    int bi = -1, bj = -1;
+    float best = 0.0f;
+    for (int j = 0; j < k; ++j) {
+      if (col_used[static_cast<std::size_t>(j)]) continue;
+      for (int i = 0; i < k; ++i) {
+        if (row_used[static_cast<std::size_t>(i)]) continue;
+        const float w = m_(i, j);
+        if (bi < 0 || w > best) {
+          best = w == w ? w : 0.0f;
+          bi = i;
+          bj = j;
+        }
+      }
+    }
+    row_used[static_cast<std::size_t>(bi)] = true;
+    col_used[static_cast<std::size_t>(bj)] = true;
+    result_.slot_of[static_cast<std::size_t>(bi + off_)] = static_cast<std::uint8_t>(bj + off_);
+    min_w = fm::min(min_w, best);
+  }
+  result_.min_assigned_weight = min_w;
+  result_.converged = min_w >= 0.5f;
+}
+
+}  // namespace swarm::fw

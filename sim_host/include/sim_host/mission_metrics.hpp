@@ -1,0 +1,37 @@
+#pragma once
+// The mission's figures of merit, from ground truth, as the DFRPSR paper reports them:
+// when the swarm entered and left the obstacles, when it was back in formation, how far each
+// agent kept from the agent it followed (Figures 2b, 2c, 3), path lengths, time to destination.
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <utility>
+#include <vector>
+
+namespace swarm::sim {
+
+class Simulation;
+
+class MissionMetrics {
+ public:
+  void sample(const Simulation& sim);
+  nlohmann::json json(const Simulation& sim) const;
+
+ private:
+  void init(const Simulation& sim);
+
+  bool initialised_ = false;
+  bool has_obstacles_ = false;
+  double route_ux_ = 1.0, route_uy_ = 0.0, start_x_ = 0.0, start_y_ = 0.0;
+  double zone_begin_ = 0.0, zone_end_ = 0.0;  // obstacles' extent along the route, from the start
+  double entry_t_ = -1.0, exit_t_ = -1.0;
+  double last_bad_t_ = -1.0;  // last time, after the exit, some agent was out of its slot
+  double destination_t_ = -1.0;
+  double last_t_ = 0.0, dt_ = 0.0;
+  std::map<std::pair<int, int>, std::vector<double>> follow_;  // (agent, followed) -> distances
+  std::vector<double> max_slot_error_;
+  std::vector<double> path_;
+  std::vector<double> last_x_, last_y_;
+};
+
+}  // namespace swarm::sim

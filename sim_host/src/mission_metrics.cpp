@@ -1,0 +1,136 @@
+#include "sim_host/mission_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sim_host/run_recorder.hpp"
+#include "sim_host/simulation.hpp"
+
+namespace swarm::sim {
+namespace {
+
+double round6(double v) {
+  return std::round(v * 1e6) / 1e6;
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
+}
+
+nlohmann::json time_or_null(double t) {
+  return t < 0 ? nlohmann::json(nullptr) : nlohmann::json(round6(t));
+}
+
+}  // namespace
+
+void MissionMetrics::init(const Simulation& sim) {
+  const Scenario& s = sim.scenario();
+  initialised_ = true;
+  dt_ = sim.dt_s();
+  start_x_ = s.start.x;
+  start_y_ = s.start.y;
+  const Vec2 first = s.route.empty() ? Vec2{s.start.x + 1.0, s.start.y} : s.route.front();
+  const double len = std::hypot(first.x - s.start.x, first.y - s.start.y);
+  if (len > 1e-9) {
+    route_ux_ = (first.x - s.start.x) / len;
+    route_uy_ = (first.y - s.start.y) / len;
+  }
+  has_obstacles_ = !s.obstacles.empty();
+  zone_begin_ = 1e300;
+  zone_end_ = -1e300;
+  for (const Obstacle& o : s.obstacles) {
+    for (const Vec2& v : o.vertices) {
+      const double a = (v.x - start_x_) * route_ux_ + (v.y - start_y_) * route_uy_;
+      zone_begin_ = std::min(zone_begin_, a);
+      zone_end_ = std::max(zone_end_, a);
+    }
+  }
+  max_slot_error_.assign(sim.agents(), 0.0);
+  path_.assign(sim.agents(), 0.0);
+  for (std::size_t i = 0; i < sim.agents(); ++i) {
+    last_x_.push_back(sim.world().vehicle(i).position.x);
+    last_y_.push_back(sim.world().vehicle(i).position.y);
+  }
+}
+
+void MissionMetrics::sample(const Simulation& sim) {
+  if (!initialised_) init(sim);
+  const double t = sim.time_s();
+  last_t_ = t;
+  const World& w = sim.world();
+  const double tolerance = sim.scenario().slot_tolerance_m;
+  bool all_past = true, any_in = false, all_in_slot = true;
+  for (std::size_t i = 0; i < sim.agents(); ++i) {
+    const Vec2 p = w.vehicle(i).position;
+    const double along = (p.x - start_x_) * route_ux_ + (p.y - start_y_) * route_uy_;
+    if (along < zone_end_) all_past = false;
+    if (along >= zone_begin_) any_in = true;
+    path_[i] += std::hypot(p.x - last_x_[i], p.y - last_y_[i]);
+    last_x_[i] = p.x;
+    last_y_[i] = p.y;
+    const double err = slot_error_m(sim, i);
+    max_slot_error_[i] = std::max(max_slot_error_[i], err);
+    if (err > tolerance) all_in_slot = false;
+    const fw::ControllerStatus& st = sim.controller(i).status();
+    if (st.leader != 0 && st.leader <= sim.agents()) {
+      follow_[{static_cast<int>(i + 1), static_cast<int>(st.leader)}].push_back(
+          distance(p, w.vehicle(st.leader - 1u).position));
+    }
+  }
+  if (has_obstacles_) {
+    if (entry_t_ < 0 && any_in) entry_t_ = t;
+    if (exit_t_ < 0 && all_past) exit_t_ = t;
+  }
+  const bool after_exit = !has_obstacles_ || exit_t_ >= 0;
+  if (!all_in_slot || !after_exit) last_bad_t_ = t;
+  if (destination_t_ < 0 && sim.controller(0).status().route_done) destination_t_ = t;
+}
+
+nlohmann::json MissionMetrics::json(const Simulation& sim) const {
+  nlohmann::json m;
+  m["gap_entry_t_s"] = time_or_null(entry_t_);
+  m["gap_exit_t_s"] = time_or_null(exit_t_);
+  m["time_through_gap_s"] = entry_t_ >= 0 && exit_t_ >= 0
+                                ? nlohmann::json(round6(exit_t_ - entry_t_))
+                                : nlohmann::json(nullptr);
+  // Back in formation from the first tick after which every agent stayed within the slot
+  // tolerance to the end of the run; never if the last tick was still out.
+  const bool regained = initialised_ && last_bad_t_ < last_t_;
+  const double reform_t = last_bad_t_ < 0 ? 0.0 : last_bad_t_ + dt_;
+  m["formation_regained"] = regained;
+  m["slot_tolerance_m"] = sim.scenario().slot_tolerance_m;
+  m["reformation_t_s"] = regained ? nlohmann::json(round6(reform_t)) : nlohmann::json(nullptr);
+  m["reformation_after_exit_s"] = regained && exit_t_ >= 0
+                                      ? nlohmann::json(round6(reform_t - exit_t_))
+                                      : nlohmann::json(nullptr);
+  m["destination_t_s"] = time_or_null(destination_t_);
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const auto& [key, d] : follow_) {
+    pairs.push_back({{"agent", key.first},
+                     {"followed", key.second},
+                     {"samples", d.size()},
+                     {"min", round6(*std::min_element(d.begin(), d.end()))},
+                     {"max", round6(*std::max_element(d.begin(), d.end()))},
+                     {"median", round6(percentile(d, 0.5))},
+                     {"p25", round6(percentile(d, 0.25))},
+                     {"p75", round6(percentile(d, 0.75))}});
+  }
+  m["follow_distance"] = pairs;
+  // Extra path: beyond the leader's, which flies the route (every slot of a V moving straight
+  // covers the leader's distance).
+  nlohmann::json agents = nlohmann::json::array();
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    agents.push_back({{"id", i + 1},
+                      {"path_length_m", round6(path_[i])},
+                      {"extra_path_m", round6(path_[i] - path_[0])},
+                      {"max_slot_error_m", round6(max_slot_error_[i])}});
+  }
+  m["agents"] = agents;
+  return m;
+}
+
+}  // namespace swarm::sim
