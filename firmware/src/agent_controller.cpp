@@ -150,8 +150,13 @@ void AgentController::dispatch(const can::Message& m, hal::Tick now) {
     case can::MessageType::SlotAssignment:
       if (m.sender == 1) on_slot_assignment(m.slot);
       break;
-    case can::MessageType::ObstacleReport:
     case can::MessageType::GapReport:
+      if (m.sender == 1) {
+        gap_centre_ = {m.gap.centre_x_m, m.gap.centre_y_m};
+        has_gap_centre_ = true;
+      }
+      break;
+    case can::MessageType::ObstacleReport:
       break;  // informative: the ReshapeCommand carries what followers act on
     case can::MessageType::Sync:
       break;
@@ -166,6 +171,7 @@ void AgentController::on_reshape_command(const can::ReshapeCommand& m) {
   if (new_episode) {
     epoch_ = m.epoch;
     assignment_applied_ = false;
+    has_gap_centre_ = false;
     nav_.finish();
   }
   if (m.phase == can::Phase::Formation) {
@@ -217,41 +223,64 @@ Shape AgentController::current_shape(hal::Tick now) const {
 // Every velocity leaves through here: the separation layer between agents (always on),
 // obstacle avoidance on our own scan (always on), the vehicle's speed limit.
 void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_slow) {
-  // Separation: within twice the separation distance of another agent, take away (more the
-  // closer it is) the part of our velocity that closes in on it relative to its own; inside
-  // the separation distance, push straight away as well. Both agents of a pair do the same.
-  const float reach = 2.0f * cfg_.separation_m;
-  Point push_total{0.0f, 0.0f};
+  // Separation (always on), in two parts around obstacle avoidance:
+  //  - closing speed: towards each neighbour we may close in (relative to its velocity) no
+  //    faster than we could still stop, sharing the braking with it, before the separation
+  //    distance plus a margin; applied before avoidance and again after it;
+  //  - the neighbours close by are obstacles to avoidance's corridor, so a dodge never aims
+  //    at one; inside the separation distance, a push straight away from it.
+  struct Near {
+    Point offset;
+    Point velocity;
+    float distance;
+  };
+  std::array<Near, kMaxAgents> near{};
+  std::size_t n_near = 0;
   for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
     if (id == cfg_.id) continue;
     NeighbourState s;
     if (!neighbour(id, now, s)) continue;
-    const float dx = s.position.x - fix_.x_m;
-    const float dy = s.position.y - fix_.y_m;
-    const float d = fm::hypot(dx, dy);
-    if (d >= reach || d <= 1.0e-3f) continue;
-    const Point n{dx / d, dy / d};  // towards the neighbour
-    const float closing = (v.x - s.velocity.x) * n.x + (v.y - s.velocity.y) * n.y;
-    const float k = fm::clamp((reach - d) / (reach - cfg_.separation_m), 0.0f, 1.0f);
-    if (closing > 0.0f) {
-      v.x -= k * closing * n.x;
-      v.y -= k * closing * n.y;
+    const Point off{s.position.x - fix_.x_m, s.position.y - fix_.y_m};
+    const float d = fm::hypot(off.x, off.y);
+    if (d >= 30.0f || d <= 1.0e-3f) continue;
+    near[n_near++] = {off, s.velocity, d};
+  }
+  const float brake = 0.5f * cfg_.max_accel_mps2;  // each of a pair brakes half
+  const float margin = 1.0f;
+  auto limit_closing = [&](Point& u) {
+    for (std::size_t i = 0; i < n_near; ++i) {
+      const Point n{near[i].offset.x / near[i].distance, near[i].offset.y / near[i].distance};
+      const float closing = (u.x - near[i].velocity.x) * n.x + (u.y - near[i].velocity.y) * n.y;
+      const float room = fm::max(0.0f, near[i].distance - cfg_.separation_m - margin);
+      const float allowed = fm::sqrt(2.0f * brake * room);
+      if (closing > allowed) {
+        u.x -= (closing - allowed) * n.x;
+        u.y -= (closing - allowed) * n.y;
+      }
     }
+  };
+  limit_closing(v);
+  std::array<Point, kMaxAgents> close{};
+  std::size_t n_close = 0;
+  Point push{0.0f, 0.0f};
+  for (std::size_t i = 0; i < n_near; ++i) {
+    const float d = near[i].distance;
+    if (d < 2.0f * cfg_.separation_m) close[n_close++] = near[i].offset;
     if (d < cfg_.separation_m) {
-      const float push = cfg_.separation_gain_per_s * (cfg_.separation_m - d);
-      push_total.x -= n.x * push;
-      push_total.y -= n.y * push;
+      const float k = cfg_.separation_gain_per_s * (cfg_.separation_m - d) / d;
+      push.x -= near[i].offset.x * k;
+      push.y -= near[i].offset.y * k;
     }
   }
-  // Obstacle avoidance on the velocity that respects the neighbours.
   AvoidParams ap;
   ap.corridor_half_width_m = cfg_.avoid_half_width_m;
-  const AvoidResult a = avoid_obstacles(scan_, fix_.heading_rad, v, ap, avoid_state_);
+  const AvoidResult a =
+      avoid_obstacles(scan_, fix_.heading_rad, v, ap, avoid_state_, close.data(), n_close);
   v = a.velocity;
   status_.avoiding = a.active;
-  // Then the push from agents already too close, which avoidance must not cancel out.
-  v.x += push_total.x;
-  v.y += push_total.y;
+  limit_closing(v);
+  v.x += push.x;
+  v.y += push.y;
   v = limit(v, cfg_.max_speed_mps);
   const float speed = fm::hypot(v.x, v.y);
   status_.setpoint = {v.x, v.y, speed > 0.2f ? fm::atan2(v.y, v.x) : heading_if_slow};

@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "firmware/capacities.hpp"
 #include "firmware/fmath.hpp"
 
 namespace swarm::fw {
@@ -25,7 +26,8 @@ bool corridor_free(const Returns& r, float dir_x, float dir_y, float length, flo
 }  // namespace
 
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
-                            const AvoidParams& p, AvoidState& state) {
+                            const AvoidParams& p, AvoidState& state, const Point* others,
+                            std::size_t n_others) {
   AvoidResult out;
   out.velocity = desired;
   if (!scan.valid) return out;
@@ -38,6 +40,8 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
                                       fm::kRadPerDeg;
     r.p[r.n++] = {range * fm::cos(b), range * fm::sin(b)};
   }
+  const std::size_t obstacle_points = r.n;
+  for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.p[r.n++] = others[i];
   if (r.n == 0) {
     state.side = 0;
     return out;
@@ -45,7 +49,7 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
 
   // Push away from returns inside the corridor half-width, whatever the direction of flight.
   Point push{0.0f, 0.0f};
-  for (std::size_t i = 0; i < r.n; ++i) {
+  for (std::size_t i = 0; i < obstacle_points; ++i) {  // agents push through separation
     const float d = fm::hypot(r.p[i].x, r.p[i].y);
     if (d >= p.corridor_half_width_m || d <= 1.0e-3f) continue;
     const float k = p.push_gain_per_s * (p.corridor_half_width_m - d) / d;

@@ -28,7 +28,21 @@ void AgentController::follow(hal::Tick now) {
   const bool dfrpsr = cfg_.algorithm == Algorithm::Dfrpsr;
   const bool queue = dfrpsr && phase_ != can::Phase::Formation &&
                      nav_.decision().reshape_case == can::ReshapeCase::Gap;
-  if (dfrpsr && phase_ == can::Phase::TurnBack && assignment_applied_) {
+  // In a gap episode an agent turns back once it is out of the passage: past the exit end of
+  // the gap (the leader's GapReport follows the gap to its far end) by the exit margin, along
+  // the way the leader went on; in the avoidance cases at once.
+  const bool gap_episode = nav_.decision().reshape_case == can::ReshapeCase::Gap;
+  bool emerged = !gap_episode;
+  if (gap_episode && has_gap_centre_ && leader.known) {
+    const float ax = leader.leader_position.x - gap_centre_.x;
+    const float ay = leader.leader_position.y - gap_centre_.y;
+    const float len = fm::hypot(ax, ay);
+    const float along =
+        len > 1.0e-3f ? ((fix_.x_m - gap_centre_.x) * ax + (fix_.y_m - gap_centre_.y) * ay) / len
+                      : -1.0f;
+    emerged = len > 2.0f * cfg_.exit_margin_m && along > cfg_.exit_margin_m;
+  }
+  if (dfrpsr && phase_ == can::Phase::TurnBack && assignment_applied_ && emerged) {
     ok = fly_turn_back_slot(now, v, heading);
     mode = can::Mode::TurnBack;
   } else if (queue) {
@@ -75,9 +89,14 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
   const Point o = rotate(offset, ref.heading_rad);
   status_.target = {ref.position.x + o.x, ref.position.y + o.y};
   status_.target_valid = true;
-  // The reference's velocity as feed-forward plus a proportional pull onto the slot.
-  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  // The swarm leader's velocity as feed-forward plus a proportional pull onto the slot. Not the
+  // immediate leader's velocity: that carries its own corrections, which would grow from link
+  // to link down a long leg; with a pure P pull each link only filters the error ahead of it.
+  NeighbourState swarm_leader;
+  const Point ff =
+      followed != 1 && neighbour(1, now, swarm_leader) ? swarm_leader.velocity : ref.velocity;
+  v = {ff.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
+       ff.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
   heading = ref.heading_rad;
   return true;
 }

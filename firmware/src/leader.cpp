@@ -21,16 +21,6 @@ Point unit(Point v) {
   return n > 1.0e-6f ? Point{v.x / n, v.y / n} : Point{1.0f, 0.0f};
 }
 
-// Returns beside the leader (60..120 degrees either side) closer than `reach`: walls of a gap.
-bool sides_clear(const hal::RangeScan& scan, float reach) {
-  for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
-    const float b = fm::abs(hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg);
-    if (b < 60.0f || b > 120.0f) continue;
-    if (scan.range_m[i] < reach && scan.range_m[i] < scan.max_range_m * 0.999f) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 void AgentController::lead(hal::Tick now) {
@@ -53,7 +43,8 @@ void AgentController::lead(hal::Tick now) {
     if (phase_ == can::Phase::Reshape) {
       if (nav_.decision().reshape_case == can::ReshapeCase::Gap) track_gap();
       track_exit(now);
-      if (exit_.known && !detection_.obs_flag && all_out(now)) start_registration(now);
+      // Turn-Back as soon as the leader is out: each follower turns back as it emerges.
+      if (exit_.known && !detection_.obs_flag) start_registration(now);
     }
     if (phase_ == can::Phase::TurnBack) {
       if (registering_ && registration_.run(cfg_.registration_levels_per_tick)) {
@@ -131,7 +122,7 @@ void AgentController::track_gap() {
   }
   if (gap_.latched && !gap_.passed) {
     const float along = dot({here.x - gap_.centre.x, here.y - gap_.centre.y}, gap_.axis);
-    if (along > 1.0f && sides_clear(scan_, 0.5f * gap_.width_m + 3.0f)) gap_.passed = true;
+    if (along > 1.0f && !walls_beside(scan_, 0.5f * gap_.width_m + 3.0f)) gap_.passed = true;
   }
 }
 
@@ -147,17 +138,6 @@ void AgentController::track_exit(hal::Tick) {
   exit_.point = {fix_.x_m, fix_.y_m};
   exit_.axis =
       gap_.latched ? gap_.axis : Point{fm::cos(fix_.heading_rad), fm::sin(fix_.heading_rad)};
-}
-
-bool AgentController::all_out(hal::Tick now) const {
-  for (std::uint8_t id = 2; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
-    NeighbourState s;
-    if (!neighbour(id, now, s)) return false;
-    const float along =
-        dot({s.position.x - exit_.point.x, s.position.y - exit_.point.y}, exit_.axis);
-    if (along < cfg_.exit_margin_m) return false;
-  }
-  return true;
 }
 
 // Turn-Back: register the followers' current positions (CShape) onto the V slots 2..n

@@ -20,6 +20,16 @@ float distance(Point a, Point b) {
 
 }  // namespace
 
+bool walls_beside(const hal::RangeScan& scan, float reach) {
+  if (!scan.valid) return false;
+  for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
+    const float b = fm::abs(hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg);
+    if (b < 60.0f || b > 120.0f) continue;
+    if (scan.range_m[i] < reach && scan.range_m[i] < scan.max_range_m * 0.999f) return true;
+  }
+  return false;
+}
+
 Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p) {
   Detection d;
   if (!scan.valid) return d;
@@ -38,6 +48,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     }
   }
   std::uint8_t count = 0;
+  bool touching = false;  // the segment being stored began right where the previous one ended
   auto store = [&](std::size_t first, std::size_t last, float nearest) {
     if (count == kMaxObstacles) {
       d.truncated = true;
@@ -49,6 +60,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     o.right_point = beam_point(scan, first);
     o.left_point = beam_point(scan, last);
     o.distance_m = nearest;
+    o.touches_right = touching;
   };
   if (start == n) {
     float nearest = scan.range_m[0];
@@ -62,11 +74,14 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     for (std::size_t k = 1; k <= n; ++k) {
       const std::size_t i = (start + k) % n;
       const bool h = k < n && hit(i);
+      bool split = false;
       if (open && (!h || fm::abs(scan.range_m[i] - scan.range_m[prev]) > p.depth_jump_m)) {
         store(first, prev, nearest);
         open = false;
+        split = h;  // a range jump, no free beam in between
       }
       if (h && !open) {
+        touching = split;
         open = true;
         first = i;
         nearest = scan.range_m[i];
@@ -107,7 +122,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
   for (std::uint8_t i = 0; i + 1 < count; ++i) {
     const DetectedObstacle& r = d.obstacles[i];
     const DetectedObstacle& l = d.obstacles[i + 1];
-    if (!r.ahead || !l.ahead) continue;
+    if (!r.ahead || !l.ahead || l.touches_right) continue;  // no free space between them
     Gap g;
     g.right_point = r.left_point;
     g.left_point = l.right_point;

@@ -30,6 +30,7 @@ fw::AgentConfig agent_config(const Scenario& s, std::size_t index) {
   c.v = formation_shape(s);
   c.cruise_speed_mps = static_cast<float>(s.cruise_speed_mps);
   c.max_speed_mps = static_cast<float>(s.max_speed_mps);
+  c.max_accel_mps2 = static_cast<float>(s.max_accel_mps2);
   for (std::size_t i = 0; i < s.route.size(); ++i) {
     c.route[i] = {static_cast<float>(s.route[i].x), static_cast<float>(s.route[i].y)};
   }

@@ -25,6 +25,7 @@ struct AgentConfig {
   VShape v{};                     // target V formation
   float cruise_speed_mps = 2.0f;  // leader's ground speed along the route
   float max_speed_mps = 4.0f;     // vehicle limit, never commanded beyond
+  float max_accel_mps2 = 2.0f;    // vehicle limit: braking distances of the separation layer
 
   std::array<Point, kMaxWaypoints> route{};  // leader's waypoints
   std::uint8_t route_length = 0;

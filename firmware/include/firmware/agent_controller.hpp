@@ -58,7 +58,7 @@ struct GapTrack {
   bool passed = false;  // the leader is through
 };
 
-// Where the leader left the obstacles: every agent beyond it (along `axis`) is out.
+// Where the leader left the obstacles: Turn-Back starts there.
 struct ExitLine {
   bool known = false;
   Point point;
@@ -109,7 +109,6 @@ class AgentController {
   void start_episode(const ReshapeDecision& d);
   void track_gap();
   void track_exit(hal::Tick now);
-  bool all_out(hal::Tick now) const;
   void start_registration(hal::Tick now);
   Point route_velocity();
   Point gap_velocity();
@@ -135,7 +134,9 @@ class AgentController {
   hal::LocalizationFix fix_{};
   Counters counters_;
   AvoidState avoid_state_;
-  bool had_reference_ = false;  // a leader state was ever available (followers)
+  bool had_reference_ = false;   // a leader state was ever available (followers)
+  bool has_gap_centre_ = false;  // the leader's GapReport (followers)
+  Point gap_centre_;
 
   // Swarm phase as the leader commands it (followers) or decides it (leader).
   can::Phase phase_ = can::Phase::Formation;

@@ -36,7 +36,11 @@ struct AvoidResult {
   bool blocked = false;  // no free direction: hovering
 };
 
+// `others` (count `n_others`, world-frame offsets from us) are agents close by: a direction that
+// leads into one of them is not free either, so dodging an obstacle never means flying into a
+// neighbour.
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
-                            const AvoidParams& p, AvoidState& state);
+                            const AvoidParams& p, AvoidState& state, const Point* others = nullptr,
+                            std::size_t n_others = 0);
 
 }  // namespace swarm::fw

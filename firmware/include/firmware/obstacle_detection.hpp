@@ -18,7 +18,9 @@ struct DetectedObstacle {
   float distance_m = 0.0f;      // nearest return
   Point right_point;            // edge returns, body frame
   Point left_point;
-  bool ahead = false;  // some part of it lies in the forward half-plane
+  bool ahead = false;          // some part of it lies in the forward half-plane
+  bool touches_right = false;  // split from its right neighbour by a range jump, not by free
+                               // space: there is no gap between the two
 };
 
 struct Gap {
@@ -49,5 +51,9 @@ struct DetectionParams {
 };
 
 Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p);
+
+// True when a return lies beside us (60..120 degrees to either side) closer than `reach`: the
+// walls of a passage we are in.
+bool walls_beside(const hal::RangeScan& scan, float reach);
 
 }  // namespace swarm::fw

@@ -1,0 +1,111 @@
+// DFRPSR on the reference scenario and its variants: what the paper shows, asserted.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "run_helpers.hpp"
+
+namespace {
+
+using swarm::sim::Algorithm;
+using swarm::sim::RecorderOptions;
+using swarm::sim::Simulation;
+
+nlohmann::json run(const swarm::sim::Scenario& s, const std::string& name,
+                   const swarm::sim::TickObserver& observer = {}) {
+  RecorderOptions out;
+  out.out_dir = swarm::test::out_dir(name);
+  out.trace = false;
+  return swarm::sim::run_scenario(s, {}, out, observer);
+}
+
+// No collision, nobody left behind, formation regained, destination reached.
+void expect_safe_and_reformed(const nlohmann::json& m, const swarm::sim::Scenario& s) {
+  const auto& safety = m["safety"];
+  EXPECT_GE(safety["min_separation_m"].get<double>(), s.separation_m) << safety.dump();
+  EXPECT_GE(safety["min_clearance_m"].get<double>(), s.clearance_m) << safety.dump();
+  const auto& mission = m["mission"];
+  EXPECT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
+  EXPECT_FALSE(mission["gap_exit_t_s"].is_null()) << "some agent never got past the obstacles";
+  EXPECT_FALSE(mission["destination_t_s"].is_null()) << "the leader did not reach the destination";
+  for (const auto& a : m["agent_diagnostics"]) {
+    EXPECT_TRUE(a["rx_rejected"].empty()) << a.dump();
+    EXPECT_EQ(a["tx_refused"].get<std::uint64_t>(), 0u);
+  }
+}
+
+class Variant : public testing::TestWithParam<const char*> {};
+
+}  // namespace
+
+TEST_P(Variant, SafeAndReformed) {
+  const std::string name = GetParam();
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  expect_safe_and_reformed(run(s, "variant_" + name), s);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, Variant,
+                         testing::Values("paper", "gap_left", "gap_right", "gap_ahead",
+                                         "single_obstacle", "narrow_gap", "n7", "two_gaps"));
+
+TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
+  auto s = swarm::test::scenario("scenarios/paper.toml");
+  const nlohmann::json d = run(s, "ref_dfrpsr");
+  s.algorithm = Algorithm::SenseAvoid;
+  const nlohmann::json b = run(s, "ref_sense_avoid");
+  ASSERT_TRUE(d["mission"]["formation_regained"].get<bool>());
+  ASSERT_TRUE(b["mission"]["formation_regained"].get<bool>());
+  EXPECT_LT(d["mission"]["reformation_t_s"].get<double>(),
+            b["mission"]["reformation_t_s"].get<double>());
+  // The queue goes through the gap in one line: the left leg merged into the right one
+  // (ObsAng < 0), so agent 3 followed 2 and 5 followed 4 at some point.
+  std::map<std::pair<int, int>, bool> pairs;
+  for (const auto& p : d["mission"]["follow_distance"]) pairs[{p["agent"], p["followed"]}] = true;
+  EXPECT_TRUE(pairs.count({3, 2}));
+  EXPECT_TRUE(pairs.count({5, 4}));
+}
+
+TEST(Reference, FollowersReshapeOnTheLeadersMessageBeforeTheirOwnDetection) {
+  const auto s = swarm::test::scenario("scenarios/paper.toml");
+  std::map<std::size_t, std::uint64_t> reshape_tick, detect_tick;
+  run(s, "ref_order", [&](const Simulation& sim) {
+    for (std::size_t i = 1; i < sim.agents(); ++i) {
+      const auto& c = sim.controller(i);
+      if (!reshape_tick.count(i) && c.status().phase != swarm::can::Phase::Formation) {
+        reshape_tick[i] = sim.tick();
+      }
+      if (!detect_tick.count(i) && c.detection().obs_flag) detect_tick[i] = sim.tick();
+    }
+    return true;
+  });
+  for (std::size_t i = 1; i < s.agents; ++i) {
+    ASSERT_TRUE(reshape_tick.count(i)) << "agent " << i + 1 << " never reshaped";
+    ASSERT_TRUE(detect_tick.count(i)) << "agent " << i + 1 << " never saw the obstacles";
+    EXPECT_LT(reshape_tick[i], detect_tick[i]) << "agent " << i + 1;
+  }
+}
+
+TEST(Reference, PsrLifeCycleEndsInFormationWithAConsistentSlotTable) {
+  const auto s = swarm::test::scenario("scenarios/paper.toml");
+  std::vector<swarm::can::Phase> leader_phases;
+  bool consistent = true;
+  run(s, "ref_psr", [&](const Simulation& sim) {
+    const auto phase = sim.controller(0).status().phase;
+    if (leader_phases.empty() || leader_phases.back() != phase) leader_phases.push_back(phase);
+    // Whenever the followers hold an assignment, it is the leader's (no two in one slot).
+    if (sim.tick() % 50 == 0) {
+      for (std::size_t i = 1; i < sim.agents(); ++i) {
+        for (std::uint8_t a = 1; a <= sim.agents(); ++a) {
+          if (sim.controller(i).slots().slot_of(a) != sim.controller(0).slots().slot_of(a) &&
+              sim.controller(i).status().phase == swarm::can::Phase::Formation) {
+            consistent = false;
+          }
+        }
+      }
+    }
+    return true;
+  });
+  using P = swarm::can::Phase;
+  EXPECT_EQ(leader_phases, (std::vector<P>{P::Formation, P::Reshape, P::TurnBack, P::Formation}));
+  EXPECT_TRUE(consistent);
+}
