@@ -72,31 +72,27 @@ void AgentController::follow(hal::Tick now) {
   status_.mode = mode;
 }
 
-// The V: one spacing back along the leg from the agent holding the slot ahead (d21, d31, d42,
-// ...); if its state is not available, the slot relative to the swarm leader instead.
+// The V: the slot around the swarm leader's broadcast pose, with its velocity as
+// feed-forward and a proportional pull onto the slot. Referencing every slot to the one
+// leader keeps a long leg string-stable: errors do not travel down the leg through 100 ms
+// broadcasts, as they do when each agent chases the one ahead. The agent reports as its leader
+// the one ahead of it on the leg (the paper's immediate leader: d21, d31, d42, ...). Without
+// the swarm leader's state it falls back to one spacing behind the agent ahead.
 bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
   const std::uint8_t slot = slots_.slot_of(cfg_.id);
   const can::NodeId ahead = slots_.agent_of(immediate_leader_slot(slot));
   NeighbourState ref;
-  Offset offset = offset_from_immediate_leader(slot, cfg_.v);
-  can::NodeId followed = ahead;
-  if (!neighbour(ahead, now, ref)) {
-    followed = 1;
-    offset = slot_offset(slot, cfg_.v);
-    if (!neighbour(1, now, ref)) return false;
+  Offset offset = slot_offset(slot, cfg_.v);
+  if (!neighbour(1, now, ref)) {
+    offset = offset_from_immediate_leader(slot, cfg_.v);
+    if (ahead == 1 || !neighbour(ahead, now, ref)) return false;
   }
-  status_.leader = followed;
+  status_.leader = ahead;
   const Point o = rotate(offset, ref.heading_rad);
   status_.target = {ref.position.x + o.x, ref.position.y + o.y};
   status_.target_valid = true;
-  // The swarm leader's velocity as feed-forward plus a proportional pull onto the slot. Not the
-  // immediate leader's velocity: that carries its own corrections, which would grow from link
-  // to link down a long leg; with a pure P pull each link only filters the error ahead of it.
-  NeighbourState swarm_leader;
-  const Point ff =
-      followed != 1 && neighbour(1, now, swarm_leader) ? swarm_leader.velocity : ref.velocity;
-  v = {ff.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-       ff.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
+       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
   heading = ref.heading_rad;
   return true;
 }

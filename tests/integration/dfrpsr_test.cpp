@@ -46,7 +46,7 @@ TEST_P(Variant, SafeAndReformed) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, Variant,
                          testing::Values("paper", "gap_left", "gap_right", "gap_ahead",
-                                         "single_obstacle", "narrow_gap", "n7", "two_gaps"));
+                                         "single_obstacle", "narrow_gap", "n7", "n15", "two_gaps"));
 
 TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
   auto s = swarm::test::scenario("scenarios/paper.toml");
