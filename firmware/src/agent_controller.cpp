@@ -46,6 +46,7 @@ NeighbourTable::Stream stream_of(can::MessageType t) {
 AgentController::AgentController(const AgentConfig& config, hal::Hal hal)
     : cfg_(config), hal_(hal) {
   slots_.reset(cfg_.agent_count);
+  queue_slots_ = slots_;
   status_.slot = slots_.slot_of(cfg_.id);
   status_.role = cfg_.id == 1 ? can::Role::Leader : can::Role::Follower;
 }
@@ -170,6 +171,7 @@ void AgentController::on_reshape_command(const can::ReshapeCommand& m) {
   const bool new_episode = m.epoch != epoch_;
   if (new_episode) {
     epoch_ = m.epoch;
+    queue_slots_ = slots_;  // a Turn-Back of this episode must not reorder the queue
     assignment_applied_ = false;
     has_gap_centre_ = false;
     nav_.finish();

@@ -101,9 +101,11 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
 // the queue traces the leader's path through the gap. The protocol is the paper's, on slot
 // numbers (equal to IDs until a Turn-Back has reassigned the slots).
 bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
-  const std::uint8_t slot = slots_.slot_of(cfg_.id);
+  // Slots as they were when the episode began: the queue keeps its order while the agents
+  // that have come out already fly to their new slots.
+  const std::uint8_t slot = queue_slots_.slot_of(cfg_.id);
   const can::NodeId tl =
-      slots_.agent_of(temporary_leader(slot, nav_.decision().merge, cfg_.agent_count));
+      queue_slots_.agent_of(temporary_leader(slot, nav_.decision().merge, cfg_.agent_count));
   NeighbourState ref;
   if (tl == 0 || !neighbour(tl, now, ref)) return fly_v_slot(now, v, heading);
   status_.leader = tl;

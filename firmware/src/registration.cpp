@@ -6,8 +6,8 @@ namespace swarm::fw {
 
 namespace {
 
-constexpr float kTiny = 1.0e-30f;          // floor of Sinkhorn sums and LU pivots
-constexpr float kMaxCoordinate = 1.0e7f;   // m; beyond (or NaN/inf) a coordinate is invalid
+constexpr float kTiny = 1.0e-30f;         // floor of Sinkhorn sums and LU pivots
+constexpr float kMaxCoordinate = 1.0e7f;  // m; beyond (or NaN/inf) a coordinate is invalid
 constexpr std::uint16_t kMaxLevels = 2000;
 
 bool valid(float v) {
@@ -95,23 +95,37 @@ void Registration::start(const float* src_xy, const float* dst_xy, std::uint8_t 
     }
   }
 
-  // Temperature schedule, normalised (squared distances in units of the rms radius).
-  float mean_d = 0.0f;
-  for (int j = 0; j < k_; ++j) {
-    for (int i = 0; i < k_; ++i) {
-      const float dx = x_(0, i) - v_(0, j);
-      const float dy = x_(1, i) - v_(1, j);
-      mean_d += dx * dx + dy * dy;
+  // Temperature schedule, normalised (squared distances in units of the rms radius). Its
+  // scale is the spread of the two sets about their own centroids, tr cov(X) + tr cov(V): the
+  // doubly stochastic M does not see a translation between X and V (it only adds row and
+  // column terms to the squared distances), and with lambda = 0 the warped targets collapse
+  // onto the centroid of X above a temperature of the order of that spread.
+  float mx[2] = {0.0f, 0.0f}, mv[2] = {0.0f, 0.0f};
+  for (int i = 0; i < k_; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      mx[a] += x_(a, i);
+      mv[a] += v_(a, i);
     }
   }
-  mean_d /= static_cast<float>(k_) * static_cast<float>(k_);
+  const float inv_k = 1.0f / static_cast<float>(k_);
+  for (int a = 0; a < 2; ++a) {
+    mx[a] *= inv_k;
+    mv[a] *= inv_k;
+  }
+  float spread = 0.0f;
+  for (int i = 0; i < k_; ++i) {
+    for (int a = 0; a < 2; ++a) {
+      spread += (x_(a, i) - mx[a]) * (x_(a, i) - mx[a]) + (v_(a, i) - mv[a]) * (v_(a, i) - mv[a]);
+    }
+  }
+  spread *= inv_k;
   const float s2 = scale_ * scale_;
   if (p.t_initial > 0.0f) {
     t0_ = p.t_initial * s2;
   } else if (p.t_initial < 0.0f) {
-    t0_ = -p.t_initial * mean_d;
+    t0_ = -p.t_initial * spread;
   } else {
-    t0_ = 0.1f * mean_d;
+    t0_ = 0.1f * spread;
   }
   if (!(t0_ > 1.0e-12f && t0_ < 1.0e12f)) t0_ = 0.1f;
   float tf = t0_ * 1.0e-4f;
@@ -184,61 +198,77 @@ void Registration::level() {
 // clear of underflow at any temperature.
 void Registration::soft_assign(float t) {
   const int k = k_;
+  // Raw column-major access (column j of M starts at m + j * kM): the same arithmetic as
+  // m_(i, j), without Eigen's per-element call and assertion in debug and sanitizer builds.
+  float* const m = m_.data();
+  const float* const x = x_.data();  // x_i = (x[2i], x[2i+1])
+  const float* const fv = fv_.data();
+  float* const alpha = alpha_.data();
+  float* const beta = beta_.data();
+  float* const r = r_.data();
+  float* const c = c_.data();
   for (int j = 0; j < k; ++j) {
+    float* const col = m + j * kM;
+    const float fx = fv[2 * j], fy = fv[2 * j + 1];
     for (int i = 0; i < k; ++i) {
-      const float dx = x_(0, i) - fv_(0, j);
-      const float dy = x_(1, i) - fv_(1, j);
-      m_(i, j) = (dx * dx + dy * dy) - alpha_(i) - beta_(j);
+      const float dx = x[2 * i] - fx;
+      const float dy = x[2 * i + 1] - fy;
+      col[i] = (dx * dx + dy * dy) - alpha[i] - beta[j];
     }
   }
   for (int i = 0; i < k; ++i) {
-    float lo = m_(i, 0);
-    for (int j = 1; j < k; ++j) lo = fm::min(lo, m_(i, j));
+    float lo = m[i];
+    for (int j = 1; j < k; ++j) lo = fm::min(lo, m[j * kM + i]);
     if (!finite(lo)) lo = 0.0f;
-    alpha_(i) += lo;
-    for (int j = 0; j < k; ++j) m_(i, j) -= lo;
+    alpha[i] += lo;
+    for (int j = 0; j < k; ++j) m[j * kM + i] -= lo;
   }
   const float inv_t = 1.0f / t;
   for (int j = 0; j < k; ++j) {
-    float lo = m_(0, j);
-    for (int i = 1; i < k; ++i) lo = fm::min(lo, m_(i, j));
+    float* const col = m + j * kM;
+    float lo = col[0];
+    for (int i = 1; i < k; ++i) lo = fm::min(lo, col[i]);
     if (!finite(lo)) lo = 0.0f;
-    beta_(j) += lo;
-    for (int i = 0; i < k; ++i) m_(i, j) = fm::exp(-(m_(i, j) - lo) * inv_t);
+    beta[j] += lo;
+    for (int i = 0; i < k; ++i) col[i] = fm::exp(-(col[i] - lo) * inv_t);
   }
+  // Outlier column k (entries m[k * kM + i]) and outlier row k (entries m[j * kM + k]).
   const bool outliers = outlier_cost_ >= 0.0f;
   for (int i = 0; i < k; ++i) {
-    m_(i, k) = outliers
-                   ? fm::exp(fm::clamp((alpha_(i) - outlier_cost_) * inv_t, -100.0f, 60.0f))
-                   : 0.0f;
-    m_(k, i) = outliers
-                   ? fm::exp(fm::clamp((beta_(i) - outlier_cost_) * inv_t, -100.0f, 60.0f))
-                   : 0.0f;
+    m[k * kM + i] =
+        outliers ? fm::exp(fm::clamp((alpha[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
+    m[i * kM + k] =
+        outliers ? fm::exp(fm::clamp((beta[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
   }
-  m_(k, k) = 0.0f;
+  m[k * kM + k] = 0.0f;
 
-  for (int j = 0; j < k; ++j) c_(j) = 1.0f;
+  for (int j = 0; j < k; ++j) c[j] = 1.0f;
   const int sweeps = p_.sinkhorn_iterations > 0 ? p_.sinkhorn_iterations : 1;
   for (int s = 0; s < sweeps; ++s) {
-    for (int i = 0; i < k; ++i) {
-      float sum = m_(i, k);
-      for (int j = 0; j < k; ++j) sum += m_(i, j) * c_(j);
-      r_(i) = 1.0f / (sum > kTiny ? sum : kTiny);
-    }
+    // Row sums column by column (each row's terms still added in the order j = 0, 1, ...).
+    for (int i = 0; i < k; ++i) r[i] = m[k * kM + i];
     for (int j = 0; j < k; ++j) {
-      float sum = m_(k, j);
-      for (int i = 0; i < k; ++i) sum += r_(i) * m_(i, j);
-      c_(j) = 1.0f / (sum > kTiny ? sum : kTiny);
+      const float* const col = m + j * kM;
+      const float cj = c[j];
+      for (int i = 0; i < k; ++i) r[i] += col[i] * cj;
+    }
+    for (int i = 0; i < k; ++i) r[i] = 1.0f / (r[i] > kTiny ? r[i] : kTiny);
+    for (int j = 0; j < k; ++j) {
+      const float* const col = m + j * kM;
+      float sum = col[k];
+      for (int i = 0; i < k; ++i) sum += r[i] * col[i];
+      c[j] = 1.0f / (sum > kTiny ? sum : kTiny);
     }
   }
   for (int j = 0; j < k; ++j) {
-    for (int i = 0; i < k; ++i) m_(i, j) *= r_(i) * c_(j);
-    m_(k, j) *= c_(j);
-    beta_(j) += t * fm::log(c_(j));
+    float* const col = m + j * kM;
+    for (int i = 0; i < k; ++i) col[i] *= r[i] * c[j];
+    col[k] *= c[j];
+    beta[j] += t * fm::log(c[j]);
   }
   for (int i = 0; i < k; ++i) {
-    m_(i, k) *= r_(i);
-    alpha_(i) += t * fm::log(r_(i));
+    m[k * kM + i] *= r[i];
+    alpha[i] += t * fm::log(r[i]);
   }
 }
 
@@ -248,61 +278,70 @@ void Registration::soft_assign(float t) {
 // lambda = 0 the interpolation f(v_j) = y_j.
 void Registration::tps_update(float lambda) {
   const int k = k_;
+  const int s = k + 3;
+  const float* const m = m_.data();
+  const float* const x = x_.data();
+  const float* const v = v_.data();
+  float* const fv = fv_.data();
+  float* const y = y_.data();
+  float* const lu = lu_.data();   // column-major, leading dimension kS
+  float* const rx = rhs_.data();  // right-hand sides: x in rx[0..kS), y in rx[kS..2kS)
+  float* const ry = rx + kS;
   const float mix = 1.0f / (1.0f + anchor_);
   for (int j = 0; j < k; ++j) {
+    const float* const col = m + j * kM;
     float mass = 0.0f, sx = 0.0f, sy = 0.0f;
     for (int i = 0; i < k; ++i) {
-      mass += m_(i, j);
-      sx += m_(i, j) * x_(0, i);
-      sy += m_(i, j) * x_(1, i);
+      mass += col[i];
+      sx += col[i] * x[2 * i];
+      sy += col[i] * x[2 * i + 1];
     }
-    float yx = fv_(0, j), yy = fv_(1, j);
+    float yx = fv[2 * j], yy = fv[2 * j + 1];
     if (mass > kTiny) {
       yx = sx / mass;
       yy = sy / mass;
     }
     if (anchor_ > 0.0f) {
-      yx = (yx + anchor_ * v_(0, j)) * mix;
-      yy = (yy + anchor_ * v_(1, j)) * mix;
+      yx = (yx + anchor_ * v[2 * j]) * mix;
+      yy = (yy + anchor_ * v[2 * j + 1]) * mix;
     }
-    y_(0, j) = yx;
-    y_(1, j) = yy;
-    rhs_(j, 0) = yx;
-    rhs_(j, 1) = yy;
+    y[2 * j] = yx;
+    y[2 * j + 1] = yy;
+    rx[j] = yx;
+    ry[j] = yy;
   }
-  const int s = k + 3;
-  for (int a = k; a < s; ++a) {
-    rhs_(a, 0) = 0.0f;
-    rhs_(a, 1) = 0.0f;
-  }
+  for (int a = k; a < s; ++a) rx[a] = ry[a] = 0.0f;
   // Row swaps, forward substitution (unit lower factor), back substitution (upper).
   for (int a = 0; a < s; ++a) {
     const int pa = perm_[static_cast<std::size_t>(a)];
-    for (int c = 0; c < 2 && pa != a; ++c) {
-      const float tmp = rhs_(a, c);
-      rhs_(a, c) = rhs_(pa, c);
-      rhs_(pa, c) = tmp;
-    }
+    if (pa == a) continue;
+    float tmp = rx[a];
+    rx[a] = rx[pa];
+    rx[pa] = tmp;
+    tmp = ry[a];
+    ry[a] = ry[pa];
+    ry[pa] = tmp;
   }
   bool ok = true;
-  for (int c = 0; c < 2; ++c) {
+  float* const sides[2] = {rx, ry};
+  for (float* const rc : sides) {
     for (int a = 1; a < s; ++a) {
-      float acc = rhs_(a, c);
-      for (int b = 0; b < a; ++b) acc -= lu_(a, b) * rhs_(b, c);
-      rhs_(a, c) = acc;
+      float acc = rc[a];
+      for (int q = 0; q < a; ++q) acc -= lu[q * kS + a] * rc[q];
+      rc[a] = acc;
     }
     for (int a = s - 1; a >= 0; --a) {
-      float acc = rhs_(a, c);
-      for (int b = a + 1; b < s; ++b) acc -= lu_(a, b) * rhs_(b, c);
-      rhs_(a, c) = acc / lu_(a, a);
-      ok = ok && finite(rhs_(a, c));
+      float acc = rc[a];
+      for (int q = a + 1; q < s; ++q) acc -= lu[q * kS + a] * rc[q];
+      rc[a] = acc / lu[a * kS + a];
+      ok = ok && finite(rc[a]);
     }
   }
   // A non-finite solution (it should not happen with the ridge) falls back to interpolation.
-  const float lam = ok ? lambda + eps_ : 0.0f;
+  const float lam = lambda + eps_;
   for (int j = 0; j < k; ++j) {
-    fv_(0, j) = y_(0, j) - (ok ? lam * rhs_(j, 0) : 0.0f);
-    fv_(1, j) = y_(1, j) - (ok ? lam * rhs_(j, 1) : 0.0f);
+    fv[2 * j] = y[2 * j] - (ok ? lam * rx[j] : 0.0f);
+    fv[2 * j + 1] = y[2 * j + 1] - (ok ? lam * ry[j] : 0.0f);
   }
 }
 
@@ -314,45 +353,50 @@ void Registration::factor(float lambda) {
   factored_lambda_ = lambda;
   const int k = k_;
   const int s = k + 3;
+  float* const lu = lu_.data();  // element (a, b) at lu[b * kS + a]
+  const float* const v = v_.data();
   for (int b = 0; b < k; ++b) {
+    float* const col = lu + b * kS;
     for (int a = 0; a < k; ++a) {
-      const float dx = v_(0, a) - v_(0, b);
-      const float dy = v_(1, a) - v_(1, b);
-      lu_(a, b) = tps_kernel(dx * dx + dy * dy);
+      const float dx = v[2 * a] - v[2 * b];
+      const float dy = v[2 * a + 1] - v[2 * b + 1];
+      col[a] = tps_kernel(dx * dx + dy * dy);
     }
-    lu_(b, b) += lambda + eps_;
-    lu_(b, k) = 1.0f;
-    lu_(b, k + 1) = v_(0, b);
-    lu_(b, k + 2) = v_(1, b);
-    lu_(k, b) = 1.0f;
-    lu_(k + 1, b) = v_(0, b);
-    lu_(k + 2, b) = v_(1, b);
+    col[b] += lambda + eps_;
+    col[k] = 1.0f;
+    col[k + 1] = v[2 * b];
+    col[k + 2] = v[2 * b + 1];
+    lu[k * kS + b] = 1.0f;
+    lu[(k + 1) * kS + b] = v[2 * b];
+    lu[(k + 2) * kS + b] = v[2 * b + 1];
   }
-  for (int a = k; a < s; ++a) {
-    for (int b = k; b < s; ++b) lu_(a, b) = a == b ? -eps_ : 0.0f;
+  for (int b = k; b < s; ++b) {
+    for (int a = k; a < s; ++a) lu[b * kS + a] = a == b ? -eps_ : 0.0f;
   }
   for (int col = 0; col < s; ++col) {
+    float* const pc = lu + col * kS;
     int piv = col;
-    float best = fm::abs(lu_(col, col));
+    float best = fm::abs(pc[col]);
     for (int a = col + 1; a < s; ++a) {
-      if (fm::abs(lu_(a, col)) > best) {
-        best = fm::abs(lu_(a, col));
+      if (fm::abs(pc[a]) > best) {
+        best = fm::abs(pc[a]);
         piv = a;
       }
     }
     perm_[static_cast<std::size_t>(col)] = static_cast<std::uint8_t>(piv);
     for (int b = 0; b < s && piv != col; ++b) {
-      const float tmp = lu_(col, b);
-      lu_(col, b) = lu_(piv, b);
-      lu_(piv, b) = tmp;
+      const float tmp = lu[b * kS + col];
+      lu[b * kS + col] = lu[b * kS + piv];
+      lu[b * kS + piv] = tmp;
     }
-    if (!(fm::abs(lu_(col, col)) > kTiny)) lu_(col, col) = kTiny;
-    const float inv = 1.0f / lu_(col, col);
-    for (int a = col + 1; a < s; ++a) {
-      const float l = lu_(a, col) * inv;
-      lu_(a, col) = l;
-      if (l == 0.0f) continue;
-      for (int b = col + 1; b < s; ++b) lu_(a, b) -= l * lu_(col, b);
+    if (!(fm::abs(pc[col]) > kTiny)) pc[col] = kTiny;
+    const float inv = 1.0f / pc[col];
+    for (int a = col + 1; a < s; ++a) pc[a] *= inv;  // the multipliers l_a
+    for (int b = col + 1; b < s; ++b) {
+      float* const pb = lu + b * kS;
+      const float u = pb[col];
+      if (u == 0.0f) continue;
+      for (int a = col + 1; a < s; ++a) pb[a] -= pc[a] * u;
     }
   }
 }
@@ -362,6 +406,7 @@ void Registration::factor(float lambda) {
 // entries included (they never win a comparison).
 void Registration::harden() {
   const int k = k_;
+  const float* const m = m_.data();
   std::array<bool, kMaxAgents> row_used{};
   std::array<bool, kMaxAgents> col_used{};
   float min_w = 1.0f;
@@ -370,9 +415,10 @@ void Registration::harden() {
     float best = 0.0f;
     for (int j = 0; j < k; ++j) {
       if (col_used[static_cast<std::size_t>(j)]) continue;
+      const float* const col = m + j * kM;
       for (int i = 0; i < k; ++i) {
         if (row_used[static_cast<std::size_t>(i)]) continue;
-        const float w = m_(i, j);
+        const float w = col[i];
         if (bi < 0 || w > best) {
           best = w == w ? w : 0.0f;
           bi = i;

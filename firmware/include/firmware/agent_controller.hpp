@@ -128,6 +128,7 @@ class AgentController {
   NeighbourTable table_;
   Navigation nav_;
   SlotTable slots_;
+  SlotTable queue_slots_;  // the table when the episode began: the queue's order (followers)
   SlotAssignmentCollector collector_;
   hal::RangeScan scan_{};
   Detection detection_{};

@@ -24,8 +24,8 @@ struct RegistrationParams {
   // centroid and forget V; docs/REGISTRATION.md), t_final = 1e-4 x t_initial.
   float t_initial = 0.0f;
   float t_final = 0.0f;
-  float anneal_rate = 0.93f;  // T <- T * anneal_rate per level, clamped to [0.5, 0.995]
-  std::uint8_t sinkhorn_iterations = 20;        // row + column normalisations per soft-assign
+  float anneal_rate = 0.93f;              // T <- T * anneal_rate per level, clamped to [0.5, 0.995]
+  std::uint8_t sinkhorn_iterations = 20;  // row + column normalisations per soft-assign
   std::uint8_t iterations_per_temperature = 1;  // alternations of soft-assign and TPS solve
   // Bending weight lambda of eq. (1), in the normalised frame (X and V centred together and
   // scaled to unit rms radius). 0 is the paper's setting.
@@ -54,10 +54,10 @@ struct RegistrationResult {
   // slot_of[i] = 0-based index of the target point assigned to source point i; a
   // permutation of 0..n-1 for every input.
   std::array<std::uint8_t, kMaxAgents> slot_of{};
-  bool converged = false;          // every hardened entry of M was >= 0.5 (M was near-hard)
-  std::uint16_t temperatures = 0;  // annealing levels run
-  float final_temperature = 0.0f;  // m^2
-  float min_assigned_weight = 0.0f;  // smallest m_ij of the hardened assignment
+  bool converged = false;              // every hardened entry of M was >= 0.5 (M was near-hard)
+  std::uint16_t temperatures = 0;      // annealing levels run
+  float final_temperature = 0.0f;      // m^2
+  float min_assigned_weight = 0.0f;    // smallest m_ij of the hardened assignment
   std::uint8_t non_finite_inputs = 0;  // NaN/inf coordinates replaced by the centroid
 };
 
@@ -69,8 +69,7 @@ class Registration {
 
   // Starts a registration of n source points (x0, y0, x1, y1, ...) onto n target points.
   // n > kMaxAgents is clamped. Cheap: copies and normalises the points.
-  void start(const float* src_xy, const float* dst_xy, std::uint8_t n,
-             const RegistrationParams& p);
+  void start(const float* src_xy, const float* dst_xy, std::uint8_t n, const RegistrationParams& p);
   // Runs at most `budget` annealing levels (the first level also factors the TPS system, the
   // last also hardens M); returns true when the registration is done.
   bool run(std::uint16_t budget);
@@ -93,12 +92,10 @@ class Registration {
   void tps_update(float lambda);
   void factor(float lambda);
   void harden();
-  void finish_trivial();
 
   RegistrationParams p_{};
   RegistrationResult result_{};
   Phase phase_ = Phase::Idle;
-  std::uint8_t n_ = 0;    // points in the problem
   std::uint8_t off_ = 0;  // 1 when point 0 is pinned
   std::uint8_t k_ = 0;    // points registered (n_ - off_)
   std::uint16_t levels_ = 0;
@@ -106,9 +103,13 @@ class Registration {
   float t0_ = 0.0f;  // normalised temperatures
   float t_ = 0.0f;
   float rate_ = 0.93f;
-  float scale_ = 1.0f;           // normalised = (metres - centre) * scale
-  float outlier_cost_ = 0.0f;    // normalised; < 0: no outliers
-  float factored_lambda_ = -1.0f;
+  float scale_ = 1.0f;         // normalised = (metres - centre) * scale
+  float outlier_cost_ = 0.0f;  // normalised; < 0: no outliers
+  float lambda_ = 0.0f;        // the parameters, sanitised
+  float lambda_anneal_ = 0.0f;
+  float anchor_ = 0.0f;
+  float eps_ = 0.0f;
+  float factored_lambda_ = -1.0f;  // bending weight of the factored TPS system
 
   Points x_;   // sources, normalised
   Points v_;   // targets, normalised
@@ -118,7 +119,7 @@ class Registration {
   Vec beta_;
   Vec r_;  // Sinkhorn scalings
   Vec c_;
-  Eigen::Matrix<float, kM, kM> m_;  // kernel, then the soft-assign matrix M
+  Eigen::Matrix<float, kM, kM> m_;   // kernel, then the soft-assign matrix M
   Eigen::Matrix<float, kS, kS> lu_;  // TPS system, LU-factored in place
   Eigen::Matrix<float, kS, 2> rhs_;
   std::array<std::uint8_t, kS> perm_{};
