@@ -5,6 +5,8 @@
 //   BM_BusModel            frames per second through the bus model, queues kept full
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <vector>
 
 #include "can_protocol/messages.hpp"
@@ -103,6 +105,63 @@ void BM_BusModel(benchmark::State& state) {
   state.counters["bus_load"] = bus.stats().load();
 }
 BENCHMARK(BM_BusModel)->Unit(benchmark::kMicrosecond);
+
+// The reference gap scenario scaled to n agents: the blocks reach beyond the V's legs.
+sim::Scenario gap_scenario(unsigned agents) {
+  sim::Scenario s = v_flight(agents);
+  s.spacing_m = 15.0;
+  s.start = {59.5, 0.0};
+  s.cruise_speed_mps = 1.5;
+  s.max_speed_mps = 3.0;
+  s.max_accel_mps2 = 1.5;
+  s.sensor_range_m = 22.0;
+  s.queue_spacing_m = 7.0;
+  const double reach = 15.0 * 0.58 * (agents / 2) + 20.0;
+  s.obstacles = {{"left", {{106.0, -1.0}, {116.0, -1.0}, {116.0, reach}, {106.0, reach}}},
+                 {"right", {{106.0, -reach}, {116.0, -reach}, {116.0, -9.0}, {106.0, -9.0}}}};
+  s.route = {{1000.0, 0.0}};
+  s.duration_s = 70.0 + 1.5 * agents;
+  return s;
+}
+
+// The leader's worst step over a whole DFRPSR gap passage, Turn-Back registration included:
+// one iteration is one run; counters give the worst and mean leader step and the worst step
+// while the registration was annealing (microseconds of this host).
+void BM_LeaderStepWorstCase(benchmark::State& state) {
+  const auto n = static_cast<unsigned>(state.range(0));
+  double worst = 0, worst_registering = 0, sum = 0;
+  std::uint64_t steps = 0, registering_steps = 0;
+  for (auto _ : state) {
+    sim::Simulation sim(gap_scenario(n), {});
+    std::vector<sim::DeliveredFrame> d;
+    while (!sim.finished()) {
+      d.clear();
+      sim.prepare_tick();
+      const bool registering = !sim.controller(0).registration().done() &&
+                               sim.controller(0).status().phase == can::Phase::TurnBack;
+      const auto t0 = std::chrono::steady_clock::now();
+      sim.step_controller(0);
+      const double us =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+      for (std::size_t i = 1; i < sim.agents(); ++i) sim.step_controller(i);
+      sim.finish_tick(d);
+      worst = std::max(worst, us);
+      sum += us;
+      ++steps;
+      if (registering) {
+        worst_registering = std::max(worst_registering, us);
+        ++registering_steps;
+      }
+    }
+  }
+  state.counters["agents"] = n;
+  state.counters["worst_step_us"] = worst;
+  state.counters["worst_registering_step_us"] = worst_registering;
+  state.counters["mean_step_us"] = steps ? sum / static_cast<double>(steps) : 0.0;
+  state.counters["registering_steps"] = static_cast<double>(registering_steps) /
+                                        static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_LeaderStepWorstCase)->Arg(5)->Arg(16)->Arg(32)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Reproduces the reference run: installs packages, builds preset `default`, flies the
-# reference scenario in the lockstep simulator and writes everything to out/reference/.
+# Reproduces the reference run: installs packages, builds preset `default`, flies the paper's
+# scenario (scenarios/paper.toml) with DFRPSR and with the sense & avoid baseline, decodes the
+# CAN log and writes the report (figures like the paper's, a table beside the paper's numbers)
+# to out/reference/.
 #
 #   bash tools/run_reference.sh
 #
@@ -28,38 +30,22 @@ cmake --build --preset default -j "$JOBS"
 [ -x "$SIM" ] || die "$SIM was not built"
 
 SCENARIO=scenarios/paper.toml
-FALLBACK=""
-if [ ! -f "$SCENARIO" ]; then
-  FALLBACK=" (fallback: scenarios/paper.toml does not exist)"
-  [ -f scenarios/v_flight_5.toml ] || die "neither scenarios/paper.toml nor scenarios/v_flight_5.toml exists"
-  printf 'run_reference: NOTE: %s does not exist; falling back to scenarios/v_flight_5.toml\n' \
-    "$SCENARIO"
-  SCENARIO=scenarios/v_flight_5.toml
-fi
+[ -f "$SCENARIO" ] || die "$SCENARIO is missing"
 
-log "simulate $SCENARIO -> $OUT"
+log "simulate $SCENARIO with DFRPSR -> $OUT/dfrpsr"
 rm -rf "$OUT"
 mkdir -p "$OUT"
-"$SIM" --scenario "$SCENARIO" --out "$OUT"
+"$SIM" --scenario "$SCENARIO" --out "$OUT/dfrpsr" --algorithm dfrpsr
+log "simulate $SCENARIO with sense & avoid (the paper's baseline) -> $OUT/sense_avoid"
+"$SIM" --scenario "$SCENARIO" --out "$OUT/sense_avoid" --algorithm sense_avoid
 
-# ---------------------------------------------------------------------------------------------
-# TODO(lead): report step. Wire the report tool here once it exists, e.g.
-#   build/default/tools/swarm_report/swarm_report --in "$OUT" --out "$OUT/report"
-# and/or the independent Python check, run with Debian's interpreter (/usr/bin/python3,
-# not the pyenv shim first on PATH). Until then this step only says whether a tool is there.
-report_step() {
-  local tool
-  tool=$(find build/default/tools -type f -perm -u+x -name '*report*' 2>/dev/null | head -n 1)
-  if [ -n "$tool" ]; then
-    printf 'run_reference: TODO: found %s but the report step is not wired yet\n' "$tool"
-  else
-    printf 'run_reference: TODO: no report tool yet (build/default/tools/*report*); skipped\n'
-  fi
-}
-log "report"
-report_step
-# ---------------------------------------------------------------------------------------------
+log "decode the DFRPSR run's CAN log -> $OUT/dfrpsr/frames.txt"
+build/default/tools/swarm_decode/swarm_decode "$OUT/dfrpsr/frames.log" > "$OUT/dfrpsr/frames.txt"
 
-log "done: scenario $SCENARIO$FALLBACK"
+log "report (figures like the paper's, numbers beside the paper's) -> $OUT/report"
+/usr/bin/python3 tools/swarm_report.py --dfrpsr "$OUT/dfrpsr" --sense-avoid "$OUT/sense_avoid" \
+  --scenario "$SCENARIO" --out "$OUT/report"
+
+log "done: scenario $SCENARIO"
 printf 'outputs in %s/%s:\n' "$ROOT" "$OUT"
 find "$OUT" -type f | sort | sed 's/^/  /'

@@ -44,7 +44,10 @@ void AgentController::lead(hal::Tick now) {
       if (nav_.decision().reshape_case == can::ReshapeCase::Gap) track_gap();
       track_exit(now);
       // Turn-Back as soon as the leader is out: each follower turns back as it emerges.
-      if (exit_.known && !detection_.obs_flag) start_registration(now);
+      // (Only with every follower's position known: CShape must be complete.)
+      if (exit_.known && !detection_.obs_flag && complete(current_shape(now), cfg_.agent_count)) {
+        start_registration(now);
+      }
     }
     if (phase_ == can::Phase::TurnBack) {
       if (registering_ && registration_.run(cfg_.registration_levels_per_tick)) {

@@ -8,10 +8,22 @@
 
 namespace swarm::sim {
 
-struct Simulation::Node {
+struct Simulation::Node final : AgentView {
   Node(const fw::AgentConfig& c, std::uint32_t tick_us) : hal(tick_us), controller(c, hal.hal()) {}
   hal::sim::SimHal hal;
   fw::AgentController controller;
+  AgentReport report;
+  bool reported = false;  // hosted-nodes mode: `report` is the node's state
+
+  const fw::ControllerStatus& status() const override {
+    return reported ? report.status : controller.status();
+  }
+  const fw::Diagnostics& diagnostics() const override {
+    return reported ? report.diagnostics : controller.diagnostics();
+  }
+  const fw::SlotTable& slots() const override {
+    return reported ? report.slots : controller.slots();
+  }
 };
 
 Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
@@ -40,6 +52,13 @@ const fw::AgentController& Simulation::controller(std::size_t i) const {
 const hal::sim::SimHal& Simulation::node_hal(std::size_t i) const {
   return nodes_.at(i)->hal;
 }
+hal::sim::SimHal& Simulation::node_hal(std::size_t i) { return nodes_.at(i)->hal; }
+const AgentView& Simulation::agent(std::size_t i) const { return *nodes_.at(i); }
+void Simulation::set_report(std::size_t i, const AgentReport& report) {
+  Node& n = *nodes_.at(i);
+  n.report = report;
+  n.reported = true;
+}
 
 void Simulation::prepare_tick() {
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
@@ -58,6 +77,8 @@ void Simulation::prepare_tick() {
 void Simulation::step_range(std::size_t first, std::size_t stride) {
   for (std::size_t k = first; k < order_.size(); k += stride) nodes_[order_[k]]->controller.step();
 }
+
+void Simulation::step_controller(std::size_t i) { nodes_.at(i)->controller.step(); }
 
 void Simulation::step_controllers() {
   if (options_.threads <= 1 || nodes_.size() < 2) {

@@ -24,3 +24,21 @@ add_test(NAME tooling.swarm_decode_cli
                  --log ${SWARM_SAMPLE_LOG})
 set_tests_properties(tooling.swarm_decode_cli PROPERTIES LABELS integration
                      FIXTURES_REQUIRED swarm_sample_log)
+
+# The simulator's own log of the reference scenario, decoded by python-can + canmatrix with our
+# DBC and compared signal by signal with swarm_decode.
+set(SWARM_REFERENCE_RUN ${CMAKE_CURRENT_BINARY_DIR}/reference_run)
+add_test(NAME tooling.simulate_reference
+         COMMAND swarm_sim --scenario ${PROJECT_SOURCE_DIR}/scenarios/paper.toml
+                 --out ${SWARM_REFERENCE_RUN} --quiet)
+set_tests_properties(tooling.simulate_reference PROPERTIES LABELS integration
+                     FIXTURES_SETUP swarm_reference_run)
+swarm_python_decode_test(tooling.decode_simulator_log_with_python
+                         ${SWARM_REFERENCE_RUN}/frames.log
+                         FIXTURES_REQUIRED swarm_reference_run)
+
+# tools/swarm_report.py: figures, report numbers, exit codes on fabricated runs.
+add_test(NAME tooling.swarm_report
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/tooling/report_test.py
+                 --tool ${CMAKE_SOURCE_DIR}/tools/swarm_report.py)
+set_tests_properties(tooling.swarm_report PROPERTIES LABELS unit)

@@ -27,4 +27,12 @@ struct Shape {
 // some agent is missing from either shape (then the shapes cannot be said to match).
 float max_deviation(const Shape& a, const Shape& b, std::uint8_t n);
 
+// Every agent 1..n has a point.
+inline bool complete(const Shape& s, std::uint8_t n) {
+  for (std::uint8_t i = 0; i < n && i < kMaxAgents; ++i) {
+    if (!s.known[i]) return false;
+  }
+  return true;
+}
+
 }  // namespace swarm::fw

@@ -25,6 +25,26 @@ namespace swarm::sim {
 
 enum class StepOrder { InOrder, Shuffled };
 
+// What the recorder and the metrics read of agent i's controller: the controller stepped in
+// this process, or, in hosted-nodes mode (docs/HOSTED_NODES.md), what the node's own process
+// reported for the tick.
+class AgentView {
+ public:
+  virtual const fw::ControllerStatus& status() const = 0;
+  virtual const fw::Diagnostics& diagnostics() const = 0;
+  virtual const fw::SlotTable& slots() const = 0;
+
+ protected:
+  ~AgentView() = default;
+};
+
+// A node process's state after its step of a tick (hosted-nodes mode).
+struct AgentReport {
+  fw::ControllerStatus status;
+  fw::Diagnostics diagnostics;
+  fw::SlotTable slots;
+};
+
 struct SimulationOptions {
   StepOrder order = StepOrder::InOrder;
   unsigned threads = 1;  // controller steps spread over this many threads
@@ -39,6 +59,8 @@ class Simulation {
 
   void prepare_tick();
   void step_controllers();
+  // Steps agent i's controller alone (benchmarks time one agent's step; in-order runs only).
+  void step_controller(std::size_t i);
   void finish_tick(std::vector<DeliveredFrame>& delivered);
   void step(std::vector<DeliveredFrame>& delivered);
 
@@ -54,6 +76,15 @@ class Simulation {
   const World& world() const { return world_; }
   const fw::AgentController& controller(std::size_t i) const;
   const hal::sim::SimHal& node_hal(std::size_t i) const;
+  // Agent i's controller state as the recorder sees it (see AgentView).
+  const AgentView& agent(std::size_t i) const;
+
+  // Hosted-nodes mode: the controllers run in other processes. Instead of step_controllers(),
+  // the host fills each node's mailboxes with what its process did (node_hal(i) mutable) and
+  // hands over the state it reported; from then on agent(i) shows the report, not the
+  // controller in this process (which is no longer stepped).
+  hal::sim::SimHal& node_hal(std::size_t i);
+  void set_report(std::size_t i, const AgentReport& report);
   CanBus& bus() { return bus_; }
   const CanBus& bus() const { return bus_; }
 
