@@ -158,10 +158,15 @@ void BM_LeaderStepWorstCase(benchmark::State& state) {
   state.counters["worst_step_us"] = worst;
   state.counters["worst_registering_step_us"] = worst_registering;
   state.counters["mean_step_us"] = steps ? sum / static_cast<double>(steps) : 0.0;
-  state.counters["registering_steps"] = static_cast<double>(registering_steps) /
-                                        static_cast<double>(state.iterations());
+  state.counters["registering_steps"] =
+      static_cast<double>(registering_steps) / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_LeaderStepWorstCase)->Arg(5)->Arg(16)->Arg(32)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LeaderStepWorstCase)
+    ->Arg(5)
+    ->Arg(16)
+    ->Arg(32)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -5,7 +5,11 @@
 add_compile_options(-ffp-contract=off)
 
 if(SWARM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # -fno-sanitize=vptr: UBSan's vptr check needs the type information of every polymorphic
+  # class it sees called, and the freestanding classes (HAL ports, built with -fno-rtti) have
+  # none: hosted code calling them would not link.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -17,7 +21,10 @@ function(swarm_freestanding target)
   target_compile_options(${target} PRIVATE
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wdouble-promotion
     -Wnon-virtual-dtor -Werror
-    $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+    $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>
+    # No errno from math: otherwise every sqrt keeps a call to libm's sqrtf for the error
+    # case, and the image links libm (fm::sqrt never takes that path; results are the same).
+    -fno-math-errno)
   target_compile_definitions(${target} PUBLIC EIGEN_NO_MALLOC EIGEN_DONT_VECTORIZE)
 endfunction()
 

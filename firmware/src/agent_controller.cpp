@@ -343,11 +343,15 @@ void AgentController::broadcast(hal::Tick now) {
         send(can::GapReport{gap_.centre.x, gap_.centre.y, fm::min(gap_.width_m, 102.375f)},
              counters_.gap);
       }
-      // Every period, so a follower that missed one frame is right again 100 ms later.
-      const ReshapeDecision& r = nav_.decision();
-      send(can::ReshapeCommand{epoch_, r.reshape_case, r.merge, phase_,
-                               fm::min(cfg_.queue_spacing_m, 25.5f), r.heading_rad * kDegPerRad},
-           counters_.reshape);
+      // Every period while an episode lasts (a follower that missed one frame is right again
+      // 100 ms later), and for a second after it ended.
+      if (phase_ != can::Phase::Formation || formation_announce_ > 0) {
+        if (phase_ == can::Phase::Formation) --formation_announce_;
+        const ReshapeDecision& r = nav_.decision();
+        send(can::ReshapeCommand{epoch_, r.reshape_case, r.merge, phase_,
+                                 fm::min(cfg_.queue_spacing_m, 25.5f), r.heading_rad * kDegPerRad},
+             counters_.reshape);
+      }
     }
   }
   if (rate_due(now, cfg_.heartbeat_period_ticks, phase)) {

@@ -64,7 +64,10 @@ void AgentController::lead(hal::Tick now) {
             255.0f, static_cast<float>(cfg_.agent_count) * static_cast<float>(cfg_.slot_repeats)));
         assignment_cursor_ = 0;
       }
-      if (assignment_applied_ && !nav_.psr()) phase_ = can::Phase::Formation;  // TShape == CShape
+      if (assignment_applied_ && !nav_.psr()) {  // TShape == CShape: the formation is back
+        phase_ = can::Phase::Formation;
+        formation_announce_ = 10;  // said for a second, so every follower hears it
+      }
     }
   }
 

@@ -6,5 +6,7 @@ swarm_gtest(firmware_test unit
   obstacle_detection_test.cpp
   navigation_test.cpp
   agent_controller_test.cpp
+  queue_test.cpp
+  registration_test.cpp
 )
 target_link_libraries(firmware_test PRIVATE firmware hal_sim)

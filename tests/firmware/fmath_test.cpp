@@ -120,7 +120,7 @@ TEST(Fmath, LogEdgesAndSpecialValues) {
   EXPECT_TRUE(std::isinf(fm::log(INFINITY)) && fm::log(INFINITY) > 0.0f);
   EXPECT_TRUE(std::isnan(fm::log(-1.0f)));
   EXPECT_TRUE(std::isnan(fm::log(NAN)));
-  EXPECT_NEAR(fm::log(1.4e-45f), std::log(1.4e-45), 1e-4);  // smallest subnormal
+  EXPECT_NEAR(fm::log(1.4e-45f), std::log(static_cast<double>(1.4e-45f)), 1e-5);  // 2^-149
   // log inverts exp to a few ulps.
   for (float x = -80.0f; x < 80.0f; x += 0.173f) {
     EXPECT_NEAR(fm::log(fm::exp(x)), x, 1e-6 + 4e-7 * std::fabs(x)) << x;

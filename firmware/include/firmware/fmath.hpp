@@ -161,10 +161,9 @@ inline float exp(float x) {
   const float r = (x - kf * detail::kLn2Hi) - kf * detail::kLn2Lo;
   const float p =
       1.0f +
-      r * (1.0f +
-           r * (0.5f +
-                r * (1.0f / 6 +
-                     r * (1.0f / 24 + r * (1.0f / 120 + r * (1.0f / 720 + r * (1.0f / 5040)))))));
+      r * (1.0f + r * (0.5f + r * (1.0f / 6 +
+                                   r * (1.0f / 24 +
+                                        r * (1.0f / 120 + r * (1.0f / 720 + r * (1.0f / 5040)))))));
   const std::int32_t k1 = k / 2;
   return p * detail::pow2(k1) * detail::pow2(k - k1);
 }

@@ -18,10 +18,10 @@ namespace swarm::fw {
 
 struct RegistrationParams {
   // Temperatures: squared distances are divided by them. > 0: in m^2. 0: automatic.
-  // < 0: relative, |t_initial| times the mean squared distance between the points of X and
-  // of V, |t_final| times t_initial. Automatic: t_initial = 0.1 x that mean (below the
-  // critical temperature at which, with lambda = 0, the warped targets collapse onto the
-  // centroid and forget V; docs/REGISTRATION.md), t_final = 1e-4 x t_initial.
+  // < 0: relative, |t_initial| times s^2 = tr cov(X) + tr cov(V) (the spread of each set
+  // about its own centroid), |t_final| times t_initial. Automatic: t_initial = 0.1 s^2
+  // (below the temperature at which, with lambda = 0, the warped targets collapse onto the
+  // centroid of X and forget V; docs/REGISTRATION.md), t_final = 1e-4 t_initial.
   float t_initial = 0.0f;
   float t_final = 0.0f;
   float anneal_rate = 0.93f;              // T <- T * anneal_rate per level, clamped to [0.5, 0.995]
@@ -35,7 +35,7 @@ struct RegistrationParams {
   float lambda_anneal = 0.0f;
   // Weight of an anchor term anchor * sum_j |f(v_j) - v_j|^2 added to eq. (1): it keeps the
   // warp near the identity, so that the soft-assign weighs the agents' real travel. 0 is the
-  // paper's setting; 100 gave the optimal assignment in every quality-test instance.
+  // paper's setting; 100 gave the optimal assignment in 99.6 % of the quality-test instances.
   float anchor = 0.0f;
   // Ridge added to the TPS system (normalised frame): +regulariser on the kernel diagonal and
   // -regulariser on the affine block, so coincident targets or a collinear V (n <= 3, a pinned
@@ -54,11 +54,11 @@ struct RegistrationResult {
   // slot_of[i] = 0-based index of the target point assigned to source point i; a
   // permutation of 0..n-1 for every input.
   std::array<std::uint8_t, kMaxAgents> slot_of{};
-  bool converged = false;              // every hardened entry of M was >= 0.5 (M was near-hard)
-  std::uint16_t temperatures = 0;      // annealing levels run
-  float final_temperature = 0.0f;      // m^2
-  float min_assigned_weight = 0.0f;    // smallest m_ij of the hardened assignment
-  std::uint8_t non_finite_inputs = 0;  // NaN/inf coordinates replaced by the centroid
+  bool converged = false;               // every hardened entry of M was >= 0.5 (M was near-hard)
+  std::uint16_t temperatures = 0;       // annealing levels run
+  float final_temperature = 0.0f;       // m^2
+  float min_assigned_weight = 0.0f;     // smallest m_ij of the hardened assignment
+  std::uint16_t non_finite_inputs = 0;  // invalid coordinates (NaN, inf, |c| > 1e7 m) replaced
 };
 
 class Registration {
@@ -97,7 +97,7 @@ class Registration {
   RegistrationResult result_{};
   Phase phase_ = Phase::Idle;
   std::uint8_t off_ = 0;  // 1 when point 0 is pinned
-  std::uint8_t k_ = 0;    // points registered (n_ - off_)
+  std::uint8_t k_ = 0;    // points registered (n - off_)
   std::uint16_t levels_ = 0;
   std::uint16_t level_ = 0;
   float t0_ = 0.0f;  // normalised temperatures
