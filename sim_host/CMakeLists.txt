@@ -22,3 +22,31 @@ find_package(CLI11 REQUIRED)
 add_executable(swarm_sim app/swarm_sim.cpp)
 target_link_libraries(swarm_sim PRIVATE sim_host CLI11::CLI11)
 swarm_host(swarm_sim)
+
+# Processor-in-the-loop traces (docs/MCU.md): recorder, readers, comparison, host replay; the
+# recorder and checker tools the mcu tests run (tests/mcu).
+add_library(sim_host_pil STATIC src/pil.cpp)
+target_link_libraries(sim_host_pil PUBLIC sim_host hal_replay)
+swarm_host(sim_host_pil)
+add_executable(swarm_pil_record app/swarm_pil_record.cpp)
+target_link_libraries(swarm_pil_record PRIVATE sim_host_pil CLI11::CLI11)
+swarm_host(swarm_pil_record)
+add_executable(swarm_pil_check app/swarm_pil_check.cpp)
+target_link_libraries(swarm_pil_check PRIVATE sim_host_pil CLI11::CLI11)
+swarm_host(swarm_pil_check)
+
+# Live modes over SocketCAN (docs/HOSTED_NODES.md): mirror to an interface,
+# hosted nodes (plant link, lockstep master, node runtime) and the swarm_node executable.
+add_library(sim_hosted STATIC
+  src/plant_link.cpp
+  src/hosted_node.cpp
+  src/lockstep.cpp
+  src/socketcan_link.cpp
+  src/live_run.cpp
+)
+target_link_libraries(sim_hosted PUBLIC sim_host hal_linux)
+swarm_host(sim_hosted)
+target_link_libraries(swarm_sim PRIVATE sim_hosted)
+add_executable(swarm_node app/swarm_node.cpp)
+target_link_libraries(swarm_node PRIVATE sim_hosted CLI11::CLI11)
+swarm_host(swarm_node)

@@ -15,6 +15,16 @@ Prints `file:line: rule: message` for every hit and exits 1 if there is any, 0 i
 2 on a usage error. Comments, string and character literals are blanked before matching,
 so prose about `new` or `throw` is fine. Registered as CTest test lint.freestanding; the
 test lint.freestanding_catches proves each rule fires on tests/lint/fixtures/.
+
+Exemptions, for what bare metal cannot do otherwise (an interrupt handler has no arguments,
+so it finds its object through one file-scope pointer): a comment on the reported line
+
+    SysTickClock* volatile active_clock = nullptr;  // freestanding-allow(mutable-global): ISR hook
+
+suppresses exactly the named rule on exactly that line (a multi-line statement is reported at
+its first line). The reason after the colon is required. A marker with an unknown rule, without
+a reason, or with nothing to suppress on its line is itself reported (rule allow-marker).
+Markers inside string literals are not markers. Fixture: tests/lint/fixtures/allow_marker.cpp.
 """
 
 from __future__ import annotations
@@ -42,6 +52,8 @@ RULES = {
     "mutable-global": "mutable variable at namespace scope; keep state in objects the caller owns",
     "mutable-static": "mutable static/thread_local variable (function-local or static data member)",
     "libm": "libm math call; use firmware/include/firmware/fmath.hpp (fm::sin, fm::sqrt, ...)",
+    "allow-marker": "freestanding-allow marker with an unknown rule, without a reason, or with "
+                    "nothing to suppress on its line",
 }
 
 HOSTED_HEADERS = (
@@ -112,9 +124,10 @@ class Hit:
 # Blanking comments and literals
 
 
-def blank_comments_and_literals(src: str) -> str:
+def blank_comments_and_literals(src: str, keep_comments: bool = False) -> str:
     """Replaces comments and the contents of string/char literals by spaces, keeping every
-    newline (and so every line number) and the quotes themselves."""
+    newline (and so every line number) and the quotes themselves. With keep_comments, only
+    the literals are blanked."""
     out = []
     i, n = 0, len(src)
     while i < n:
@@ -123,12 +136,12 @@ def blank_comments_and_literals(src: str) -> str:
         if c == "/" and nxt == "/":
             j = src.find("\n", i)
             j = n if j < 0 else j
-            out.append(" " * (j - i))
+            out.append(src[i:j] if keep_comments else " " * (j - i))
             i = j
         elif c == "/" and nxt == "*":
             j = src.find("*/", i + 2)
             j = n if j < 0 else j + 2
-            out.append(re.sub(r"[^\n]", " ", src[i:j]))
+            out.append(src[i:j] if keep_comments else re.sub(r"[^\n]", " ", src[i:j]))
             i = j
         elif c == '"':
             # Raw string? Look back for R, u8R, LR, uR, UR directly before the quote.
@@ -365,6 +378,28 @@ def _statement_rule(stmt: str, kind: str) -> str | None:
 # ------------------------------------------------------------------------------------------
 
 
+# freestanding-allow(RULE): REASON -- the reason runs to the end of the comment or a next `//`.
+ALLOW_RE = re.compile(r"freestanding-allow\(\s*([^)]*?)\s*\)(:?)[ \t]*(.*?)\s*(?://.*|\*/.*)?$")
+
+
+def allow_markers(src: str) -> dict[int, list[tuple[str, str]]]:
+    """{line: [(rule, reason), ...]} of the freestanding-allow markers in comments."""
+    markers: dict[int, list[tuple[str, str]]] = {}
+    for no, text in enumerate(blank_comments_and_literals(src, keep_comments=True).split("\n"), 1):
+        start = 0
+        while True:
+            at = text.find("freestanding-allow(", start)
+            if at < 0:
+                break
+            m = ALLOW_RE.match(text, at)
+            rule, colon, reason = m.groups() if m else ("", "", "")
+            if not colon:
+                reason = ""  # `freestanding-allow(rule) text`: not the marker's form
+            markers.setdefault(no, []).append((rule, reason if re.search(r"[A-Za-z]", reason) else ""))
+            start = at + 1
+    return markers
+
+
 def check_text(path: str, src: str) -> list[Hit]:
     clean = blank_comments_and_literals(src)
     lines = clean.split("\n")
@@ -388,6 +423,12 @@ def check_text(path: str, src: str) -> list[Hit]:
                 break
     for no, rule in structural_hits(blank_preprocessor(clean)):
         found[(no, rule)] = None
+    for no, marks in allow_markers(src).items():
+        for rule, reason in marks:
+            if rule in RULES and rule != "allow-marker" and reason and (no, rule) in found:
+                del found[(no, rule)]
+            else:
+                found[(no, "allow-marker")] = None
     hits = []
     for no, rule in sorted(found, key=lambda k: (k[0], k[1])):
         text = raw_lines[no - 1].strip() if no - 1 < len(raw_lines) else ""

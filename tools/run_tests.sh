@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The project's whole test run, as CI runs it (.ci/run):
 #   1. tools/setup.sh                        packages
-#   2. preset default: configure, build, ctest (every label)
+#   2. preset default: configure, build, ctest (every label; the build also cross-builds the
+#      Cortex-M images for label mcu: PIL under QEMU, no-heap ELF, size, step budget, docs/MCU.md)
 #   3. preset asan:    configure, build, ctest (labels unit|integration, set in the preset)
-#   4. preset cortex-m4f: configure, build   (freestanding libraries with arm-none-eabi-g++)
+#   4. preset cortex-m4f: configure, build   (freestanding libraries and the image, arm-none-eabi-g++)
 # Stages after a failure still run unless they depend on it, so one log shows every problem;
 # the exit status is nonzero if any stage failed.
 #

@@ -84,7 +84,8 @@ mapfile -t still < <(missing_packages)
 [ "${#still[@]}" -eq 0 ] || die "still not installed after apt-get install: ${still[*]}"
 
 # The tools the build actually calls.
-for tool in cmake ninja g++ git clang-format arm-none-eabi-g++ qemu-system-arm linux.uml candump; do
+for tool in cmake ninja g++ git clang-format arm-none-eabi-g++ arm-none-eabi-nm arm-none-eabi-size \
+  qemu-system-arm linux.uml candump; do
   command -v "$tool" >/dev/null 2>&1 || die "$tool not on PATH after installation"
 done
 /usr/bin/python3 -c 'import can, canmatrix, matplotlib, numpy' ||

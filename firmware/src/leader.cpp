@@ -50,7 +50,10 @@ void AgentController::lead(hal::Tick now) {
       }
     }
     if (phase_ == can::Phase::TurnBack) {
-      if (registering_ && registration_.run(cfg_.registration_levels_per_tick)) {
+      // start() (normalisation, the TPS kernel) had a step of its own: levels from the next.
+      if (registering_ && registration_started_) {
+        registration_started_ = false;
+      } else if (registering_ && registration_.run(cfg_.registration_levels_per_tick)) {
         registering_ = false;
         const RegistrationResult& r = registration_.result();
         assigned_.fill(0);
@@ -167,10 +170,10 @@ void AgentController::start_registration(hal::Tick now) {
     dst[2u * i] = fix_.x_m + c * o.forward_m - s * o.left_m;
     dst[2u * i + 1u] = fix_.y_m + s * o.forward_m + c * o.left_m;
   }
-  RegistrationParams params;
-  params.pin_first = false;  // the leader is not among the points: it keeps slot 1
-  registration_.start(src.data(), dst.data(), static_cast<std::uint8_t>(n - 1u), params);
+  registration_.start(src.data(), dst.data(), static_cast<std::uint8_t>(n - 1u),
+                      turn_back_params());
   registering_ = true;
+  registration_started_ = true;
 }
 
 Point AgentController::route_velocity() {

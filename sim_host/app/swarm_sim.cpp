@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "firmware/capacities.hpp"
+#include "live_cli.hpp"
 #include "sim_host/run.hpp"
 #include "sim_host/scenario.hpp"
 #include "sim_host/simulation.hpp"
@@ -29,7 +30,8 @@ int main(int argc, char** argv) {
       "simulated CAN bus.\nWrites OUT/frames.log (candump -L), OUT/trace.csv, OUT/metrics.json."};
   app.footer(
       "Exit status: 0 run completed, 2 usage or scenario error, 3 output error, 4 internal "
-      "error.\nDecode the log with: swarm_decode OUT/frames.log");
+      "error, 5 SocketCAN interface error or hosted nodes not up, 6 a hosted node failed "
+      "mid-run, 130 interrupted.\nDecode the log with: swarm_decode OUT/frames.log");
   std::string scenario_path, out_dir, order = "in";
   std::uint64_t seed = 0;
   double duration = 0;
@@ -49,6 +51,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"dfrpsr", "sense_avoid"}));
   app.add_flag("--no-trace", no_trace, "do not write trace.csv");
   app.add_flag("-q,--quiet", quiet, "no progress lines");
+  LiveCli live;
+  add_live_options(app, live);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -91,7 +95,17 @@ int main(int argc, char** argv) {
       }
       return true;
     };
-    const nlohmann::json m = run_scenario(scenario, options, ro, observer);
+    nlohmann::json m;
+    if (live.active()) {
+      LiveOutcome r = run_live_cli(live, scenario, scenario_path, options, ro, observer);
+      if (r.status != 0) {
+        std::fprintf(stderr, "swarm_sim: %s\n", r.error.c_str());
+        return r.status;
+      }
+      m = std::move(r.metrics);
+    } else {
+      m = run_scenario(scenario, options, ro, observer);
+    }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (!quiet) {

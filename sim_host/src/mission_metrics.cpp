@@ -75,7 +75,7 @@ void MissionMetrics::sample(const Simulation& sim) {
     const double err = slot_error_m(sim, i);
     max_slot_error_[i] = std::max(max_slot_error_[i], err);
     if (err > tolerance) all_in_slot = false;
-    const fw::ControllerStatus& st = sim.controller(i).status();
+    const fw::ControllerStatus& st = sim.agent(i).status();
     if (st.leader != 0 && st.leader <= sim.agents()) {
       follow_[{static_cast<int>(i + 1), static_cast<int>(st.leader)}].push_back(
           distance(p, w.vehicle(st.leader - 1u).position));
@@ -87,7 +87,7 @@ void MissionMetrics::sample(const Simulation& sim) {
   }
   const bool after_exit = !has_obstacles_ || exit_t_ >= 0;
   if (!all_in_slot || !after_exit) last_bad_t_ = t;
-  if (destination_t_ < 0 && sim.controller(0).status().route_done) destination_t_ = t;
+  if (destination_t_ < 0 && sim.agent(0).status().route_done) destination_t_ = t;
 }
 
 nlohmann::json MissionMetrics::json(const Simulation& sim) const {

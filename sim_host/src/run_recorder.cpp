@@ -42,7 +42,7 @@ double slot_error_m(const Simulation& sim, std::size_t i) {
   if (i == 0) return 0.0;
   const VehicleState& leader = sim.world().vehicle(0);
   const fw::Offset o =
-      fw::slot_offset(sim.controller(i).slots().slot_of(static_cast<can::NodeId>(i + 1)),
+      fw::slot_offset(sim.agent(i).slots().slot_of(static_cast<can::NodeId>(i + 1)),
                       formation_shape(sim.scenario()));
   const double c = std::cos(leader.heading_rad), s = std::sin(leader.heading_rad);
   const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
@@ -107,7 +107,7 @@ void RunRecorder::sample(const Simulation& sim) {
       if (d < sim.scenario().separation_m) ++separation_violation_ticks_;
     }
     if (options_.trace) {
-      const fw::AgentController& c = sim.controller(i);
+      const AgentView& c = sim.agent(i);
       const fw::ControllerStatus& s = c.status();
       char line[320];
       std::snprintf(line, sizeof line,
@@ -197,7 +197,7 @@ nlohmann::json RunRecorder::finish(const Simulation& sim) {
 
   nlohmann::json agents = nlohmann::json::array();
   for (std::size_t i = 0; i < sim.agents(); ++i) {
-    const fw::Diagnostics& d = sim.controller(i).diagnostics();
+    const fw::Diagnostics& d = sim.agent(i).diagnostics();
     nlohmann::json rejected = nlohmann::json::object();
     for (std::uint8_t k = 1; k < can::kStatusCount; ++k) {
       if (d.rx_rejected[k] != 0)

@@ -52,8 +52,12 @@ const fw::AgentController& Simulation::controller(std::size_t i) const {
 const hal::sim::SimHal& Simulation::node_hal(std::size_t i) const {
   return nodes_.at(i)->hal;
 }
-hal::sim::SimHal& Simulation::node_hal(std::size_t i) { return nodes_.at(i)->hal; }
-const AgentView& Simulation::agent(std::size_t i) const { return *nodes_.at(i); }
+hal::sim::SimHal& Simulation::node_hal(std::size_t i) {
+  return nodes_.at(i)->hal;
+}
+const AgentView& Simulation::agent(std::size_t i) const {
+  return *nodes_.at(i);
+}
 void Simulation::set_report(std::size_t i, const AgentReport& report) {
   Node& n = *nodes_.at(i);
   n.report = report;
@@ -78,7 +82,9 @@ void Simulation::step_range(std::size_t first, std::size_t stride) {
   for (std::size_t k = first; k < order_.size(); k += stride) nodes_[order_[k]]->controller.step();
 }
 
-void Simulation::step_controller(std::size_t i) { nodes_.at(i)->controller.step(); }
+void Simulation::step_controller(std::size_t i) {
+  nodes_.at(i)->controller.step();
+}
 
 void Simulation::step_controllers() {
   if (options_.threads <= 1 || nodes_.size() < 2) {

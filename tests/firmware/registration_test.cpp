@@ -251,7 +251,9 @@ TEST(Registration, BudgetedRunMatchesRunToCompletion) {
       }
       EXPECT_TRUE(steps->done());
       EXPECT_TRUE(steps->run(budget));  // done stays done
-      EXPECT_EQ(calls, (steps->levels() + budget - 1) / budget - 1);
+      // Units of work: every level, plus the one factorisation of the TPS system (lambda is
+      // constant here), which run() does in a unit of its own.
+      EXPECT_EQ(calls, (steps->levels() + 1 + budget - 1) / budget - 1);
       const RegistrationResult& b = steps->result();
       EXPECT_EQ(a.slot_of, b.slot_of);
       EXPECT_EQ(a.temperatures, b.temperatures);

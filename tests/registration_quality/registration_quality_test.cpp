@@ -198,6 +198,14 @@ RegistrationParams with_anchor(float anchor) {
 
 }  // namespace
 
+// What the leader flies with (firmware/include/firmware/registration.hpp); pinned here because
+// the instances include the leader as point 0, which the firmware leaves out.
+RegistrationParams firmware_params() {
+  RegistrationParams p = swarm::fw::turn_back_params();
+  p.pin_first = true;
+  return p;
+}
+
 TEST(RegistrationQuality, TpsRpmAgainstTheOptimalAssignment) {
   const int count = instance_count();
   RegistrationParams unpinned;
@@ -206,14 +214,16 @@ TEST(RegistrationQuality, TpsRpmAgainstTheOptimalAssignment) {
       evaluate("paper: lambda = 0, leader pinned (defaults)", RegistrationParams{}, count),
       evaluate("paper: lambda = 0, leader registered too", unpinned, count),
       evaluate("anchor = 100, leader pinned", with_anchor(100.0f), count),
+      evaluate("firmware: turn_back_params(), leader pinned", firmware_params(), count),
   };
   publish(report(all, count), SWARM_QUALITY_REPORT);
   for (const Stats& s : all) {
     EXPECT_EQ(s.invalid, 0) << s.name;
     EXPECT_LE(s.mean(), 1.05) << s.name;  // the bar
   }
-  // The anchored variant is the near-optimal one (docs/REGISTRATION.md).
+  // The anchored variants are the near-optimal ones (docs/REGISTRATION.md).
   EXPECT_LE(all[2].mean(), 1.001);
+  EXPECT_LE(all[3].mean(), 1.001);
 }
 
 // The parameter study of docs/REGISTRATION.md (not run by CTest):

@@ -149,6 +149,7 @@ class AgentController {
   ExitLine exit_;
   Registration registration_;
   bool registering_ = false;
+  bool registration_started_ = false;  // start() ran this step: anneal from the next
   std::array<std::uint8_t, kMaxAgents + 1> assigned_{};  // slot per agent from the registration
   std::uint8_t assignment_frames_left_ = 0;              // SlotAssignment frames still to send
   std::uint8_t assignment_cursor_ = 0;

@@ -61,6 +61,20 @@ struct RegistrationResult {
   std::uint16_t non_finite_inputs = 0;  // invalid coordinates (NaN, inf, |c| > 1e7 m) replaced
 };
 
+// The parameters the leader's Turn-Back uses: lambda = 0 as the paper says, plus the anchor
+// that keeps the warp near the identity (docs/REGISTRATION.md: with lambda = 0 alone the spline
+// interpolates any soft correspondence, so nothing ties the slots to where the agents are), a
+// faster anneal and 10 Sinkhorn sweeps: near-optimal assignments at about a quarter of the work
+// of the defaults. The leader is not among the points (it keeps slot 1): nothing is pinned.
+inline RegistrationParams turn_back_params() {
+  RegistrationParams p;
+  p.anchor = 100.0f;
+  p.anneal_rate = 0.85f;
+  p.sinkhorn_iterations = 10;
+  p.pin_first = false;
+  return p;
+}
+
 class Registration {
  public:
   static constexpr int kN = static_cast<int>(kMaxAgents);

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "sim_host/run_recorder.hpp"
 #include "sim_host/scenario.hpp"
@@ -16,5 +17,28 @@ using TickObserver = std::function<bool(const Simulation&)>;
 
 nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& options,
                             const RecorderOptions& outputs, const TickObserver& observer = {});
+
+// Work plugged into every tick of a run: mirroring the bus to a SocketCAN interface, stepping
+// the controllers in other processes (sim_host/lockstep.hpp). Returning false stops the run
+// like an observer does (the outputs so far are kept); the hook says why.
+class TickHooks {
+ public:
+  virtual ~TickHooks() = default;
+  // In place of Simulation::step_controllers(), between prepare_tick() and the recorder.
+  virtual bool step_controllers(Simulation& sim) {
+    sim.step_controllers();
+    return true;
+  }
+  // After finish_tick(), with the frames the bus completed in the tick (already logged).
+  virtual bool after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) {
+    (void)sim;
+    (void)delivered;
+    return true;
+  }
+};
+
+nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& options,
+                            const RecorderOptions& outputs, const TickObserver& observer,
+                            TickHooks& hooks);
 
 }  // namespace swarm::sim

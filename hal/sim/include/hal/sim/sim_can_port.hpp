@@ -30,6 +30,10 @@ class SimCanPort final : public CanPort {
   bool deliver(const can::Frame& frame);
   std::size_t tx_depth() const { return tx_count_; }
   std::size_t rx_depth() const { return rx_count_; }
+  // Read-only peeks for recorders (processor-in-the-loop traces): the k-th frame of the
+  // transmit queue in arbitration order, and the k-th oldest frame waiting to be received.
+  const can::Frame& tx_frame(std::size_t k) const { return tx_[k]; }
+  const can::Frame& rx_frame(std::size_t k) const { return rx_[(rx_head_ + k) % kRxQueueCapacity]; }
   void count_bus_error() { ++counters_.bus_errors; }
 
  private:

@@ -24,6 +24,7 @@ class SimLocalization final : public Localization {
  public:
   LocalizationFix read() override { return fix_; }
   void set(const LocalizationFix& fix) { fix_ = fix; }
+  const LocalizationFix& fix() const { return fix_; }
 
  private:
   LocalizationFix fix_{};
@@ -33,6 +34,7 @@ class SimRangeSensor final : public RangeSensor {
  public:
   void read(RangeScan& scan) override { scan = scan_; }
   RangeScan& scan() { return scan_; }
+  const RangeScan& scan() const { return scan_; }
 
  private:
   RangeScan scan_{};

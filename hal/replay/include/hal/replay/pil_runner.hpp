@@ -1,0 +1,66 @@
+#pragma once
+// The processor-in-the-loop replay loop, the same code on the host (tests) and in the
+// Cortex-M image: read a trace header, build the agent's controller from the AgentConfig it
+// carries, then for every tick load the recorded inputs into a ReplayHal, run one
+// AgentController::step() under the platform's step meter, and write the outputs and the
+// meter count to the result stream. Freestanding; everything lives in the runner object and
+// the caller's controller storage, nothing on the heap.
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+
+#include "firmware/agent_controller.hpp"
+#include "hal/replay/byte_stream.hpp"
+#include "hal/replay/replay_hal.hpp"
+#include "hal/replay/trace_format.hpp"
+
+namespace swarm::hal::replay {
+
+// What the runner needs from the machine it runs on.
+class Platform {
+ public:
+  virtual void begin_step() = 0;
+  virtual std::uint32_t end_step() = 0;  // meter counts since begin_step()
+  virtual std::uint32_t meter_hz() const = 0;
+  virtual std::uint32_t stack_used_bytes() const = 0;  // 0: not measured
+
+ protected:
+  ~Platform() = default;
+};
+
+// Room for the one controller a run builds; the caller decides where it lives (a static
+// object on the target, so that the image's size report accounts for it).
+struct ControllerStorage {
+  alignas(fw::AgentController) std::byte bytes[sizeof(fw::AgentController)];
+};
+
+class PilRunner {
+ public:
+  PilRunner() = default;
+  PilRunner(const PilRunner&) = delete;
+  PilRunner& operator=(const PilRunner&) = delete;
+
+  // Replays the whole trace; the result stream always ends with a trailer carrying the status
+  // (unless the result itself cannot be written).
+  RunStatus run(ByteSource& trace, ByteSink& result, Platform& platform,
+                ControllerStorage& storage);
+
+  const ResultTrailer& trailer() const { return trailer_; }
+  const TraceHeader& header() const { return header_; }
+  const fw::AgentConfig& config() const { return config_; }
+
+ private:
+  RunStatus finish(Writer& w, const Platform& platform, RunStatus status);
+
+  std::uint8_t in_buf_[4096]{};
+  std::uint8_t out_buf_[1024]{};
+  TraceHeader header_{};
+  fw::AgentConfig config_{};
+  TickInputs inputs_{};
+  TickOutputs expected_{};
+  TickOutputs actual_{};
+  std::optional<ReplayHal> hal_;
+  ResultTrailer trailer_{};
+};
+
+}  // namespace swarm::hal::replay

@@ -1,0 +1,57 @@
+#pragma once
+// The replay backend: a HAL whose inputs come from one tick record of a trace and whose
+// outputs are collected into the record's output block. Clock, localization, range sensor
+// and motion are the simulator's mailboxes (hal/sim); the CAN port replays the frames the
+// recorded controller received, refuses sends beyond the recorded free mailboxes, and keeps
+// what was sent in the order the simulator's port presents it (identifier order, first come
+// first among equal identifiers), so both sides produce the same output block.
+#include <cstdint>
+
+#include "hal/hal.hpp"
+#include "hal/replay/trace_format.hpp"
+#include "hal/sim/sim_hal.hpp"
+
+namespace swarm::hal::replay {
+
+class ReplayCanPort final : public CanPort {
+ public:
+  bool send(const can::Frame& frame) override;
+  bool receive(can::Frame& frame) override;
+  CanCounters counters() const override { return counters_; }
+
+  // Before a step: the frames to hand out, the counters and the free mailboxes of the tick.
+  // `in` must outlive the step.
+  void load(const TickInputs& in);
+  // After a step: the sends of the step into out.tx / tx_count / tx_refused.
+  void collect(TickOutputs& out) const;
+
+ private:
+  const TickInputs* in_ = nullptr;
+  std::size_t next_rx_ = 0;
+  CanCounters counters_{};
+  std::array<can::Frame, kMaxTxFramesPerTick> tx_{};
+  std::size_t tx_count_ = 0;
+  std::size_t tx_refused_ = 0;
+};
+
+struct ReplayHal {
+  explicit ReplayHal(std::uint32_t tick_period_us) : clock(tick_period_us) {}
+  ReplayHal(const ReplayHal&) = delete;
+  ReplayHal& operator=(const ReplayHal&) = delete;
+
+  sim::SimClock clock;
+  ReplayCanPort can;
+  sim::SimLocalization localization;
+  sim::SimRangeSensor range;
+  sim::SimMotion motion;
+
+  Hal hal() { return Hal{clock, can, localization, range, motion}; }
+
+  void load(const TickInputs& in);
+  void collect(TickOutputs& out) const;
+
+ private:
+  std::uint32_t commands_before_ = 0;
+};
+
+}  // namespace swarm::hal::replay

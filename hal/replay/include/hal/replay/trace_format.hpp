@@ -1,0 +1,145 @@
+#pragma once
+// The processor-in-the-loop trace format: the one definition, used by the host recorder
+// (swarm_pil_record), the host replay test, the Cortex-M image (swarm_fw_pil.elf) and the
+// comparison tool (swarm_pil_check). Freestanding.
+//
+// Two files, both little-endian, every value written field by field (byte_stream.hpp):
+//
+// TRACE (host -> target): what one agent's controller saw and did, tick by tick.
+//   header   magic "SWPILTRC", u16 version, u32 tick_period_us, u32 tick_count, u16 range
+//            beams (kRangeBeams), u8 the recorder's SWARM_MAX_AGENTS, u16 length of the
+//            config block that follows, then the AgentConfig field by field
+//            (write_agent_config(): id, agent_count, algorithm, V shape, speeds, route_length
+//            and that many route points, gains, distances, periods).
+//   tick_count records, each:
+//     inputs   u32 tick (the clock during the step);
+//              LocalizationFix: f32 x, y, vx, vy, heading, u8 valid;
+//              RangeScan: f32 max_range, u8 valid, kRangeBeams x f32 range;
+//              CanCounters before the step: u32 tx_frames, rx_frames, tx_dropped, rx_dropped,
+//                bus_errors;
+//              u8 tx_free: sends the port accepts in this step (free transmit mailboxes);
+//              u16 rx_count, then rx_count frames: the frames the controller took from the
+//                port during the step, oldest first.
+//     outputs  u8 motion_commands (MotionCommand::command() calls in the step), then the
+//              last MotionSetpoint commanded: f32 vx, vy, heading;
+//              u16 tx_count, then tx_count frames: every frame the port accepted in the step,
+//                in the order the transmit mailboxes present them to arbitration (identifier
+//                order, first come first among equal identifiers);
+//              u16 tx_refused: sends refused (no free mailbox).
+//   frame    u32 id, u8 dlc, u8 extended, 8 data bytes (all 8, used or not).
+//
+// RESULT (target -> host): what the image's controller did with the same inputs.
+//   header   magic "SWPILRES", u16 version, u8 agent id, u32 tick_count and u32
+//            tick_period_us (of the trace), u32 meter_hz (rate of the step meter's counts: the
+//            processor clock on the image).
+//   one record per tick replayed (tick_count unless the run stopped early): u32 tick,
+//            outputs (as above), u32 step_counts (meter counts spent in AgentController::step()).
+//   trailer  u32 ticks replayed, u32 max step_counts, u32 stack bytes used (0: not measured),
+//            u32 ticks whose outputs differ from the trace's (the image's own check; the host
+//            compares independently), u32 first such tick, u8 status (RunStatus).
+#include <array>
+#include <cstdint>
+
+#include "can_protocol/frame.hpp"
+#include "firmware/agent_config.hpp"
+#include "hal/can_port.hpp"
+#include "hal/clock.hpp"
+#include "hal/localization.hpp"
+#include "hal/motion.hpp"
+#include "hal/range_sensor.hpp"
+#include "hal/replay/byte_stream.hpp"
+
+namespace swarm::hal::replay {
+
+inline constexpr std::array<std::uint8_t, 8> kTraceMagic = {'S', 'W', 'P', 'I', 'L', 'T', 'R', 'C'};
+inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
+                                                             'L', 'R', 'E', 'S'};
+inline constexpr std::uint16_t kFormatVersion = 1;
+
+// Per-step bounds of the replay port: the simulator's mailbox capacities (hal/sim), which a
+// recorder must not exceed (it checks).
+inline constexpr std::size_t kMaxRxFramesPerTick = 256;
+inline constexpr std::size_t kMaxTxFramesPerTick = 32;
+
+struct TraceHeader {
+  std::uint32_t tick_period_us = 0;
+  std::uint32_t tick_count = 0;
+  std::uint16_t range_beams = static_cast<std::uint16_t>(kRangeBeams);
+  std::uint8_t host_max_agents = 0;
+};
+
+struct TickInputs {
+  Tick tick = 0;
+  LocalizationFix fix{};
+  RangeScan scan{};
+  CanCounters counters{};
+  std::uint8_t tx_free = 0;
+  std::uint16_t rx_count = 0;
+  std::array<can::Frame, kMaxRxFramesPerTick> rx{};
+};
+
+struct TickOutputs {
+  std::uint8_t motion_commands = 0;
+  MotionSetpoint setpoint{};
+  std::uint16_t tx_count = 0;
+  std::array<can::Frame, kMaxTxFramesPerTick> tx{};
+  std::uint16_t tx_refused = 0;
+};
+
+enum class RunStatus : std::uint8_t {
+  Ok = 0,
+  BadTrace = 1,          // trace file unreadable, truncated, or not this format or version
+  UnsupportedTrace = 2,  // valid, but beyond this build (beams, agents, waypoints)
+  WriteFailed = 3,       // result file could not be written
+};
+
+struct ResultHeader {
+  std::uint8_t agent_id = 0;
+  std::uint32_t tick_count = 0;
+  std::uint32_t tick_period_us = 0;
+  std::uint32_t meter_hz = 0;
+};
+
+struct ResultTrailer {
+  std::uint32_t ticks = 0;
+  std::uint32_t max_step_counts = 0;
+  std::uint32_t stack_used_bytes = 0;
+  std::uint32_t mismatched_ticks = 0;
+  std::uint32_t first_mismatch_tick = 0;
+  RunStatus status = RunStatus::Ok;
+};
+
+// --- AgentConfig, field by field -------------------------------------------------------------
+void write_agent_config(Writer& w, const fw::AgentConfig& c);
+// False on a malformed block (bad enum, route longer than kMaxWaypoints, IDs out of range).
+bool read_agent_config(Reader& r, fw::AgentConfig& c);
+// Bytes write_agent_config() produces for c (the header's length field).
+std::uint16_t agent_config_bytes(const fw::AgentConfig& c);
+
+// --- trace -----------------------------------------------------------------------------------
+void write_trace_header(Writer& w, const TraceHeader& h, const fw::AgentConfig& c);
+// Reads and checks magic and version; false on any format error. Checks against this build's
+// capacities (beams, agents) are the caller's: see supported().
+bool read_trace_header(Reader& r, TraceHeader& h, fw::AgentConfig& c);
+bool supported(const TraceHeader& h, const fw::AgentConfig& c);
+
+void write_frame(Writer& w, const can::Frame& f);
+bool read_frame(Reader& r, can::Frame& f);
+void write_inputs(Writer& w, const TickInputs& in);
+bool read_inputs(Reader& r, TickInputs& in);
+void write_outputs(Writer& w, const TickOutputs& out);
+bool read_outputs(Reader& r, TickOutputs& out);
+
+// --- result ----------------------------------------------------------------------------------
+void write_result_header(Writer& w, const ResultHeader& h);
+bool read_result_header(Reader& r, ResultHeader& h);
+void write_result_record(Writer& w, Tick tick, const TickOutputs& out, std::uint32_t step_counts);
+bool read_result_record(Reader& r, Tick& tick, TickOutputs& out, std::uint32_t& step_counts);
+void write_result_trailer(Writer& w, const ResultTrailer& t);
+bool read_result_trailer(Reader& r, ResultTrailer& t);
+
+// Bitwise equality (floats by their bit patterns, frames by all 8 data bytes, only the
+// first tx_count frames).
+bool same_outputs(const TickOutputs& a, const TickOutputs& b);
+
+}  // namespace swarm::hal::replay

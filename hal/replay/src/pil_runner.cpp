@@ -1,0 +1,62 @@
+#include "hal/replay/pil_runner.hpp"
+
+#include <new>
+
+namespace swarm::hal::replay {
+
+RunStatus PilRunner::finish(Writer& w, const Platform& platform, RunStatus status) {
+  trailer_.stack_used_bytes = platform.stack_used_bytes();
+  trailer_.status = status;
+  write_result_trailer(w, trailer_);
+  if (!w.flush()) trailer_.status = RunStatus::WriteFailed;
+  return trailer_.status;
+}
+
+RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform,
+                         ControllerStorage& storage) {
+  Reader r(trace, in_buf_, sizeof in_buf_);
+  Writer w(result, out_buf_, sizeof out_buf_);
+  trailer_ = ResultTrailer{};
+
+  const bool header_ok = read_trace_header(r, header_, config_);
+  ResultHeader rh;
+  rh.agent_id = header_ok ? config_.id : std::uint8_t{0};
+  rh.tick_count = header_ok ? header_.tick_count : 0u;
+  rh.tick_period_us = header_ok ? header_.tick_period_us : 0u;
+  rh.meter_hz = platform.meter_hz();
+  write_result_header(w, rh);
+  if (!header_ok) return finish(w, platform, RunStatus::BadTrace);
+  if (!supported(header_, config_)) return finish(w, platform, RunStatus::UnsupportedTrace);
+
+  hal_.emplace(header_.tick_period_us);
+  fw::AgentController* controller = new (storage.bytes) fw::AgentController(config_, hal_->hal());
+
+  RunStatus status = RunStatus::Ok;
+  for (std::uint32_t t = 0; t < header_.tick_count; ++t) {
+    if (!read_inputs(r, inputs_) || !read_outputs(r, expected_)) {
+      status = RunStatus::BadTrace;
+      break;
+    }
+    hal_->load(inputs_);
+    platform.begin_step();
+    controller->step();
+    const std::uint32_t counts = platform.end_step();
+    hal_->collect(actual_);
+
+    if (!same_outputs(actual_, expected_)) {
+      if (trailer_.mismatched_ticks == 0) trailer_.first_mismatch_tick = inputs_.tick;
+      ++trailer_.mismatched_ticks;
+    }
+    if (counts > trailer_.max_step_counts) trailer_.max_step_counts = counts;
+    ++trailer_.ticks;
+    write_result_record(w, inputs_.tick, actual_, counts);
+    if (!w.ok()) {
+      status = RunStatus::WriteFailed;
+      break;
+    }
+  }
+  controller->~AgentController();
+  return finish(w, platform, status);
+}
+
+}  // namespace swarm::hal::replay

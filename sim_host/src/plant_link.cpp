@@ -1,0 +1,481 @@
+#include "sim_host/plant_link.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <type_traits>
+
+namespace swarm::sim::plant {
+namespace {
+
+static_assert(std::is_trivially_copyable_v<fw::ControllerStatus>);
+static_assert(std::is_trivially_copyable_v<fw::Diagnostics>);
+static_assert(std::is_trivially_copyable_v<fw::SlotTable>);
+static_assert(std::is_trivially_copyable_v<fw::AgentConfig>);
+static_assert(sizeof(float) == 4);
+
+constexpr std::uint32_t kExtendedBit = 0x80000000u;
+constexpr std::size_t kWireFrameBytes = 13;
+
+// --- little-endian writer and reader ----------------------------------------------------------
+
+class Writer {
+ public:
+  explicit Writer(std::vector<std::uint8_t>& out) : out_(out) {}
+  void u8(std::uint8_t v) { out_.push_back(v); }
+  void u16(std::uint16_t v) {
+    u8(static_cast<std::uint8_t>(v));
+    u8(static_cast<std::uint8_t>(v >> 8));
+  }
+  void u32(std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i)));
+  }
+  void u64(std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i)));
+  }
+  void f32(float v) {
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    u32(bits);
+  }
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    out_.insert(out_.end(), b, b + n);
+  }
+  void frame(const can::Frame& f) {
+    u32((f.id & can::kExtendedIdMask) | (f.extended ? kExtendedBit : 0u));
+    u8(f.dlc);
+    bytes(f.data.data(), f.data.size());
+  }
+  template <typename T>
+  void image(const T& v, bool omit) {
+    if (omit) {
+      u16(0);
+      return;
+    }
+    u16(static_cast<std::uint16_t>(sizeof(T)));
+    bytes(&v, sizeof(T));
+  }
+
+ private:
+  std::vector<std::uint8_t>& out_;
+};
+
+class Reader {
+ public:
+  Reader(std::span<const std::uint8_t> in, std::size_t pos = 0) : in_(in), pos_(pos) {}
+  bool ok() const { return ok_; }
+  std::size_t pos() const { return pos_; }
+  bool at_end() const { return pos_ == in_.size(); }
+  bool need(std::size_t n) {
+    if (!ok_ || in_.size() - pos_ < n) ok_ = false;
+    return ok_;
+  }
+  std::uint8_t u8() { return need(1) ? in_[pos_++] : 0; }
+  std::uint16_t u16() {
+    if (!need(2)) return 0;
+    const auto v = static_cast<std::uint16_t>(in_[pos_] | (in_[pos_ + 1] << 8));
+    pos_ += 2;
+    return v;
+  }
+  std::uint32_t u32() {
+    if (!need(4)) return 0;
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | in_[pos_ + static_cast<std::size_t>(i)];
+    pos_ += 4;
+    return v;
+  }
+  std::uint64_t u64() {
+    const std::uint64_t lo = u32();
+    const std::uint64_t hi = u32();
+    return lo | (hi << 32);
+  }
+  float f32() {
+    const std::uint32_t bits = u32();
+    float v = 0;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+  }
+  bool frame(can::Frame& f) {
+    const std::uint32_t id = u32();
+    f.extended = (id & kExtendedBit) != 0;
+    f.id = id & can::kExtendedIdMask;
+    f.dlc = u8();
+    if (!need(8)) return false;
+    std::memcpy(f.data.data(), &in_[pos_], 8);
+    pos_ += 8;
+    if (f.dlc > can::kMaxDlc) ok_ = false;
+    return ok_;
+  }
+  // Reads a block into v; `omitted` tells a zero-length block (v untouched).
+  template <typename T>
+  bool image(T& v, bool& omitted) {
+    const std::uint16_t len = u16();
+    omitted = ok_ && len == 0;
+    if (omitted) return true;
+    if (len != sizeof(T) || !need(sizeof(T))) {
+      ok_ = false;
+      return false;
+    }
+    std::memcpy(&v, &in_[pos_], sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  void fail() { ok_ = false; }
+
+ private:
+  std::span<const std::uint8_t> in_;
+  std::size_t pos_;
+  bool ok_ = true;
+};
+
+void fragment(std::uint32_t can_id, Kind kind, hal::Tick tick, std::vector<std::uint8_t>& body,
+              std::vector<PlantFrame>& out) {
+  const std::uint32_t crc = crc32(body);
+  Writer(body).u32(crc);
+  const std::size_t total = body.size();
+  std::size_t offset = 0;
+  std::uint16_t index = 0;
+  do {
+    const std::size_t n = std::min(kFragmentPayload, total - offset);
+    PlantFrame f;
+    f.id = can_id;
+    std::vector<std::uint8_t> header;
+    header.reserve(kHeaderBytes);
+    Writer w(header);
+    w.u32(tick);
+    w.u8(static_cast<std::uint8_t>(kind));
+    w.u8(kFormatVersion);
+    w.u16(index);
+    w.u32(static_cast<std::uint32_t>(total));
+    std::memcpy(f.data.data(), header.data(), kHeaderBytes);
+    std::memcpy(f.data.data() + kHeaderBytes, body.data() + offset, n);
+    const std::size_t used = kHeaderBytes + n;
+    // Valid CAN FD lengths above 8: 12, 16, 20, 24, 32, 48, 64.
+    static constexpr std::uint8_t kLens[] = {12, 16, 20, 24, 32, 48, 64};
+    f.len = 64;
+    for (const std::uint8_t l : kLens) {
+      if (used <= l) {
+        f.len = l;
+        break;
+      }
+    }
+    out.push_back(f);
+    offset += n;
+    ++index;
+  } while (offset < total);
+}
+
+}  // namespace
+
+const char* to_string(EndReason r) {
+  switch (r) {
+    case EndReason::Complete:
+      return "complete";
+    case EndReason::Aborted:
+      return "aborted";
+    case EndReason::Lost:
+      return "lost";
+  }
+  return "?";
+}
+
+Layout this_build_layout() {
+  return {static_cast<std::uint16_t>(sizeof(fw::ControllerStatus)),
+          static_cast<std::uint16_t>(sizeof(fw::Diagnostics)),
+          static_cast<std::uint16_t>(sizeof(fw::SlotTable)),
+          static_cast<std::uint16_t>(sizeof(fw::AgentConfig))};
+}
+
+std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (const std::uint8_t b : bytes) {
+    crc ^= b;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t seed) {
+  std::uint64_t h = seed;
+  for (const std::uint8_t b : bytes) {
+    h ^= b;
+    h *= 0x100000001b3u;
+  }
+  return h;
+}
+
+void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out) {
+  Writer w(out);
+  const auto same = [&](std::size_t a, std::size_t b) {
+    return std::memcmp(&beams[a], &beams[b], sizeof(float)) == 0;
+  };
+  std::size_t i = 0;
+  const std::size_t n = beams.size();
+  while (i < n) {
+    std::size_t run = 1;
+    while (i + run < n && run < 0x7FFF && same(i, i + run)) ++run;
+    if (run >= 3) {
+      w.u16(static_cast<std::uint16_t>(0x8000u | run));
+      w.f32(beams[i]);
+      i += run;
+      continue;
+    }
+    // Literal: up to the next run of three.
+    std::size_t lit = 0;
+    while (i + lit < n && lit < 0x7FFF) {
+      const std::size_t j = i + lit;
+      if (j + 2 < n && same(j, j + 1) && same(j, j + 2)) break;
+      ++lit;
+    }
+    w.u16(static_cast<std::uint16_t>(lit));
+    for (std::size_t k = 0; k < lit; ++k) w.f32(beams[i + k]);
+    i += lit;
+  }
+}
+
+bool decode_beams(std::span<const std::uint8_t> in, std::size_t& pos, std::span<float> beams) {
+  Reader r(in, pos);
+  std::size_t i = 0;
+  while (i < beams.size()) {
+    const std::uint16_t token = r.u16();
+    if (!r.ok()) return false;
+    const std::size_t count = token & 0x7FFFu;
+    if (count == 0 || count > beams.size() - i) return false;
+    if ((token & 0x8000u) != 0) {
+      const float v = r.f32();
+      for (std::size_t k = 0; k < count; ++k) beams[i + k] = v;
+    } else {
+      for (std::size_t k = 0; k < count; ++k) beams[i + k] = r.f32();
+    }
+    if (!r.ok()) return false;
+    i += count;
+  }
+  pos = r.pos();
+  return true;
+}
+
+void encode(const Hello& m, std::vector<PlantFrame>& out) {
+  std::vector<std::uint8_t> body;
+  Writer w(body);
+  w.u8(m.node);
+  w.u8(m.agent_count);
+  w.u16(m.step_ms);
+  w.u32(m.pid);
+  w.u64(m.config_digest);
+  w.u16(m.layout.status);
+  w.u16(m.layout.diagnostics);
+  w.u16(m.layout.slots);
+  w.u16(m.layout.config);
+  fragment(hello_id(m.node), Kind::Hello, 0, body, out);
+}
+
+void encode(can::NodeId node, const TickInput& m, std::vector<PlantFrame>& out) {
+  std::vector<std::uint8_t> body;
+  body.reserve(64 + m.rx.size() * kWireFrameBytes);
+  Writer w(body);
+  w.f32(m.fix.x_m);
+  w.f32(m.fix.y_m);
+  w.f32(m.fix.vx_mps);
+  w.f32(m.fix.vy_mps);
+  w.f32(m.fix.heading_rad);
+  w.u8(m.fix.valid ? 1 : 0);
+  w.f32(m.scan.max_range_m);
+  w.u8(m.scan.valid ? 1 : 0);
+  w.u16(static_cast<std::uint16_t>(m.scan.range_m.size()));
+  encode_beams(m.scan.range_m, body);
+  w.u16(m.tx_pops);
+  w.u32(m.bus_errors);
+  w.u32(static_cast<std::uint32_t>(m.rx.size()));
+  for (const can::Frame& f : m.rx) w.frame(f);
+  fragment(down_id(node), Kind::Tick, m.tick, body, out);
+}
+
+void encode(can::NodeId node, const End& m, std::vector<PlantFrame>& out) {
+  std::vector<std::uint8_t> body;
+  Writer(body).u8(static_cast<std::uint8_t>(m.reason));
+  fragment(down_id(node), Kind::End, m.tick, body, out);
+}
+
+void encode(can::NodeId node, const Done& m, std::vector<PlantFrame>& out) {
+  std::vector<std::uint8_t> body;
+  body.reserve(256 + m.sent.size() * kWireFrameBytes);
+  Writer w(body);
+  w.f32(m.setpoint.vx_mps);
+  w.f32(m.setpoint.vy_mps);
+  w.f32(m.setpoint.heading_rad);
+  w.u32(m.commands);
+  w.u32(m.received);
+  w.u16(static_cast<std::uint16_t>(m.sent.size()));
+  for (const can::Frame& f : m.sent) w.frame(f);
+  w.u32(m.counters.tx_frames);
+  w.u32(m.counters.rx_frames);
+  w.u32(m.counters.tx_dropped);
+  w.u32(m.counters.rx_dropped);
+  w.u32(m.counters.bus_errors);
+  w.image(m.report.status, (m.unchanged & kSameStatus) != 0);
+  w.image(m.report.diagnostics, (m.unchanged & kSameDiagnostics) != 0);
+  w.image(m.report.slots, (m.unchanged & kSameSlots) != 0);
+  fragment(done_id(node), Kind::Done, m.tick, body, out);
+}
+
+bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, Message& out,
+                 std::string& error) {
+  out.kind = kind;
+  out.tick = tick;
+  Reader r(body);
+  switch (kind) {
+    case Kind::Hello: {
+      Hello& h = out.hello;
+      h.node = r.u8();
+      h.agent_count = r.u8();
+      h.step_ms = r.u16();
+      h.pid = r.u32();
+      h.config_digest = r.u64();
+      h.layout.status = r.u16();
+      h.layout.diagnostics = r.u16();
+      h.layout.slots = r.u16();
+      h.layout.config = r.u16();
+      break;
+    }
+    case Kind::Tick: {
+      TickInput& t = out.input;
+      t.tick = tick;
+      t.fix.x_m = r.f32();
+      t.fix.y_m = r.f32();
+      t.fix.vx_mps = r.f32();
+      t.fix.vy_mps = r.f32();
+      t.fix.heading_rad = r.f32();
+      t.fix.valid = r.u8() != 0;
+      t.scan.max_range_m = r.f32();
+      t.scan.valid = r.u8() != 0;
+      if (r.u16() != t.scan.range_m.size()) {
+        error = "tick input: wrong number of range beams";
+        return false;
+      }
+      std::size_t pos = r.pos();
+      if (!r.ok() || !decode_beams(body, pos, t.scan.range_m)) {
+        error = "tick input: malformed range beams";
+        return false;
+      }
+      r = Reader(body, pos);
+      t.tx_pops = r.u16();
+      t.bus_errors = r.u32();
+      const std::uint32_t n = r.u32();
+      if (!r.ok() || n > body.size() / kWireFrameBytes) {
+        error = "tick input: bad frame count";
+        return false;
+      }
+      t.rx.resize(n);
+      for (can::Frame& f : t.rx) r.frame(f);
+      break;
+    }
+    case Kind::End: {
+      const std::uint8_t reason = r.u8();
+      if (reason > static_cast<std::uint8_t>(EndReason::Lost)) r.fail();
+      out.end = {tick, static_cast<EndReason>(reason)};
+      break;
+    }
+    case Kind::Done: {
+      Done& d = out.done;
+      d.tick = tick;
+      d.setpoint.vx_mps = r.f32();
+      d.setpoint.vy_mps = r.f32();
+      d.setpoint.heading_rad = r.f32();
+      d.commands = r.u32();
+      d.received = r.u32();
+      const std::uint16_t n = r.u16();
+      if (!r.ok() || n > body.size() / kWireFrameBytes) {
+        error = "done: bad frame count";
+        return false;
+      }
+      d.sent.resize(n);
+      for (can::Frame& f : d.sent) r.frame(f);
+      d.counters.tx_frames = r.u32();
+      d.counters.rx_frames = r.u32();
+      d.counters.tx_dropped = r.u32();
+      d.counters.rx_dropped = r.u32();
+      d.counters.bus_errors = r.u32();
+      bool same_status = false, same_diag = false, same_slots = false;
+      if (!r.image(d.report.status, same_status) || !r.image(d.report.diagnostics, same_diag) ||
+          !r.image(d.report.slots, same_slots)) {
+        error = "done: report blocks do not match this build (sizes differ)";
+        return false;
+      }
+      d.unchanged = static_cast<std::uint8_t>((same_status ? kSameStatus : 0) |
+                                              (same_diag ? kSameDiagnostics : 0) |
+                                              (same_slots ? kSameSlots : 0));
+      break;
+    }
+    default:
+      error = "unknown message kind " + std::to_string(static_cast<unsigned>(kind));
+      return false;
+  }
+  if (!r.ok()) {
+    error = "message too short or malformed";
+    return false;
+  }
+  if (!r.at_end()) {
+    error = "message longer than its fields";
+    return false;
+  }
+  return true;
+}
+
+Reassembler::Result Reassembler::reject(const char* why) {
+  active_ = false;
+  bytes_.clear();
+  ++rejected_;
+  last_error_ = why;
+  return Result::Rejected;
+}
+
+Reassembler::Result Reassembler::add(const PlantFrame& frame) {
+  if (frame.len < kHeaderBytes || frame.len > kFrameBytes) return reject("fragment too short");
+  Reader h(std::span<const std::uint8_t>(frame.data.data(), kHeaderBytes));
+  const hal::Tick tick = h.u32();
+  const std::uint8_t kind = h.u8();
+  const std::uint8_t version = h.u8();
+  const std::uint16_t index = h.u16();
+  const std::uint32_t total = h.u32();
+  if (version != kFormatVersion) return reject("unknown format version");
+  if (kind < static_cast<std::uint8_t>(Kind::Hello) || kind > static_cast<std::uint8_t>(Kind::Done))
+    return reject("unknown message kind");
+  if (total < 4 || total > kMaxMessageBytes) return reject("bad message length");
+  if (index == 0) {
+    if (active_) {
+      ++rejected_;  // the previous message never completed
+      last_error_ = "message cut short by the next one";
+    }
+    active_ = true;
+    bytes_.clear();
+    expected_len_ = total;
+    next_index_ = 0;
+    tick_ = tick;
+    kind_ = static_cast<Kind>(kind);
+  } else if (!active_ || index != next_index_ || tick != tick_ || total != expected_len_ ||
+             static_cast<Kind>(kind) != kind_) {
+    return reject("fragment out of sequence");
+  }
+  const std::size_t n = std::min<std::size_t>(kFragmentPayload, expected_len_ - bytes_.size());
+  if (kHeaderBytes + n > frame.len) return reject("fragment shorter than its share");
+  bytes_.insert(bytes_.end(), frame.data.begin() + kHeaderBytes,
+                frame.data.begin() + static_cast<std::ptrdiff_t>(kHeaderBytes + n));
+  ++next_index_;
+  if (bytes_.size() < expected_len_) return Result::Incomplete;
+
+  active_ = false;
+  const std::span<const std::uint8_t> all(bytes_);
+  const std::span<const std::uint8_t> body = all.first(all.size() - 4);
+  Reader c(all, all.size() - 4);
+  if (c.u32() != crc32(body)) return reject("CRC mismatch");
+  std::string error;
+  if (!decode_body(kind_, tick_, body, message_, error)) {
+    reject("malformed body");
+    last_error_ += ": " + error;
+    return Result::Rejected;
+  }
+  ++completed_;
+  return Result::Complete;
+}
+
+}  // namespace swarm::sim::plant

@@ -1,0 +1,187 @@
+# The firmware on a microcontroller (docs/MCU.md), CTest label mcu:
+#
+#   mcu.PilReplay.* / TraceFormat.*   host: a trace replayed through a fresh controller
+#                                     reproduces the simulation bit for bit (no QEMU)
+#   mcu.pil_leader, mcu.pil_follower  the Cortex-M4F image under qemu-system-arm -M mps2-an386
+#                                     replays the traces; outputs identical bit for bit
+#   mcu.pil_cortex_m7                 the same with the Cortex-M7 image on mps2-an500
+#   mcu.no_heap_elf                   the linked image contains no allocator; the _catches
+#                                     variant proves the check finds one in a canary image
+#   mcu.image_fits                    flash and RAM of the image against the reference part
+#   mcu.step_budget, _max             worst instructions per step, N = 5 and N = maximum
+#
+# The images are cross-built from this (host) build tree with the arm-none-eabi toolchain
+# file, as an external project: `cmake --build BUILD` builds them, ctest -L mcu runs the tests.
+
+# The reference scenario and the agents whose runs are compared: switch scenarios here.
+set(SWARM_MCU_SCENARIO "${PROJECT_SOURCE_DIR}/scenarios/paper.toml"
+    CACHE FILEPATH "Reference scenario of the processor-in-the-loop and step-budget tests")
+set(SWARM_MCU_LEADER 1 CACHE STRING "Agent ID of the leader's PIL run")
+set(SWARM_MCU_FOLLOWER 4 CACHE STRING "Agent ID of the follower's PIL run")
+# The modes every compared agent must go through (its AgentMotion broadcasts), in order: the
+# PIL runs must cover the whole reshaping and Turn-Back, not just formation flight. Empty for
+# scenarios without obstacles (v_flight_*.toml).
+set(SWARM_MCU_REQUIRE_MODES "formation,reshape,turn_back,formation"
+    CACHE STRING "Modes the PIL runs must cover, in order (empty: no requirement)")
+set(SWARM_MCU_BUDGET_AGENTS "1 2 3 4 5" CACHE STRING "Agents metered at the scenario's size")
+# The largest swarm we state the Cortex-M4 budget for: 16. Beyond it one annealing level of the
+# leader's Turn-Back registration alone exceeds 20 % of the period at CPI 1.5 (32 agents: about
+# 515 000 instructions, 115 %; 64: 2.5 M); splitting a level across steps is not done yet
+# (docs/MCU.md). Followers stay near 30 % at 64.
+set(SWARM_MCU_BUDGET_MAX_AGENTS 16
+    CACHE STRING "Swarm size of the step-budget run at the stated maximum")
+# The budget: a share of the control period on the reference part, at an assumed CPI
+# (docs/MCU.md explains the choice).
+set(SWARM_MCU_BUDGET_CORE_HZ 168e6 CACHE STRING "Clock of the reference Cortex-M4 (STM32F405/407)")
+set(SWARM_MCU_BUDGET_CPI 1.5 CACHE STRING "Assumed cycles per instruction on the reference part")
+set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a step may use")
+# The reference part's memories (STM32F405/407: 1 MiB flash, 128 KiB SRAM plus 64 KiB CCM).
+set(SWARM_MCU_PART_FLASH 1048576 CACHE STRING "Flash of the reference part, bytes")
+set(SWARM_MCU_PART_RAM 131072 CACHE STRING "Main SRAM of the reference part, bytes")
+set(SWARM_MCU_BUILD_TYPE MinSizeRel CACHE STRING "Build type of the Cortex-M images")
+option(SWARM_MCU_CORTEX_M7 "Also build the Cortex-M7 image and run its PIL test (mps2-an500)" ON)
+
+# --- host replay (no QEMU) -------------------------------------------------------------------
+add_executable(pil_replay_test pil_replay_test.cpp)
+target_link_libraries(pil_replay_test PRIVATE sim_host_pil GTest::gtest_main)
+target_compile_definitions(pil_replay_test PRIVATE
+  SWARM_MCU_SCENARIO="${SWARM_MCU_SCENARIO}"
+  SWARM_MCU_LEADER=${SWARM_MCU_LEADER}
+  SWARM_MCU_FOLLOWER=${SWARM_MCU_FOLLOWER})
+swarm_host(pil_replay_test)
+# Also labelled integration: the asan preset (unit|integration) runs the replay code under
+# AddressSanitizer and UndefinedBehaviorSanitizer. (gtest_add_tests, not discovery: a label
+# list survives set_tests_properties, not the discovery script.)
+gtest_add_tests(TARGET pil_replay_test TEST_PREFIX "mcu." TEST_LIST pil_replay_tests)
+set_tests_properties(${pil_replay_tests} PROPERTIES LABELS "mcu;integration" TIMEOUT 300)
+
+# The cross-built images and the tests on them are not needed under the sanitizers (the asan
+# preset runs unit|integration only).
+if(SWARM_SANITIZE)
+  return()
+endif()
+
+# --- the cross build -------------------------------------------------------------------------
+find_program(SWARM_ARM_GXX arm-none-eabi-g++)
+find_program(SWARM_ARM_NM arm-none-eabi-nm)
+find_program(SWARM_ARM_SIZE arm-none-eabi-size)
+find_program(SWARM_QEMU_ARM qemu-system-arm)
+find_program(SWARM_MCU_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT SWARM_ARM_GXX OR NOT SWARM_ARM_NM OR NOT SWARM_ARM_SIZE OR NOT SWARM_QEMU_ARM
+   OR NOT SWARM_MCU_PYTHON)
+  # Never a silent skip: the tests exist and say what is missing.
+  message(WARNING "tests/mcu: arm-none-eabi-g++/nm/size, qemu-system-arm or python3 not found "
+                  "(bash tools/setup.sh installs them): the mcu tests will fail")
+  add_test(NAME mcu.toolchain
+           COMMAND ${CMAKE_COMMAND} -E echo "mcu: cross toolchain or QEMU missing: run tools/setup.sh")
+  set_tests_properties(mcu.toolchain PROPERTIES LABELS mcu WILL_FAIL TRUE)
+  return()
+endif()
+
+include(ExternalProject)
+set(SWARM_MCU_M4F_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m4f)
+set(SWARM_MCU_M4F_ELF ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_fw_pil.elf)
+set(SWARM_MCU_M4F_CANARY ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_heap_canary.elf)
+ExternalProject_Add(swarm_mcu_cortex_m4f
+  SOURCE_DIR ${PROJECT_SOURCE_DIR}
+  BINARY_DIR ${SWARM_MCU_M4F_DIR}
+  CMAKE_ARGS
+    -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi-cortex-m4f.cmake
+    -DCMAKE_BUILD_TYPE=${SWARM_MCU_BUILD_TYPE}
+    -DSWARM_MAX_AGENTS=${SWARM_MAX_AGENTS}
+    -DSWARM_MCU_BOARD=mps2-an386
+  BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target swarm_fw_pil swarm_heap_canary
+  INSTALL_COMMAND ""
+  BUILD_ALWAYS ON
+  BUILD_BYPRODUCTS ${SWARM_MCU_M4F_ELF} ${SWARM_MCU_M4F_CANARY}
+  USES_TERMINAL_CONFIGURE ON
+  USES_TERMINAL_BUILD ON)
+
+if(SWARM_MCU_CORTEX_M7)
+  set(SWARM_MCU_M7_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m7)
+  set(SWARM_MCU_M7_ELF ${SWARM_MCU_M7_DIR}/hal/cortex_m/swarm_fw_pil.elf)
+  ExternalProject_Add(swarm_mcu_cortex_m7
+    SOURCE_DIR ${PROJECT_SOURCE_DIR}
+    BINARY_DIR ${SWARM_MCU_M7_DIR}
+    CMAKE_ARGS
+      -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi-cortex-m7.cmake
+      -DCMAKE_BUILD_TYPE=${SWARM_MCU_BUILD_TYPE}
+      -DSWARM_MAX_AGENTS=${SWARM_MAX_AGENTS}
+      -DSWARM_MCU_BOARD=mps2-an500
+    BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target swarm_fw_pil
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON
+    BUILD_BYPRODUCTS ${SWARM_MCU_M7_ELF}
+    USES_TERMINAL_CONFIGURE ON
+    USES_TERMINAL_BUILD ON)
+endif()
+
+# --- tests on the image ----------------------------------------------------------------------
+set(pil_common
+  --record $<TARGET_FILE:swarm_pil_record> --check $<TARGET_FILE:swarm_pil_check>
+  --qemu ${SWARM_QEMU_ARM} --machine mps2-an386 --elf ${SWARM_MCU_M4F_ELF}
+  --scenario ${SWARM_MCU_SCENARIO} --timeout 300)
+set(modes_arg)
+if(SWARM_MCU_REQUIRE_MODES)
+  set(modes_arg --require-modes ${SWARM_MCU_REQUIRE_MODES})
+endif()
+
+add_test(NAME mcu.pil_leader
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pil_run.sh ${pil_common} ${modes_arg}
+                 --agents ${SWARM_MCU_LEADER} --work ${CMAKE_CURRENT_BINARY_DIR}/pil_leader)
+add_test(NAME mcu.pil_follower
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pil_run.sh ${pil_common} ${modes_arg}
+                 --agents ${SWARM_MCU_FOLLOWER} --work ${CMAKE_CURRENT_BINARY_DIR}/pil_follower)
+
+if(SWARM_MCU_CORTEX_M7)
+  # The same traces through the Cortex-M7 build on mps2-an500: another core, another FPU
+  # (FPv5), another instruction schedule; the outputs must still be identical.
+  add_test(NAME mcu.pil_cortex_m7
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pil_run.sh
+                   --record $<TARGET_FILE:swarm_pil_record> --check $<TARGET_FILE:swarm_pil_check>
+                   --qemu ${SWARM_QEMU_ARM} --machine mps2-an500 --elf ${SWARM_MCU_M7_ELF}
+                   --scenario ${SWARM_MCU_SCENARIO} --timeout 300 ${modes_arg}
+                   --agents "${SWARM_MCU_LEADER} ${SWARM_MCU_FOLLOWER}" --name m7
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/pil_cortex_m7)
+  set_tests_properties(mcu.pil_cortex_m7 PROPERTIES LABELS mcu TIMEOUT 900)
+endif()
+
+add_test(NAME mcu.no_heap_elf
+         COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_elf_no_heap.py
+                 --nm ${SWARM_ARM_NM} --elf ${SWARM_MCU_M4F_ELF}
+                 --map ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_fw_pil.map)
+add_test(NAME mcu.no_heap_elf_catches
+         COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_elf_no_heap.py
+                 --nm ${SWARM_ARM_NM} --elf ${SWARM_MCU_M4F_CANARY}
+                 --map ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_heap_canary.map --expect-heap)
+
+add_test(NAME mcu.image_fits
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/image_fits.sh ${SWARM_ARM_SIZE} ${SWARM_ARM_NM}
+                 ${SWARM_MCU_M4F_ELF} ${SWARM_MCU_PART_FLASH} ${SWARM_MCU_PART_RAM})
+
+set(budget_common ${pil_common}
+  --core-hz ${SWARM_MCU_BUDGET_CORE_HZ} --cpi ${SWARM_MCU_BUDGET_CPI}
+  --fraction ${SWARM_MCU_BUDGET_FRACTION})
+add_test(NAME mcu.step_budget
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common}
+                 --agents "${SWARM_MCU_BUDGET_AGENTS}" --name n5
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget.md
+                 --title "Step budget, reference scenario")
+# The leader, the first follower and the last two (the ends of the legs).
+math(EXPR second_last "${SWARM_MCU_BUDGET_MAX_AGENTS} - 1")
+set(max_agents 1 2 ${second_last} ${SWARM_MCU_BUDGET_MAX_AGENTS})
+list(REMOVE_DUPLICATES max_agents)
+list(FILTER max_agents INCLUDE REGEX "^[1-9][0-9]*$")
+list(JOIN max_agents " " max_agents)
+add_test(NAME mcu.step_budget_max
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common}
+                 --agents "${max_agents}"
+                 --swarm-size ${SWARM_MCU_BUDGET_MAX_AGENTS} --name n${SWARM_MCU_BUDGET_MAX_AGENTS}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max.md
+                 --title "Step budget, reference scenario at ${SWARM_MCU_BUDGET_MAX_AGENTS} agents")
+
+set_tests_properties(mcu.pil_leader mcu.pil_follower mcu.no_heap_elf mcu.no_heap_elf_catches
+                     mcu.image_fits mcu.step_budget mcu.step_budget_max
+                     PROPERTIES LABELS mcu TIMEOUT 900)

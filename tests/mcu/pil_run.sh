@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Processor-in-the-loop run (docs/MCU.md): record agents of a scenario on the host, replay each
+# trace in the Cortex-M image under QEMU (semihosting file I/O, -icount shift=0), and compare
+# the image's outputs with the recorded ones bit for bit.
+#
+#   pil_run.sh --record swarm_pil_record --check swarm_pil_check --qemu qemu-system-arm \
+#              --machine mps2-an386 --elf swarm_fw_pil.elf --scenario S.toml --agents "1 4" \
+#              --work DIR [--name PREFIX] [--swarm-size N] [--require-modes a,b,c] [--timeout S]
+#
+# Writes DIR/PREFIX_agentN.{trace,result,log}. Exit status 0 when every agent's outputs are
+# identical (and, with --require-modes, its trace went through those modes), 1 otherwise.
+set -uo pipefail
+
+record="" check="" qemu="" machine="" elf="" scenario="" agents="" work="" name="pil"
+swarm_size="" modes="" timeout_s=300
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --record) record=$2 ;;
+    --check) check=$2 ;;
+    --qemu) qemu=$2 ;;
+    --machine) machine=$2 ;;
+    --elf) elf=$2 ;;
+    --scenario) scenario=$2 ;;
+    --agents) agents=$2 ;;
+    --work) work=$2 ;;
+    --name) name=$2 ;;
+    --swarm-size) swarm_size=$2 ;;
+    --require-modes) modes=$2 ;;
+    --timeout) timeout_s=$2 ;;
+    *)
+      echo "pil_run: unknown argument $1" >&2
+      exit 2
+      ;;
+  esac
+  shift 2
+done
+for v in record check qemu machine elf scenario agents work; do
+  if [ -z "${!v}" ]; then
+    echo "pil_run: --$v is required" >&2
+    exit 2
+  fi
+done
+if [ ! -f "$elf" ]; then
+  echo "pil_run: no image at $elf (the host build makes it: cmake --build BUILD)" >&2
+  exit 1
+fi
+mkdir -p "$work" || exit 1
+work=$(cd "$work" && pwd)
+case "$work" in *" "*)
+  echo "pil_run: the work directory must not contain spaces (semihosting command line): $work" >&2
+  exit 2
+  ;;
+esac
+
+rec_args=(--scenario "$scenario" --out "$work/${name}_agent{agent}.trace")
+for a in $agents; do rec_args+=(--agent "$a"); done
+[ -n "$swarm_size" ] && rec_args+=(--agents "$swarm_size")
+echo "== record: $record ${rec_args[*]}"
+"$record" "${rec_args[@]}" || {
+  echo "pil_run: recording failed" >&2
+  exit 1
+}
+
+failed=0
+for a in $agents; do
+  trace="$work/${name}_agent$a.trace"
+  result="$work/${name}_agent$a.result"
+  log="$work/${name}_agent$a.log"
+  rm -f "$result"
+  echo "== agent $a: $qemu -M $machine ... -icount shift=0 -kernel $elf"
+  start=$(date +%s%N)
+  timeout "$timeout_s" "$qemu" -M "$machine" -display none -monitor none -serial none \
+    -semihosting-config enable=on,target=native -icount shift=0 \
+    -kernel "$elf" -append "$trace $result" </dev/null >"$log" 2>&1
+  rc=$?
+  end=$(date +%s%N)
+  cat "$log"
+  ms=$(((end - start) / 1000000))
+  printf 'qemu exit %d after %d.%03d s\n' "$rc" $((ms / 1000)) $((ms % 1000))
+  if [ "$rc" -eq 124 ]; then
+    echo "pil_run: agent $a: QEMU timed out after $timeout_s s" >&2
+    failed=1
+    continue
+  fi
+  if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then
+    echo "pil_run: agent $a: the image failed (exit $rc; 2 usage, 3 bad trace, 4 unsupported, 5 write, 70 fault)" >&2
+    failed=1
+    continue
+  fi
+  cmp_args=(compare "$trace" "$result")
+  [ -n "$modes" ] && cmp_args+=(--require-modes "$modes")
+  "$check" "${cmp_args[@]}" || failed=1
+  [ "$rc" -eq 1 ] && failed=1
+done
+exit "$failed"

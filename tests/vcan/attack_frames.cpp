@@ -1,0 +1,76 @@
+// Prints the bad frames the vcan suite sends with cansend, one per line: NAME ID#DATA.
+// Built from the message set, so the "valid but wrong" ones carry correct CRCs.
+//
+//   unknown_id     our identifier space, a message type that does not exist
+//   not_extended   an 11-bit frame
+//   reserved_bits  an AgentPose of node 2 with a reserved identifier bit set
+//   short_dlc      an AgentPose identifier of node 2 with 2 data bytes
+//   bad_crc        an AgentPose of node 2 with its CRC byte altered
+//   replay_a/b     the same SlotAssignment "from node 2" twice: the second repeats the counter
+//   stale          the same stream with the counter before it: a jump back (resync)
+//   own_id_3       a well-formed Heartbeat claiming node 3 (node 3 sees its own ID)
+//   error_frame    an error frame (bus-off), which cansend sends for an identifier with
+//                  CAN_ERR_FLAG: every node's port counts a bus error
+#include <cstdio>
+
+#include "can_protocol/message_set.hpp"
+#include "can_protocol/messages.hpp"
+
+namespace {
+
+void print(const char* name, const swarm::can::Frame& f) {
+  std::printf("%s ", name);
+  if (f.extended) {
+    std::printf("%08X#", static_cast<unsigned>(f.id));
+  } else {
+    std::printf("%03X#", static_cast<unsigned>(f.id));
+  }
+  for (std::uint8_t i = 0; i < f.dlc && i < 8; ++i) std::printf("%02X", f.data[i]);
+  std::printf("\n");
+}
+
+}  // namespace
+
+int main() {
+  using namespace swarm::can;
+  Frame pose;
+  if (encode(AgentPose{10.0f, -5.0f, 0.0f}, 2, 7, pose) != Status::Ok) return 1;
+
+  Frame f = pose;
+  f.id = make_id(3, static_cast<MessageType>(0x3F), 2);
+  print("unknown_id", f);
+
+  f = {};
+  f.id = 0x123;
+  f.extended = false;
+  f.dlc = 4;
+  f.data = {0xDE, 0xAD, 0xBE, 0xEF};
+  print("not_extended", f);
+
+  f = pose;
+  f.id |= 1u << kReservedShift;
+  print("reserved_bits", f);
+
+  f = pose;
+  f.dlc = 2;
+  print("short_dlc", f);
+
+  f = pose;
+  f.data[0] ^= 0x5A;
+  print("bad_crc", f);
+
+  Frame slot;
+  if (encode(SlotAssignment{200, 2, 2, 5}, 2, 9, slot) != Status::Ok) return 1;
+  print("replay_a", slot);
+  print("replay_b", slot);
+  if (encode(SlotAssignment{200, 2, 2, 5}, 2, 8, slot) != Status::Ok) return 1;
+  print("stale", slot);
+
+  Frame hb;
+  if (encode(Heartbeat{1, kHealthLocalization | kHealthRangeSensor, Mode::Formation, 0}, 3, 0,
+             hb) != Status::Ok)
+    return 1;
+  print("own_id_3", hb);
+  std::printf("error_frame 20000040#0000000000000000\n");
+  return 0;
+}

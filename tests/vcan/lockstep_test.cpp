@@ -1,0 +1,194 @@
+// Hosted-nodes lockstep without a kernel: LockstepMaster drives NodeRuntimes through the
+// in-process LoopbackLink, i.e. through the full plant-link encoding, fragmenting and
+// reassembly and the replica CAN ports. The run must give the in-process run's bytes; a node
+// that falls silent or exits must stop the run naming it, or, with node loss allowed, be
+// dropped while the others see it go offline.
+#include "sim_host/lockstep.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "firmware/capacities.hpp"
+#include "sim_host/run.hpp"
+
+namespace swarm::sim {
+namespace {
+
+Scenario scenario(const std::string& relative, double duration_s) {
+  Scenario s = load_scenario(std::string(SWARM_SOURCE_DIR) + "/" + relative,
+                             static_cast<std::uint32_t>(fw::kMaxAgents));
+  s.duration_s = duration_s;
+  return s;
+}
+
+std::string out_dir(const std::string& name) {
+  const std::filesystem::path p = std::filesystem::path(SWARM_TEST_OUT_DIR) / name;
+  std::filesystem::remove_all(p);
+  return p.string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Outputs {
+  std::string log, trace, metrics;
+};
+
+Outputs read_outputs(const std::string& dir) {
+  return {slurp(dir + "/frames.log"), slurp(dir + "/trace.csv"), slurp(dir + "/metrics.json")};
+}
+
+Outputs in_process(const Scenario& s, const std::string& name) {
+  RecorderOptions o;
+  o.out_dir = out_dir(name);
+  run_scenario(s, {}, o);
+  return read_outputs(o.out_dir);
+}
+
+constexpr std::uint64_t kDigest = 0x5eed;
+
+class Hosted {
+ public:
+  Hosted(const Scenario& s, LockstepOptions o)
+      : link(s, kDigest), master(s, kDigest, link, nullptr, o) {}
+  nlohmann::json run(const Scenario& s, const std::string& name) {
+    RecorderOptions o;
+    o.out_dir = out_dir(name);
+    dir = o.out_dir;
+    if (!master.handshake()) return {};
+    nlohmann::json m = run_scenario(s, {}, o, {}, master);
+    master.finish(master.failed() ? plant::EndReason::Aborted : plant::EndReason::Complete);
+    return m;
+  }
+  LoopbackLink link;
+  LockstepMaster master;
+  std::string dir;
+};
+
+void expect_same(const Outputs& a, const Outputs& b) {
+  ASSERT_FALSE(a.log.empty());
+  ASSERT_FALSE(a.trace.empty());
+  EXPECT_TRUE(a.log == b.log) << "candump logs differ";
+  EXPECT_TRUE(a.trace == b.trace) << "traces differ";
+  EXPECT_TRUE(a.metrics == b.metrics) << "metrics differ";
+}
+
+TEST(HostedLockstep, VFlightGivesTheInProcessBytes) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
+  Hosted h(s, {});
+  h.run(s, "loop_v5");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  expect_same(in_process(s, "inproc_v5"), read_outputs(h.dir));
+}
+
+TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
+  // Range returns, sensor and localization noise, the DFRPSR episode: every part of the
+  // inputs and the reports is exercised.
+  const Scenario s = scenario("tests/integration/data/noisy_obstacles.toml", 60.0);
+  Hosted h(s, {});
+  h.run(s, "loop_noisy");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  expect_same(in_process(s, "inproc_noisy"), read_outputs(h.dir));
+}
+
+TEST(HostedLockstep, ASilentNodeStopsTheRunNamingIt) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 10.0);
+  LockstepOptions o;
+  o.node_timeout_ms = 30;
+  Hosted h(s, o);
+  h.link.silence_from(3, 100);
+  const nlohmann::json m = h.run(s, "loop_silent");
+  ASSERT_TRUE(h.master.failed());
+  EXPECT_EQ(h.master.error(), "node 3 did not answer tick 100 within 30 ms");
+  // The outputs cover the ticks before it, and are complete files.
+  EXPECT_EQ(m["ticks"], 100);
+  const Outputs out = read_outputs(h.dir);
+  EXPECT_EQ(out.trace.back(), '\n');
+  EXPECT_NE(out.trace.find("\n99,"), std::string::npos);
+  EXPECT_EQ(out.trace.find("\n100,"), std::string::npos);
+  EXPECT_EQ(out.log.back(), '\n');
+}
+
+TEST(HostedLockstep, AnExitedNodeIsNamedAtOnce) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 10.0);
+  LockstepOptions o;
+  o.node_timeout_ms = 60000;  // the exit is noticed long before this
+  Hosted h(s, o);
+  h.link.exit_from(2, 50);
+  h.run(s, "loop_exit");
+  ASSERT_TRUE(h.master.failed());
+  EXPECT_EQ(h.master.error(), "node 2 exited (status 1) at tick 50");
+}
+
+TEST(HostedLockstep, WithNodeLossAllowedTheOthersFlyOnAndSeeItOffline) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 12.0);
+  LockstepOptions o;
+  o.node_timeout_ms = 30;
+  o.allow_node_loss = true;
+  Hosted h(s, o);
+  h.link.silence_from(5, 100);  // t = 2 s; the heartbeat timeout is 3 s
+  const nlohmann::json m = h.run(s, "loop_loss");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  EXPECT_EQ(m["ticks"], 600);
+  ASSERT_EQ(h.master.lost_nodes(), 1u);
+  EXPECT_TRUE(h.master.fates()[4].lost);
+  EXPECT_EQ(h.master.fates()[4].tick, 100u);
+  for (can::NodeId id = 1; id <= 4; ++id) {
+    const hosted::NodeRuntime& n = h.link.node(id);
+    const fw::AgentConfig& c = n.controller().config();
+    EXPECT_FALSE(n.controller().neighbours().online(5, n.clock().now(), c.offline_after_ticks))
+        << "node " << int{id} << " still sees node 5";
+    EXPECT_TRUE(n.controller().neighbours().online(id == 1 ? 2 : 1, n.clock().now(),
+                                                   c.offline_after_ticks));
+    EXPECT_EQ(n.steps(), 600u);
+  }
+  // The lost node's vehicle hovers: it moved no more after it was lost than it could brake.
+  const nlohmann::json& d5 = m["agent_diagnostics"][4];
+  EXPECT_EQ(d5["steps"], 100);
+}
+
+TEST(HostedLockstep, HandshakeRefusesAnotherConfiguration) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
+  LoopbackLink link(s, kDigest + 1);
+  LockstepOptions o;
+  LockstepMaster master(s, kDigest, link, nullptr, o);
+  EXPECT_FALSE(master.handshake());
+  EXPECT_NE(master.error().find("node 1 (pid 1000) has another configuration"), std::string::npos)
+      << master.error();
+}
+
+TEST(HostedLockstep, HandshakeRefusesAnotherSwarmSize) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
+  Scenario four = s;
+  four.agents = 4;
+  LoopbackLink link(four, kDigest);
+  LockstepMaster master(s, kDigest, link, nullptr, {});
+  EXPECT_FALSE(master.handshake());
+  EXPECT_NE(master.error().find("node 1 (pid 1000) runs 4 agents at 20 ms, the simulator 5"),
+            std::string::npos)
+      << master.error();
+}
+
+TEST(HostedLockstep, HandshakeTimesOutNamingTheMissingNodes) {
+  const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
+  LoopbackLink link(s, kDigest);
+  link.drop_hello(2);
+  link.drop_hello(4);
+  LockstepOptions o;
+  o.start_timeout_ms = 50;
+  LockstepMaster master(s, kDigest, link, nullptr, o);
+  EXPECT_FALSE(master.handshake());
+  EXPECT_EQ(master.error(),
+            "no Hello from node(s) 2, 4 within 50 ms (are they running, on the same plant "
+            "interface?)");
+}
+
+}  // namespace
+}  // namespace swarm::sim

@@ -1,0 +1,289 @@
+// The plant link's layout (sim_host/plant_link.hpp): every message survives encoding,
+// fragmenting and reassembly unchanged, fragments are valid CAN FD frames with the documented
+// header, and malformed input is rejected and counted, never taken.
+#include "sim_host/plant_link.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "can_protocol/messages.hpp"
+
+namespace swarm::sim::plant {
+namespace {
+
+bool same_bits(float a, float b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+can::Frame frame(std::uint32_t id, std::uint8_t dlc, std::uint8_t fill, bool extended = true) {
+  can::Frame f;
+  f.id = id;
+  f.dlc = dlc;
+  f.extended = extended;
+  for (std::size_t i = 0; i < f.data.size(); ++i) f.data[i] = static_cast<std::uint8_t>(fill + i);
+  return f;
+}
+
+Message reassemble(const std::vector<PlantFrame>& frames) {
+  Reassembler r;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const Reassembler::Result res = r.add(frames[i]);
+    EXPECT_EQ(res, i + 1 == frames.size() ? Reassembler::Result::Complete
+                                          : Reassembler::Result::Incomplete)
+        << "fragment " << i << ": " << r.last_error();
+  }
+  return r.message();
+}
+
+TickInput sample_input() {
+  TickInput in;
+  in.tick = 123456;
+  in.fix = {12.5f, -3.25f, 1.0f / 3.0f, -0.0f, 3.1f, true};
+  in.scan.max_range_m = 40.0f;
+  in.scan.valid = true;
+  for (std::size_t i = 0; i < in.scan.range_m.size(); ++i) {
+    in.scan.range_m[i] = i > 100 && i < 140 ? 10.0f + 0.01f * static_cast<float>(i) : 40.0f;
+  }
+  in.scan.range_m[7] = std::numeric_limits<float>::quiet_NaN();
+  in.scan.range_m[8] = std::numeric_limits<float>::infinity();
+  in.scan.range_m[300] = -0.0f;
+  in.tx_pops = 3;
+  in.bus_errors = 2;
+  in.rx = {frame(0x0C800002, 8, 1), frame(0x123, 2, 9, false), frame(0x1FFFFFFF, 0, 0)};
+  return in;
+}
+
+TEST(PlantLink, IdentifiersStayOutOfTheSwarmSpace) {
+  for (can::NodeId n : {can::NodeId{1}, can::NodeId{64}, can::NodeId{127}}) {
+    for (std::uint32_t id : {hello_id(n), done_id(n), down_id(n)}) {
+      EXPECT_FALSE(can::reserved_bits_clear(id)) << std::hex << id;
+      EXPECT_EQ(node_of(id), n);
+      EXPECT_LE(id, can::kExtendedIdMask);
+    }
+  }
+  EXPECT_NE(hello_id(1) & kBaseMask, done_id(1) & kBaseMask);
+  EXPECT_NE(done_id(1) & kBaseMask, down_id(1) & kBaseMask);
+}
+
+TEST(PlantLink, TickInputRoundTripsBitForBit) {
+  const TickInput in = sample_input();
+  std::vector<PlantFrame> frames;
+  encode(7, in, frames);
+  ASSERT_GT(frames.size(), 1u);
+  const Message m = reassemble(frames);
+  ASSERT_EQ(m.kind, Kind::Tick);
+  const TickInput& out = m.input;
+  EXPECT_EQ(out.tick, in.tick);
+  EXPECT_TRUE(same_bits(out.fix.x_m, in.fix.x_m));
+  EXPECT_TRUE(same_bits(out.fix.vx_mps, in.fix.vx_mps));
+  EXPECT_TRUE(same_bits(out.fix.vy_mps, in.fix.vy_mps));  // -0.0 stays -0.0
+  EXPECT_EQ(out.fix.valid, in.fix.valid);
+  EXPECT_TRUE(same_bits(out.scan.max_range_m, in.scan.max_range_m));
+  for (std::size_t i = 0; i < in.scan.range_m.size(); ++i) {
+    EXPECT_TRUE(same_bits(out.scan.range_m[i], in.scan.range_m[i])) << "beam " << i;
+  }
+  EXPECT_EQ(out.tx_pops, in.tx_pops);
+  EXPECT_EQ(out.bus_errors, in.bus_errors);
+  EXPECT_EQ(out.rx, in.rx);
+}
+
+TEST(PlantLink, FragmentsAreValidFdFramesWithTheDocumentedHeader) {
+  std::vector<PlantFrame> frames;
+  encode(7, sample_input(), frames);
+  std::uint32_t total = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const PlantFrame& f = frames[i];
+    EXPECT_EQ(f.id, down_id(7));
+    const std::uint8_t len = f.len;
+    EXPECT_TRUE(len == 12 || len == 16 || len == 20 || len == 24 || len == 32 || len == 48 ||
+                len == 64)
+        << int{len};
+    if (i + 1 < frames.size()) {
+      EXPECT_EQ(len, 64);
+    }
+    std::uint32_t tick = 0, msg_len = 0;
+    std::memcpy(&tick, &f.data[0], 4);  // little-endian host
+    EXPECT_EQ(tick, 123456u);
+    EXPECT_EQ(f.data[4], static_cast<std::uint8_t>(Kind::Tick));
+    EXPECT_EQ(f.data[5], kFormatVersion);
+    EXPECT_EQ(f.data[6] | (f.data[7] << 8), static_cast<int>(i));
+    std::memcpy(&msg_len, &f.data[8], 4);
+    if (i == 0) total = msg_len;
+    EXPECT_EQ(msg_len, total);
+  }
+  EXPECT_EQ(frames.size(), (total + kFragmentPayload - 1) / kFragmentPayload);
+}
+
+TEST(PlantLink, EmptyScanOfAnOpenSkyIsOneRun) {
+  TickInput in;
+  in.scan.range_m.fill(40.0f);
+  std::vector<PlantFrame> frames;
+  encode(1, in, frames);
+  EXPECT_EQ(frames.size(), 1u);  // header fields + one run + CRC fit in one frame
+}
+
+TEST(PlantLink, BeamsRoundTripForEveryRunShape) {
+  std::vector<float> beams(360);
+  for (int pattern = 0; pattern < 6; ++pattern) {
+    for (std::size_t i = 0; i < beams.size(); ++i) {
+      switch (pattern) {
+        case 0:
+          beams[i] = 1.0f;
+          break;
+        case 1:
+          beams[i] = static_cast<float>(i);
+          break;
+        case 2:
+          beams[i] = static_cast<float>(i / 2);
+          break;
+        case 3:
+          beams[i] = static_cast<float>(i / 3);
+          break;
+        case 4:
+          beams[i] = (i % 7) < 4 ? 5.0f : static_cast<float>(i);
+          break;
+        default:
+          beams[i] = i == 359 ? 2.0f : 1.0f;
+          break;
+      }
+    }
+    std::vector<std::uint8_t> bytes;
+    encode_beams(beams, bytes);
+    EXPECT_LE(bytes.size(), 2 + 4 * beams.size() + 2) << "pattern " << pattern;
+    std::vector<float> back(beams.size(), -1.0f);
+    std::size_t pos = 0;
+    ASSERT_TRUE(decode_beams(bytes, pos, back)) << "pattern " << pattern;
+    EXPECT_EQ(pos, bytes.size());
+    EXPECT_EQ(back, beams) << "pattern " << pattern;
+  }
+}
+
+TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
+  Done d;
+  d.tick = 99;
+  d.setpoint = {1.5f, -2.0f, 0.25f};
+  d.commands = 1;
+  d.received = 4;
+  d.sent = {frame(0x0C800003, 8, 3), frame(0x10C00003, 8, 5)};
+  d.counters = {10, 20, 1, 2, 3};
+  d.report.status.slot = 3;
+  d.report.status.leader = 1;
+  d.report.diagnostics.steps = 42;
+  d.report.diagnostics.rx_rejected[2] = 7;
+  d.report.slots.reset(5);
+  std::vector<PlantFrame> frames;
+  encode(3, d, frames);
+  const Message m = reassemble(frames);
+  ASSERT_EQ(m.kind, Kind::Done);
+  EXPECT_EQ(m.tick, 99u);
+  EXPECT_TRUE(same_bits(m.done.setpoint.vy_mps, -2.0f));
+  EXPECT_EQ(m.done.commands, 1u);
+  EXPECT_EQ(m.done.received, 4u);
+  EXPECT_EQ(m.done.sent, d.sent);
+  EXPECT_EQ(m.done.counters.bus_errors, 3u);
+  EXPECT_EQ(m.done.report.status.slot, 3);
+  EXPECT_EQ(m.done.report.diagnostics.steps, 42u);
+  EXPECT_EQ(m.done.report.diagnostics.rx_rejected[2], 7u);
+  EXPECT_EQ(m.done.report.slots.slot_of(4), 4);
+  EXPECT_EQ(m.done.unchanged, 0);
+
+  d.unchanged = kSameSlots | kSameStatus;
+  std::vector<PlantFrame> shorter;
+  encode(3, d, shorter);
+  EXPECT_LT(shorter.size() * kFragmentPayload, frames.size() * kFragmentPayload + 1);
+  EXPECT_EQ(reassemble(shorter).done.unchanged, kSameSlots | kSameStatus);
+
+  Hello h{5, 5, 20, 4242, 0x0123456789ABCDEFu, this_build_layout()};
+  frames.clear();
+  encode(h, frames);
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].id, hello_id(5));
+  const Message mh = reassemble(frames);
+  EXPECT_EQ(mh.hello.pid, 4242u);
+  EXPECT_EQ(mh.hello.config_digest, 0x0123456789ABCDEFu);
+  EXPECT_TRUE(mh.hello.layout == this_build_layout());
+
+  frames.clear();
+  encode(2, End{77, EndReason::Lost}, frames);
+  const Message me = reassemble(frames);
+  EXPECT_EQ(me.kind, Kind::End);
+  EXPECT_EQ(me.end.reason, EndReason::Lost);
+  EXPECT_EQ(me.end.tick, 77u);
+}
+
+TEST(PlantLink, RejectsAndCountsMalformedFragments) {
+  std::vector<PlantFrame> frames;
+  encode(7, sample_input(), frames);
+  ASSERT_GE(frames.size(), 3u);
+
+  {  // a fragment missing in the middle
+    Reassembler r;
+    EXPECT_EQ(r.add(frames[0]), Reassembler::Result::Incomplete);
+    EXPECT_EQ(r.add(frames[2]), Reassembler::Result::Rejected);
+    EXPECT_EQ(r.rejected(), 1u);
+    // The next message goes through.
+    for (std::size_t i = 0; i + 1 < frames.size(); ++i) r.add(frames[i]);
+    EXPECT_EQ(r.add(frames.back()), Reassembler::Result::Complete);
+  }
+  {  // a payload bit flipped: CRC
+    std::vector<PlantFrame> bad = frames;
+    bad[1].data[20] ^= 0x04;
+    Reassembler r;
+    Reassembler::Result res = Reassembler::Result::Incomplete;
+    for (const PlantFrame& f : bad) res = r.add(f);
+    EXPECT_EQ(res, Reassembler::Result::Rejected);
+    EXPECT_EQ(r.last_error(), "CRC mismatch");
+  }
+  {  // unknown version, unknown kind, short frame, absurd length
+    Reassembler r;
+    PlantFrame f = frames[0];
+    f.data[5] = 9;
+    EXPECT_EQ(r.add(f), Reassembler::Result::Rejected);
+    f = frames[0];
+    f.data[4] = 0;
+    EXPECT_EQ(r.add(f), Reassembler::Result::Rejected);
+    f = frames[0];
+    f.len = 8;
+    EXPECT_EQ(r.add(f), Reassembler::Result::Rejected);
+    f = frames[0];
+    f.data[11] = 0x7F;
+    EXPECT_EQ(r.add(f), Reassembler::Result::Rejected);
+    EXPECT_EQ(r.rejected(), 4u);
+    EXPECT_EQ(r.completed(), 0u);
+  }
+  {  // a message cut short by the next one is counted, the next one taken
+    Reassembler r;
+    r.add(frames[0]);
+    for (std::size_t i = 0; i + 1 < frames.size(); ++i) r.add(frames[i]);
+    EXPECT_EQ(r.add(frames.back()), Reassembler::Result::Complete);
+    EXPECT_EQ(r.rejected(), 1u);
+  }
+}
+
+TEST(PlantLink, BodiesThatDoNotMatchTheirKindAreRejected) {
+  std::string error;
+  Message m;
+  const std::vector<std::uint8_t> tiny{1, 2, 3};
+  EXPECT_FALSE(decode_body(Kind::Tick, 0, tiny, m, error));
+  EXPECT_FALSE(error.empty());
+  EXPECT_FALSE(decode_body(Kind::Done, 0, tiny, m, error));
+  std::vector<std::uint8_t> end_body{9};  // no such EndReason
+  EXPECT_FALSE(decode_body(Kind::End, 0, end_body, m, error));
+  std::vector<std::uint8_t> long_end{0, 0};
+  EXPECT_FALSE(decode_body(Kind::End, 0, long_end, m, error));
+}
+
+TEST(PlantLink, Crc32AndFnvReferenceValues) {
+  const std::string check = "123456789";
+  const std::span<const std::uint8_t> b(reinterpret_cast<const std::uint8_t*>(check.data()),
+                                        check.size());
+  EXPECT_EQ(crc32(b), 0xCBF43926u);            // CRC-32/ISO-HDLC check value
+  EXPECT_EQ(fnv1a64(b), 0x06d5573923c6cdfcu);  // FNV-1a 64 of "123456789"
+}
+
+}  // namespace
+}  // namespace swarm::sim::plant

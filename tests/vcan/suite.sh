@@ -1,0 +1,259 @@
+#!/usr/bin/env bash
+# The vcan checks, all in one run where vcan0 (classic) and vcan1 (CAN FD) exist: CTest runs
+# it once through tools/vcan_run (one user-mode Linux boot) and reports each check's verdict as
+# its own test (tests/vcan/verdict.sh).
+#
+#   suite.sh OUT_DIR BUILD_DIR SOURCE_DIR REFERENCE_SCENARIO [CHECK...]
+#
+# Every check writes OUT_DIR/verdicts/<check> (first line PASS or FAIL, then the reason) and
+# keeps its files in OUT_DIR/<check>/ and its output in OUT_DIR/<check>.log. Every command has
+# a timeout: nothing here can hang. Exit status 0 when every check left a verdict.
+set -uo pipefail
+
+OUT=${1:?out dir}
+BUILD=${2:?build dir}
+SRC=${3:?source dir}
+REFERENCE=${4:?reference scenario}
+shift 4
+
+SIM=$BUILD/sim_host/swarm_sim
+NODE=$BUILD/sim_host/swarm_node
+PORT_TEST=$BUILD/tests/vcan/vcan_port_test
+ATTACK=$BUILD/tests/vcan/attack_frames
+V5=$SRC/scenarios/v_flight_5.toml
+PY=/usr/bin/python3
+SYNC_ID=00040000 # SYNC of the master (node 0): priority 0, type 0x01
+
+mkdir -p "$OUT/verdicts"
+
+note() { printf '[%s] %s\n' "$(date +%T)" "$*"; }
+fail() {
+  echo "FAIL: $*"
+  return 1
+}
+
+# Waits until FILE has at least N lines (candump writes as it can), up to S seconds.
+wait_lines() {
+  local file=$1 n=$2 s=$3 i
+  for ((i = 0; i < s * 10; ++i)); do
+    [ "$(wc -l <"$file" 2>/dev/null || echo 0)" -ge "$n" ] && return 0
+    sleep 0.1
+  done
+  return 1
+}
+
+# Waits until FILE contains PATTERN, up to S seconds.
+wait_for() {
+  local file=$1 pattern=$2 s=$3 i
+  for ((i = 0; i < s * 10; ++i)); do
+    grep -q -- "$pattern" "$file" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}
+
+# Starts `candump -L IFACE` into FILE and waits until it hears (a marker frame shows it is
+# bound); prints its pid. The marker is a standard frame 7FF#; callers drop it.
+start_candump() {
+  local iface=$1 file=$2
+  stdbuf -oL candump -L -r 8388608 "$iface" >"$file" 2>"$file.err" &
+  local pid=$!
+  local i
+  for ((i = 0; i < 50; ++i)); do
+    cansend "$iface" 7FF#
+    grep -q ' 7FF#' "$file" 2>/dev/null && break
+    sleep 0.1
+  done
+  echo "$pid"
+}
+
+# The id#data column of a candump -L log, without markers and (optionally) SYNC frames.
+frames_of() { awk '$3 !~ /^7FF#/ { print $3 }' "$1"; }
+
+node_pid() { sed -nE 's/^swarm_node [0-9]+: pid ([0-9]+),.*/\1/p' "$1" | head -1; }
+
+verify() { "$PY" "$SRC/tests/vcan/verify.py" "$@"; }
+
+# --- checks ---------------------------------------------------------------------------------------
+
+check_port() {
+  timeout 120 "$PORT_TEST" --gtest_brief=1 || fail "vcan_port_test failed (exit $?)"
+}
+
+check_cli() {
+  local d=$OUT/cli rc
+  mkdir -p "$d"
+  timeout 30 "$NODE" --help >"$d/help.txt" || fail "swarm_node --help: exit $?" || return 1
+  grep -q -- "--plant" "$d/help.txt" || fail "swarm_node --help does not list --plant" || return 1
+  timeout 30 "$NODE" >/dev/null 2>&1
+  rc=$?
+  [ "$rc" -eq 2 ] || fail "swarm_node without arguments: exit $rc, expected 2" || return 1
+  timeout 30 "$NODE" --scenario "$V5" --id 1 --can nosuch0 2>"$d/node_iface.err"
+  rc=$?
+  [ "$rc" -eq 5 ] || fail "swarm_node --can nosuch0: exit $rc, expected 5" || return 1
+  grep -q "nosuch0: no such interface" "$d/node_iface.err" || fail "no clear message: $(cat "$d/node_iface.err")" || return 1
+  timeout 30 "$NODE" --scenario "$V5" --id 9 2>"$d/node_id.err"
+  rc=$?
+  [ "$rc" -eq 2 ] || fail "swarm_node --id 9 of 5: exit $rc, expected 2" || return 1
+  timeout 30 "$SIM" -s "$V5" --duration 1 -o "$d/a" --can nosuch0 -q 2>"$d/sim_iface.err"
+  rc=$?
+  [ "$rc" -eq 5 ] || fail "swarm_sim --can nosuch0: exit $rc, expected 5" || return 1
+  grep -q "nosuch0: no such interface" "$d/sim_iface.err" || fail "no clear message: $(cat "$d/sim_iface.err")" || return 1
+  timeout 30 "$SIM" -s "$V5" --hosted -o "$d/b" -q 2>/dev/null
+  rc=$?
+  [ "$rc" -eq 2 ] || fail "swarm_sim --hosted without --can: exit $rc, expected 2" || return 1
+  timeout 30 "$SIM" -s "$V5" --duration 1 -o "$d/c" --can vcan0 --hosted --plant vcan0 -q 2>"$d/plant.err"
+  rc=$?
+  [ "$rc" -eq 5 ] || fail "swarm_sim --plant vcan0 (classic): exit $rc, expected 5" || return 1
+  grep -q "vcan0: CAN FD needed" "$d/plant.err" || fail "no clear message: $(cat "$d/plant.err")" || return 1
+  timeout 30 "$SIM" -s "$V5" --duration 1 -o "$d/d" --can vcan0 --hosted --start-timeout-ms 300 -q 2>"$d/none.err"
+  rc=$?
+  [ "$rc" -eq 5 ] || fail "swarm_sim --hosted without nodes: exit $rc, expected 5" || return 1
+  grep -q "no Hello from node(s) 1, 2, 3, 4, 5 within 300 ms" "$d/none.err" || fail "no clear message: $(cat "$d/none.err")" || return 1
+  echo "usage and interface errors: clear messages, exit codes 2 and 5"
+}
+
+# Mirror mode: a candump -L capture holds exactly the simulator's own log, in order.
+check_mirror() {
+  local d=$OUT/mirror cd_pid n
+  mkdir -p "$d"
+  cd_pid=$(start_candump vcan0 "$d/capture.log")
+  timeout 300 "$SIM" -s "$V5" --duration 20 -o "$d/run" --can vcan0 -q || fail "swarm_sim --can vcan0: exit $?" || return 1
+  n=$(wc -l <"$d/run/frames.log")
+  [ "$n" -gt 1000 ] || fail "only $n frames in the log" || return 1
+  wait_lines "$d/capture.log" $((n + 1)) 30
+  kill "$cd_pid"
+  wait "$cd_pid" 2>/dev/null
+  frames_of "$d/capture.log" >"$d/capture.frames"
+  frames_of "$d/run/frames.log" >"$d/log.frames"
+  cmp -s "$d/capture.frames" "$d/log.frames" ||
+    fail "capture ($(wc -l <"$d/capture.frames") frames) differs from frames.log ($n): $(diff "$d/capture.frames" "$d/log.frames" | head -5)" || return 1
+  awk '$3 !~ /^7FF#/ && $2 != "vcan0" { bad = 1 } END { exit bad }' "$d/capture.log" || fail "capture names another interface" || return 1
+  echo "candump -L vcan0 captured the $n frames of frames.log, same identifiers and data in the same order"
+
+  # Frames others send on the interface join the simulated bus as an external node.
+  local bad=0C800003#0011223344556677 sim_pid rc
+  timeout 300 "$SIM" -s "$V5" --duration 6 --realtime 1 -o "$d/inject" --can vcan0 2>"$d/inject.err" &
+  sim_pid=$!
+  wait_for "$d/inject.err" " 10%)" 60 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
+  cansend vcan0 "$bad"
+  wait "$sim_pid"
+  rc=$?
+  [ "$rc" -eq 0 ] || fail "swarm_sim --can vcan0: exit $rc" || return 1
+  verify mirror_inject "$d/inject" "$bad"
+}
+
+# Hosted-nodes mode with one process per agent: the reference scenario gives the in-process
+# run's bytes, and vcan0 carries SYNC plus exactly the log's frames.
+check_hosted_equal() {
+  local d=$OUT/hosted_equal cd_pid n f t0 t1 t2
+  mkdir -p "$d"
+  t0=$(date +%s)
+  timeout 300 "$SIM" -s "$REFERENCE" -o "$d/in_process" -q || fail "in-process run: exit $?" || return 1
+  t1=$(date +%s)
+  cd_pid=$(start_candump vcan0 "$d/capture.log")
+  timeout 1200 "$SIM" -s "$REFERENCE" -o "$d/hosted" --can vcan0 --hosted --spawn "$NODE" ||
+    fail "hosted run: exit $? ($(tail -3 "$d/hosted/hosted.json" 2>/dev/null))" || return 1
+  t2=$(date +%s)
+  for f in frames.log trace.csv metrics.json; do
+    cmp "$d/in_process/$f" "$d/hosted/$f" || fail "$f differs between the in-process and the hosted run" || return 1
+  done
+  n=$(wc -l <"$d/hosted/frames.log")
+  local ticks
+  ticks=$(($(tail -1 "$d/hosted/trace.csv" | cut -d, -f1) + 1))
+  wait_lines "$d/capture.log" $((n + ticks + 1)) 60
+  kill "$cd_pid"
+  wait "$cd_pid" 2>/dev/null
+  local syncs
+  syncs=$(awk -v id="$SYNC_ID" 'index($3, id "#") == 1' "$d/capture.log" | wc -l)
+  [ "$syncs" -eq "$ticks" ] || fail "$syncs SYNC frames on vcan0 for $ticks ticks" || return 1
+  frames_of "$d/capture.log" | grep -v "^$SYNC_ID#" >"$d/capture.frames"
+  frames_of "$d/hosted/frames.log" >"$d/log.frames"
+  cmp -s "$d/capture.frames" "$d/log.frames" || fail "vcan0 capture differs from frames.log" || return 1
+  verify hosted_equal "$d/hosted" || return 1
+  echo "$(basename "$REFERENCE"): $ticks ticks, $n frames; frames.log, trace.csv and metrics.json byte-identical to the in-process run"
+  echo "vcan0 carried $syncs SYNC frames (one per tick) and exactly the log's frames, in order"
+  echo "time: in-process run $((t1 - t0)) s, hosted run $((t2 - t1)) s"
+}
+
+# Bad input on the bus from outside, during a hosted run: each kind is rejected and counted in
+# the nodes' diagnostics, and the run completes.
+check_bad_input() {
+  local d=$OUT/bad_input sim_pid rc name frame
+  mkdir -p "$d"
+  "$ATTACK" >"$d/frames.txt" || fail "attack_frames failed" || return 1
+  timeout 600 "$SIM" -s "$V5" --duration 16 --realtime 1 -o "$d/run" --can vcan0 --hosted \
+    --spawn "$NODE" 2>"$d/sim.err" &
+  sim_pid=$!
+  wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
+  while read -r name frame; do
+    cansend vcan0 "$frame" || { kill "$sim_pid"; fail "cansend $name failed"; return 1; }
+    sleep 0.05
+  done <"$d/frames.txt"
+  # A flood: 3000 frames of random extended identifiers and lengths, as fast as cangen goes.
+  timeout 60 cangen vcan0 -e -g 0 -n 3000 -I r -L r -D r
+  wait "$sim_pid"
+  rc=$?
+  [ "$rc" -eq 0 ] || fail "swarm_sim exit $rc: $(tail -3 "$d/sim.err")" || return 1
+  echo "sent with cansend: $(cut -d' ' -f1 "$d/frames.txt" | tr '\n' ' ')and 3000 random frames (cangen)"
+  verify bad_input "$d/run" $(($(wc -l <"$d/frames.txt") + 3000))
+}
+
+# A node killed mid-run: the simulator stops with an error naming it; the logs so far are kept.
+check_node_killed() {
+  local d=$OUT/node_killed sim_pid rc pid
+  mkdir -p "$d"
+  timeout 300 "$SIM" -s "$V5" --duration 30 --realtime 2 -o "$d/run" --can vcan0 --hosted \
+    --spawn "$NODE" 2>"$d/sim.err" &
+  sim_pid=$!
+  wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
+  pid=$(node_pid "$d/run/node_3.log")
+  [ -n "$pid" ] || { kill "$sim_pid"; fail "no pid for node 3"; return 1; }
+  kill -9 "$pid"
+  local t0=$SECONDS
+  wait "$sim_pid"
+  rc=$?
+  local took=$((SECONDS - t0))
+  [ "$rc" -eq 6 ] || fail "swarm_sim exit $rc, expected 6: $(tail -3 "$d/sim.err")" || return 1
+  grep -qE "node 3 \(pid $pid\) was killed by signal 9 \(SIGKILL\) at tick [0-9]+" "$d/sim.err" ||
+    fail "no clear error naming node 3: $(tail -2 "$d/sim.err")" || return 1
+  [ "$took" -le 10 ] || fail "took $took s to stop" || return 1
+  verify node_killed "$d/run" 3 || return 1
+  echo "swarm_sim exited 6 within $took s of the kill"
+}
+
+# With --allow-node-loss the swarm flies on; the others mark the lost node offline after the
+# heartbeat timeout (3 s).
+check_node_loss_allowed() {
+  local d=$OUT/node_loss_allowed sim_pid rc pid
+  mkdir -p "$d"
+  timeout 300 "$SIM" -s "$V5" --duration 12 --realtime 2 -o "$d/run" --can vcan0 --hosted \
+    --spawn "$NODE" --allow-node-loss 2>"$d/sim.err" &
+  sim_pid=$!
+  wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
+  pid=$(node_pid "$d/run/node_5.log")
+  kill -9 "$pid"
+  wait "$sim_pid"
+  rc=$?
+  [ "$rc" -eq 0 ] || fail "swarm_sim exit $rc: $(tail -3 "$d/sim.err")" || return 1
+  grep -q "node 5 (pid $pid) was killed by signal 9 (SIGKILL) at tick [0-9]*; continuing without it" "$d/sim.err" ||
+    fail "no note of the loss: $(grep node "$d/sim.err" | tail -2)" || return 1
+  verify node_loss "$d/run" 5
+}
+
+ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed)
+[ $# -gt 0 ] && ALL=("$@")
+for c in "${ALL[@]}"; do
+  rm -rf "${OUT:?}/$c" "$OUT/verdicts/$c" "$OUT/$c.log"
+done
+for c in "${ALL[@]}"; do
+  note "check $c"
+  start=$SECONDS
+  if "check_$c" >"$OUT/$c.log" 2>&1; then
+    { echo PASS; cat "$OUT/$c.log"; } >"$OUT/verdicts/$c"
+  else
+    { echo FAIL; tail -n 30 "$OUT/$c.log"; } >"$OUT/verdicts/$c"
+  fi
+  note "check $c: $(head -1 "$OUT/verdicts/$c") in $((SECONDS - start)) s"
+done
+exit 0

@@ -1,0 +1,161 @@
+#!/usr/bin/python3
+"""Checks the JSON outputs of one vcan-suite run (tests/vcan/suite.sh), in one interpreter
+start (process start-up is slow inside user-mode Linux).
+
+    verify.py hosted_equal RUN_DIR
+    verify.py bad_input RUN_DIR SENT_FRAMES
+    verify.py node_killed RUN_DIR KILLED_NODE
+    verify.py node_loss RUN_DIR LOST_NODE
+    verify.py mirror_inject RUN_DIR FRAME
+
+Prints what it found; exits 1 with the reason on the first failed expectation.
+"""
+
+import json
+import os
+import sys
+
+
+def load(run, name):
+    with open(os.path.join(run, name)) as f:
+        return json.load(f)
+
+
+def expect(cond, message):
+    if not cond:
+        print("FAIL: " + message)
+        sys.exit(1)
+
+
+def nodes(run, count):
+    return {i: load(run, "node_%d.json" % i) for i in range(1, count + 1)}
+
+
+def hosted_equal(run):
+    h = load(run, "hosted.json")
+    m = load(run, "metrics.json")
+    agents = m["agents"]
+    for i, d in nodes(run, agents).items():
+        expect(d["exit"] == "end_complete", "node %d ended with %s: %s" % (i, d["exit"], d["message"]))
+        expect(d["steps"] == m["ticks"], "node %d stepped %d of %d ticks" % (i, d["steps"], m["ticks"]))
+    ok = [s for s in h["node_processes"] if s.endswith("exited with status 0")]
+    expect(len(ok) == agents, "node processes: %s" % h["node_processes"])
+    expect(h["completed"] and h["error"] == "", "hosted.json: %s" % h["error"])
+    print("%d node processes stepped all %d ticks and exited 0; mean wait per tick %.2f ms, max %.1f ms"
+          % (agents, m["ticks"], h["mean_tick_wait_ms"], h["max_tick_wait_ms"]))
+
+
+def bad_input(run, sent):
+    h = load(run, "hosted.json")
+    bus = h["swarm_bus"]
+    taken = bus["external_frames"] + bus["external_refused"] + bus["kernel_drops"]
+    sent -= 1  # the error frame is counted apart
+    expect(taken >= sent, "the simulator took in %d of the %d frames sent" % (taken, sent))
+    expect(bus["error_frames"] == 1, "%d error frames seen, 1 sent" % bus["error_frames"])
+    expect(h["completed"], "run not completed: %s" % h["error"])
+    ns = nodes(run, 5)
+    for i, d in ns.items():
+        fw = d["firmware"]
+        expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
+        for status in ("unknown_id", "not_extended", "reserved_bits", "wrong_dlc", "bad_crc"):
+            expect(fw["rx_rejected"][status] >= 1, "node %d counted no %s" % (i, status))
+        expect(d["port"]["bus_errors"] == 1, "node %d's port counted %d bus errors" % (i, d["port"]["bus_errors"]))
+        if i == 2:  # the replayed frames claim node 2: it sees its own ID
+            expect(fw["rx_own_id"] >= 3, "node 2 counted %d frames claiming its ID" % fw["rx_own_id"])
+        else:
+            expect(fw["rx_repeated"] >= 1, "node %d counted no repeated counter" % i)
+            expect(fw["rx_resync"] >= 1, "node %d counted no stale counter" % i)
+    expect(ns[3]["firmware"]["rx_own_id"] >= 1, "node 3 did not count the frame claiming its ID")
+    m = load(run, "metrics.json")
+    sep, bound = m["safety"]["min_separation_m"], m["safety"]["separation_bound_m"]
+    expect(sep >= bound, "separation %.3f m below the bound %.3f m" % (sep, bound))
+    print("every node counted unknown_id, not_extended, reserved_bits, wrong_dlc and bad_crc; "
+          "nodes 1, 3, 4, 5 a repeated and a stale counter, node 2 the frames claiming its ID; "
+          "node 3 the Heartbeat claiming its ID")
+    print("the error frame: one bus error on every node's port")
+    print("the run completed; min separation %.3f m (bound %.1f m)" % (sep, bound))
+    for i, d in ns.items():
+        fw = d["firmware"]
+        rejected = {k: v for k, v in fw["rx_rejected"].items() if v}
+        print("node %d: rejected %s, own_id %d, repeated %d, resync %d, rx_dropped %d, backlog %d"
+              % (i, rejected, fw["rx_own_id"], fw["rx_repeated"], fw["rx_resync"],
+                 d["port"]["rx_dropped"], fw["rx_backlog"]))
+    print("swarm bus: %s" % bus)
+
+
+def node_killed(run, killed):
+    h = load(run, "hosted.json")
+    m = load(run, "metrics.json")
+    expect(not h["completed"], "hosted.json says the run completed")
+    expect(("node %d " % killed) in h["error"], "the error does not name node %d: %s" % (killed, h["error"]))
+    expect(0 < m["ticks"] < 1500, "metrics cover %d ticks" % m["ticks"])
+    for i, d in nodes_except(run, 5, killed).items():
+        expect(d["exit"] == "end_aborted", "node %d ended with %s" % (i, d["exit"]))
+    with open(os.path.join(run, "trace.csv"), "rb") as f:
+        trace = f.read()
+    expect(trace.endswith(b"\n"), "trace.csv ends mid-line")
+    last_tick = int(trace.rstrip(b"\n").rsplit(b"\n", 1)[-1].split(b",")[0])
+    expect(last_tick == m["ticks"] - 1, "trace.csv ends at tick %d, the metrics at %d" % (last_tick, m["ticks"]))
+    with open(os.path.join(run, "frames.log"), "rb") as f:
+        log = f.read()
+    expect(log.endswith(b"\n"), "frames.log ends mid-line")
+    print("error: %s" % h["error"])
+    print("frames.log (%d frames), trace.csv (to tick %d) and metrics.json (%d ticks) written; "
+          "the other nodes were told to stop" % (log.count(b"\n"), last_tick, m["ticks"]))
+
+
+def nodes_except(run, count, skip):
+    return {i: load(run, "node_%d.json" % i) for i in range(1, count + 1) if i != skip}
+
+
+def node_loss(run, lost):
+    h = load(run, "hosted.json")
+    m = load(run, "metrics.json")
+    expect(h["completed"], "run not completed: %s" % h["error"])
+    info = h["nodes"][lost - 1]
+    expect(info["lost"], "node %d not marked lost" % lost)
+    cfg_offline = 150  # 3 s heartbeat timeout at 20 ms
+    expect(info["lost_at_tick"] + cfg_offline < m["ticks"],
+           "node %d lost at tick %d: too late to see it go offline" % (lost, info["lost_at_tick"]))
+    for i, d in nodes_except(run, 5, lost).items():
+        expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
+        expect(d["neighbours_offline"] == [lost], "node %d sees offline %s" % (i, d["neighbours_offline"]))
+        expect(d["steps"] == m["ticks"], "node %d stepped %d of %d ticks" % (i, d["steps"], m["ticks"]))
+    print("node %d %s; the run completed (%d ticks); the other nodes list node %d offline and "
+          "every other node online" % (lost, info["why"], m["ticks"], lost))
+
+
+def mirror_inject(run, frame):
+    """A frame sent from outside during a mirror-mode run joined the simulated bus: it is in
+    the log once, and every agent's firmware rejected it."""
+    with open(os.path.join(run, "frames.log")) as f:
+        lines = [l.split()[2] for l in f if l.strip()]
+    expect(lines.count(frame) == 1, "%s is %d times in frames.log" % (frame, lines.count(frame)))
+    m = load(run, "metrics.json")
+    for a in m["agent_diagnostics"]:
+        expect(a["rx_rejected"].get("bad_crc", 0) == 1,
+               "agent %d rejected %s" % (a["id"], a["rx_rejected"]))
+    live = load(run, "live.json")
+    expect(live["swarm_bus"]["external_frames"] == 1, "live.json: %s" % live["swarm_bus"])
+    print("the frame sent from outside is in frames.log once, every agent counted it as bad_crc")
+
+
+def main():
+    what, run = sys.argv[1], sys.argv[2]
+    if what == "hosted_equal":
+        hosted_equal(run)
+    elif what == "bad_input":
+        bad_input(run, int(sys.argv[3]))
+    elif what == "node_killed":
+        node_killed(run, int(sys.argv[3]))
+    elif what == "node_loss":
+        node_loss(run, int(sys.argv[3]))
+    elif what == "mirror_inject":
+        mirror_inject(run, sys.argv[3])
+    else:
+        print("verify.py: unknown check " + what)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
