@@ -366,8 +366,11 @@ void AgentController::broadcast(hal::Tick now) {
     }
     if (diag_.overruns != 0) health |= can::kHealthOverrun;
     if (diag_.leader_lost != 0) health |= can::kHealthNeighbourLost;
-    send(can::Heartbeat{static_cast<std::uint32_t>(up_us / 1000000u), health, status_.mode,
-                        saturate8(diag_.rejected_total())},
+    // Uptime saturates at the field's maximum (about 12 days) rather than stop the heartbeat.
+    constexpr std::uint64_t kMaxUptime = 1048575u;
+    const std::uint64_t up_s = up_us / 1000000u;
+    send(can::Heartbeat{static_cast<std::uint32_t>(up_s < kMaxUptime ? up_s : kMaxUptime), health,
+                        status_.mode, saturate8(diag_.rejected_total())},
          counters_.heartbeat);
   }
 }

@@ -243,3 +243,20 @@ TEST(AgentController, FollowerAdoptsTheLeadersReshapeCommand) {
   EXPECT_TRUE(n.controller.navigation().psr());
   EXPECT_EQ(n.controller.navigation().decision().merge, can::Merge::RightIntoLeft);
 }
+
+TEST(AgentController, HeartbeatUptimeSaturatesInsteadOfStopping) {
+  Node n(follower_config(2, 3));
+  n.step_at(0);
+  n.drain_tx();
+  // 13 days later (beyond the 20-bit field's 12.1 days), on a heartbeat tick of node 2.
+  const hal::Tick later = 13u * 86400u * 50u + 48u;
+  n.step_at(later);
+  bool heartbeat = false;
+  for (const can::Message& m : n.drain_tx()) {
+    if (m.type != can::MessageType::Heartbeat) continue;
+    heartbeat = true;
+    EXPECT_EQ(m.heartbeat.uptime_s, 1048575u);
+  }
+  EXPECT_TRUE(heartbeat);
+  EXPECT_EQ(n.controller.diagnostics().encode_errors, 0u);
+}
