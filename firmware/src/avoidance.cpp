@@ -82,7 +82,7 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     return true;
   };
   if (state.side == 0) {
-    // A new manoeuvre: the nearer free direction on either side (left first on a tie).
+    // Starting a manoeuvre: the nearer free direction on either side (left first on a tie).
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(1.0f, k) || try_direction(-1.0f, k)) return out;
     }

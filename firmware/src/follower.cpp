@@ -102,7 +102,7 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
 // numbers (equal to IDs until a Turn-Back has reassigned the slots).
 bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
   // Slots as they were when the episode began: the queue keeps its order while the agents
-  // that have come out already fly to their new slots.
+  // that have come out already fly to their assigned slots.
   const std::uint8_t slot = queue_slots_.slot_of(cfg_.id);
   const can::NodeId tl =
       queue_slots_.agent_of(temporary_leader(slot, nav_.decision().merge, cfg_.agent_count));

@@ -35,7 +35,7 @@ void AgentController::lead(hal::Tick now) {
     if (phase_ == can::Phase::Formation && nav_.psr()) {
       start_episode(nav_.decision());
     } else if (phase_ == can::Phase::TurnBack && detection_.obs_flag) {
-      // New obstacles while the V re-forms: a new Reshape&Avoidance episode.
+      // Obstacles again while the V re-forms: another Reshape&Avoidance episode.
       nav_.finish();
       nav_.adopt(reshape_and_avoidance(detection_, fix_.heading_rad, cfg_.safe_dist_m));
       start_episode(nav_.decision());

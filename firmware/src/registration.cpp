@@ -154,7 +154,7 @@ void Registration::start(const float* src_xy, const float* dst_xy, std::uint8_t 
 
 bool Registration::run(std::uint16_t budget) {
   while (phase_ == Phase::Anneal && budget > 0) {
-    // A new factorisation of the TPS system is a unit of work of its own, so a step that
+    // Each factorisation of the TPS system is a unit of work of its own, so a step that
     // factors does not also anneal (it is the most expensive part of the first level).
     const float lambda = (lambda_ + lambda_anneal_ * (t_ / t0_)) / (1.0f + anchor_);
     if (lambda != factored_lambda_) {

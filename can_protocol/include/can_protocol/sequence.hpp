@@ -10,7 +10,7 @@ enum class Sequence : std::uint8_t {
   Fresh,     // counter advanced by one: accepted
   Lost,      // counter advanced by 2..kMaxCounterDelta: accepted, frames were lost
   Repeated,  // same counter as last time: a stale repeat, rejected
-  Resync,    // jumped further than kMaxCounterDelta: accepted as a new start, counted
+  Resync,    // jumped further than kMaxCounterDelta: accepted as a fresh start, counted
 };
 
 inline constexpr std::uint8_t kMaxCounterDelta = 3;

@@ -15,7 +15,7 @@
 //
 // Swarm phases (the leader's ReshapeCommand carries them; docs/ALGORITHM.md):
 //   Formation -> Reshape (obstacles ahead: gap -> queue, else avoidance) -> TurnBack (every
-//   agent past the exit line: registration, new slots) -> Formation (CShape == TShape).
+//   agent past the exit line: registration, fresh slots) -> Formation (CShape == TShape).
 #include <array>
 #include <cstdint>
 
