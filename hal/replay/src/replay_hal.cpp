@@ -1,5 +1,7 @@
 #include "hal/replay/replay_hal.hpp"
 
+#include "hal/sim/tx_order.hpp"
+
 namespace swarm::hal::replay {
 
 void ReplayCanPort::load(const TickInputs& in) {
@@ -24,13 +26,7 @@ bool ReplayCanPort::send(const can::Frame& frame) {
     ++tx_refused_;
     return false;
   }
-  // Insert after every frame with an identifier <= this one, as the simulator's port does.
-  std::size_t pos = tx_count_;
-  while (pos > 0 && tx_[pos - 1].id > frame.id) {
-    tx_[pos] = tx_[pos - 1];
-    --pos;
-  }
-  tx_[pos] = frame;
+  sim::insert_in_tx_order(tx_, tx_count_, frame);  // as the simulator's port does
   ++tx_count_;
   ++counters_.tx_frames;
   return true;

@@ -1,5 +1,7 @@
 #include "hal/sim/sim_can_port.hpp"
 
+#include "hal/sim/tx_order.hpp"
+
 namespace swarm::hal::sim {
 
 bool SimCanPort::send(const can::Frame& frame) {
@@ -7,13 +9,7 @@ bool SimCanPort::send(const can::Frame& frame) {
     ++counters_.tx_dropped;
     return false;
   }
-  // Insert after every frame with an identifier <= this one (stable for equal IDs).
-  std::size_t pos = tx_count_;
-  while (pos > 0 && tx_[pos - 1].id > frame.id) {
-    tx_[pos] = tx_[pos - 1];
-    --pos;
-  }
-  tx_[pos] = frame;
+  insert_in_tx_order(tx_, tx_count_, frame);
   ++tx_count_;
   ++counters_.tx_frames;
   return true;
