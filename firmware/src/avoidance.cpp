@@ -8,8 +8,10 @@
 namespace swarm::fw {
 namespace {
 
+// Every beam's return and every neighbour: room for both at once (a full scan inside a
+// crowded passage has both).
 struct Returns {
-  std::array<Point, hal::kRangeBeams> p{};  // world-frame offsets from the agent
+  std::array<Point, hal::kRangeBeams + kMaxAgents> p{};  // world-frame offsets from the agent
   std::size_t n = 0;
 };
 
