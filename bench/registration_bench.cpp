@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "firmware/agent_config.hpp"
 #include "firmware/capacities.hpp"
 #include "firmware/formation.hpp"
 #include "firmware/registration.hpp"
@@ -70,21 +71,28 @@ void BM_RegistrationAnchor(benchmark::State& state) {
   full(state, params);
 }
 
-void BM_RegistrationLevel(benchmark::State& state) {
+// One control step's share of the Turn-Back: run() with the firmware's default work budget,
+// the anchored parameters the leader uses. "units" is the work metered per step.
+void BM_RegistrationStep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const Problem p = queue_to_v(n);
+  const std::uint32_t budget = swarm::fw::AgentConfig{}.registration_work_per_step;
   auto reg = std::make_unique<Registration>();
-  reg->start(p.src.data(), p.dst.data(), p.n, {});
-  reg->run(1);  // the first level also factors the TPS system: not the steady-state unit
+  reg->start(p.src.data(), p.dst.data(), p.n, swarm::fw::turn_back_params());
+  std::uint64_t units = 0;
   for (auto _ : state) {
     if (reg->done()) {
       state.PauseTiming();
-      reg->start(p.src.data(), p.dst.data(), p.n, {});
-      reg->run(1);
+      reg->start(p.src.data(), p.dst.data(), p.n, swarm::fw::turn_back_params());
       state.ResumeTiming();
     }
-    reg->run(1);
+    reg->run(budget);
+    units += reg->last_run_work();
   }
+  state.counters["units"] =
+      benchmark::Counter(static_cast<double>(units), benchmark::Counter::kAvgIterations);
+  state.counters["units_per_s"] =
+      benchmark::Counter(static_cast<double>(units), benchmark::Counter::kIsRate);
 }
 
 void sizes(benchmark::internal::Benchmark* b) {
@@ -98,6 +106,6 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Registration)->Apply(sizes);
 BENCHMARK(BM_RegistrationAnchor)->Apply(sizes);
-BENCHMARK(BM_RegistrationLevel)->Apply(sizes);
+BENCHMARK(BM_RegistrationStep)->Apply(sizes);
 
 BENCHMARK_MAIN();

@@ -53,7 +53,7 @@ void AgentController::lead(hal::Tick now) {
       // start() (normalisation, the TPS kernel) had a step of its own: levels from the next.
       if (registering_ && registration_started_) {
         registration_started_ = false;
-      } else if (registering_ && registration_.run(cfg_.registration_levels_per_tick)) {
+      } else if (registering_ && registration_.run(cfg_.registration_work_per_step)) {
         registering_ = false;
         const RegistrationResult& r = registration_.result();
         assigned_.fill(0);

@@ -40,11 +40,14 @@ void Registration::start(const float* src_xy, const float* dst_xy, std::uint8_t 
   level_ = 0;
   levels_ = 0;
   factored_lambda_ = -1.0f;
+  cursor_ = 0;
+  work_ = 0;
+  last_run_work_ = 0;
   for (std::uint8_t i = 0; i < n; ++i) result_.slot_of[i] = i;
   if (k_ <= 1) {
     result_.converged = true;
     result_.min_assigned_weight = 1.0f;
-    phase_ = Phase::Done;
+    stage_ = Stage::Done;
     return;
   }
 
@@ -149,71 +152,196 @@ void Registration::start(const float* src_xy, const float* dst_xy, std::uint8_t 
   fv_ = v_;
   alpha_.setZero();
   beta_.setZero();
-  phase_ = Phase::Anneal;
+  stage_ = Stage::Level;
 }
 
-bool Registration::run(std::uint16_t budget) {
-  while (phase_ == Phase::Anneal && budget > 0) {
-    // Each factorisation of the TPS system is a unit of work of its own, so a step that
-    // factors does not also anneal (it is the most expensive part of the first level).
-    const float lambda = (lambda_ + lambda_anneal_ * (t_ / t0_)) / (1.0f + anchor_);
-    if (lambda != factored_lambda_) {
-      factor(lambda);
-    } else {
-      level();
-    }
-    --budget;
+bool Registration::run(std::uint32_t budget) {
+  last_run_work_ = 0;
+  bool first = true;
+  while (stage_ != Stage::Idle && stage_ != Stage::Done && budget > 0) {
+    const std::uint32_t w = chunk_work();
+    if (!first && w > budget) break;  // the first piece always runs: any budget progresses
+    do_chunk();
+    budget = w >= budget ? 0 : budget - w;
+    last_run_work_ += w;
+    first = false;
   }
+  work_ += last_run_work_;
   return done();
 }
 
 const RegistrationResult& Registration::solve(const float* src_xy, const float* dst_xy,
                                               std::uint8_t n, const RegistrationParams& p) {
   start(src_xy, dst_xy, n, p);
-  while (!run(0xFFFF)) {
+  while (!run(0xFFFFFFFFu)) {
   }
   return result_;
 }
 
-// One temperature level: soft-assign and TPS update, iterations_per_temperature times.
-void Registration::level() {
-  // With the anchor, eq. (1) + anchor * sum |f(v_j) - v_j|^2 equals (1 + anchor) times the TPS
-  // fit to (y_j + anchor v_j) / (1 + anchor) with bending weight lambda / (1 + anchor).
-  const float lambda = (lambda_ + lambda_anneal_ * (t_ / t0_)) / (1.0f + anchor_);
-  if (lambda != factored_lambda_) factor(lambda);
+// Work units of the next piece (a pure function of k and the stage: the same count on every
+// target). Each is an estimate of its inner-loop operations, exp and log weighted.
+std::uint32_t Registration::chunk_work() const {
+  const std::uint32_t k = k_;
+  const std::uint32_t s = k + 3u;
+  constexpr std::uint32_t e = kTranscendentalWork;
+  switch (stage_) {
+    case Stage::Kernel:
+      return cursor_ < k ? k * (e + 2u) + 3u : 3u;
+    case Stage::Lu: {
+      const std::uint32_t rest = s - cursor_ - 1u;
+      return 3u * s + rest * rest;
+    }
+    case Stage::Distances:
+    case Stage::RowShift:
+      return 2u * k * k;
+    case Stage::ColumnExp:
+      return k * (e + 2u);
+    case Stage::Outliers:
+      return 2u * k * e + 2u * k;
+    case Stage::SinkhornRows:
+    case Stage::SinkhornColumns:
+      return k * k + 2u * k;
+    case Stage::Absorb:
+      return k * k + 2u * k * e;
+    case Stage::TpsUpdate:
+      return max_chunk_work(k);
+    case Stage::Harden:
+      return (k - cursor_) * k;
+    case Stage::Idle:
+    case Stage::Level:
+    case Stage::Done:
+      break;
+  }
+  return 1u;
+}
+
+void Registration::do_chunk() {
+  switch (stage_) {
+    case Stage::Level:
+      begin_level();
+      return;
+    case Stage::Kernel:
+      kernel_column(cursor_);
+      if (++cursor_ >= k_ + 3) {
+        cursor_ = 0;
+        stage_ = Stage::Lu;
+      }
+      return;
+    case Stage::Lu:
+      lu_column(cursor_);
+      if (++cursor_ >= k_ + 3) {
+        cursor_ = 0;
+        stage_ = Stage::Distances;
+      }
+      return;
+    case Stage::Distances:
+      distances();
+      stage_ = Stage::RowShift;
+      return;
+    case Stage::RowShift:
+      row_shift();
+      cursor_ = 0;
+      stage_ = Stage::ColumnExp;
+      return;
+    case Stage::ColumnExp:
+      column_exp(cursor_);
+      if (++cursor_ >= k_) {
+        cursor_ = 0;
+        stage_ = Stage::Outliers;
+      }
+      return;
+    case Stage::Outliers:
+      outliers();
+      sweep_ = 0;
+      stage_ = Stage::SinkhornRows;
+      return;
+    case Stage::SinkhornRows:
+      sinkhorn_rows();
+      stage_ = Stage::SinkhornColumns;
+      return;
+    case Stage::SinkhornColumns: {
+      sinkhorn_columns();
+      const int sweeps = p_.sinkhorn_iterations > 0 ? p_.sinkhorn_iterations : 1;
+      stage_ = ++sweep_ < sweeps ? Stage::SinkhornRows : Stage::Absorb;
+      return;
+    }
+    case Stage::Absorb:
+      absorb();
+      stage_ = Stage::TpsUpdate;
+      return;
+    case Stage::TpsUpdate:
+      tps_update();
+      end_iteration();
+      return;
+    case Stage::Harden:
+      harden_pass();
+      if (++cursor_ >= k_) {
+        result_.min_assigned_weight = min_weight_;
+        result_.converged = min_weight_ >= 0.5f;
+        stage_ = Stage::Done;
+      }
+      return;
+    case Stage::Idle:
+    case Stage::Done:
+      return;
+  }
+}
+
+// A temperature level: the TPS system is refactored when its bending weight changed (the
+// first level; every level with lambda_anneal), then soft-assign and TPS update alternate
+// iterations_per_temperature times. With the anchor, eq. (1) + anchor * sum |f(v_j) - v_j|^2
+// equals (1 + anchor) times the TPS fit to (y_j + anchor v_j) / (1 + anchor) with bending
+// weight lambda / (1 + anchor).
+void Registration::begin_level() {
+  level_lambda_ = (lambda_ + lambda_anneal_ * (t_ / t0_)) / (1.0f + anchor_);
+  iteration_ = 0;
+  cursor_ = 0;
+  if (level_lambda_ != factored_lambda_) {
+    factored_lambda_ = level_lambda_;
+    stage_ = Stage::Kernel;
+  } else {
+    stage_ = Stage::Distances;
+  }
+}
+
+void Registration::end_iteration() {
   const int iters = p_.iterations_per_temperature > 0 ? p_.iterations_per_temperature : 1;
-  for (int it = 0; it < iters; ++it) {
-    soft_assign(t_);
-    tps_update(lambda);
+  if (++iteration_ < iters) {
+    stage_ = Stage::Distances;
+    return;
   }
   ++result_.temperatures;
   result_.final_temperature = t_ / (scale_ * scale_);
   t_ *= rate_;
   ++level_;
-  if (level_ >= levels_) {
-    harden();
-    phase_ = Phase::Done;
+  if (level_ < levels_) {
+    stage_ = Stage::Level;
+    return;
   }
+  row_used_.fill(false);
+  col_used_.fill(false);
+  min_weight_ = 1.0f;
+  cursor_ = 0;
+  stage_ = Stage::Harden;
 }
 
-// m_ <- M, the soft-assign matrix at temperature t for the current warp fv_: the kernel
-// exp(-(d_ij - alpha_i - beta_j)/t), d_ij = |x_i - f(v_j)|^2, scaled by Sinkhorn to unit row
-// and column sums (the outlier row and column are not normalised themselves), the scalings
-// then absorbed into the potentials alpha, beta. Before exponentiating, the potentials are
-// shifted so that every row and every column has a reduced cost of exactly 0 (an entry of 1):
-// a diagonal scaling, which leaves Sinkhorn's answer unchanged but keeps every row and column
-// clear of underflow at any temperature.
-void Registration::soft_assign(float t) {
+// The soft-assign, in pieces: m_ <- M, the soft-assign matrix at temperature t_ for the
+// current warp fv_: the kernel exp(-(d_ij - alpha_i - beta_j)/t), d_ij = |x_i - f(v_j)|^2,
+// scaled by Sinkhorn to unit row and column sums (the outlier row and column are not
+// normalised themselves), the scalings then absorbed into the potentials alpha, beta. Before
+// exponentiating, the potentials are shifted so that every row and every column has a reduced
+// cost of exactly 0 (an entry of 1): a diagonal scaling, which leaves Sinkhorn's answer
+// unchanged but keeps every row and column clear of underflow at any temperature.
+//
+// Raw column-major access (column j of M starts at m + j * kM): the same arithmetic as
+// m_(i, j), without Eigen's per-element call and assertion in debug and sanitizer builds.
+void Registration::distances() {
   const int k = k_;
-  // Raw column-major access (column j of M starts at m + j * kM): the same arithmetic as
-  // m_(i, j), without Eigen's per-element call and assertion in debug and sanitizer builds.
   float* const m = m_.data();
   const float* const x = x_.data();  // x_i = (x[2i], x[2i+1])
   const float* const fv = fv_.data();
-  float* const alpha = alpha_.data();
-  float* const beta = beta_.data();
-  float* const r = r_.data();
-  float* const c = c_.data();
+  const float* const alpha = alpha_.data();
+  const float* const beta = beta_.data();
   for (int j = 0; j < k; ++j) {
     float* const col = m + j * kM;
     const float fx = fv[2 * j], fy = fv[2 * j + 1];
@@ -223,50 +351,81 @@ void Registration::soft_assign(float t) {
       col[i] = (dx * dx + dy * dy) - alpha[i] - beta[j];
     }
   }
+}
+
+void Registration::row_shift() {
+  const int k = k_;
+  float* const m = m_.data();
   for (int i = 0; i < k; ++i) {
     float lo = m[i];
     for (int j = 1; j < k; ++j) lo = fm::min(lo, m[j * kM + i]);
     if (!finite(lo)) lo = 0.0f;
-    alpha[i] += lo;
+    alpha_[i] += lo;
     for (int j = 0; j < k; ++j) m[j * kM + i] -= lo;
   }
-  const float inv_t = 1.0f / t;
-  for (int j = 0; j < k; ++j) {
-    float* const col = m + j * kM;
-    float lo = col[0];
-    for (int i = 1; i < k; ++i) lo = fm::min(lo, col[i]);
-    if (!finite(lo)) lo = 0.0f;
-    beta[j] += lo;
-    for (int i = 0; i < k; ++i) col[i] = fm::exp(-(col[i] - lo) * inv_t);
-  }
-  // Outlier column k (entries m[k * kM + i]) and outlier row k (entries m[j * kM + k]).
-  const bool outliers = outlier_cost_ >= 0.0f;
+}
+
+void Registration::column_exp(int j) {
+  const int k = k_;
+  float* const col = m_.data() + j * kM;
+  const float inv_t = 1.0f / t_;
+  float lo = col[0];
+  for (int i = 1; i < k; ++i) lo = fm::min(lo, col[i]);
+  if (!finite(lo)) lo = 0.0f;
+  beta_[j] += lo;
+  for (int i = 0; i < k; ++i) col[i] = fm::exp(-(col[i] - lo) * inv_t);
+}
+
+// Outlier column k (entries m[k * kM + i]) and outlier row k (entries m[j * kM + k]).
+void Registration::outliers() {
+  const int k = k_;
+  float* const m = m_.data();
+  const float inv_t = 1.0f / t_;
+  const bool on = outlier_cost_ >= 0.0f;
   for (int i = 0; i < k; ++i) {
     m[k * kM + i] =
-        outliers ? fm::exp(fm::clamp((alpha[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
+        on ? fm::exp(fm::clamp((alpha_[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
     m[i * kM + k] =
-        outliers ? fm::exp(fm::clamp((beta[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
+        on ? fm::exp(fm::clamp((beta_[i] - outlier_cost_) * inv_t, -100.0f, 60.0f)) : 0.0f;
   }
   m[k * kM + k] = 0.0f;
+  for (int j = 0; j < k; ++j) c_[j] = 1.0f;
+}
 
-  for (int j = 0; j < k; ++j) c[j] = 1.0f;
-  const int sweeps = p_.sinkhorn_iterations > 0 ? p_.sinkhorn_iterations : 1;
-  for (int s = 0; s < sweeps; ++s) {
-    // Row sums column by column (each row's terms still added in the order j = 0, 1, ...).
-    for (int i = 0; i < k; ++i) r[i] = m[k * kM + i];
-    for (int j = 0; j < k; ++j) {
-      const float* const col = m + j * kM;
-      const float cj = c[j];
-      for (int i = 0; i < k; ++i) r[i] += col[i] * cj;
-    }
-    for (int i = 0; i < k; ++i) r[i] = 1.0f / (r[i] > kTiny ? r[i] : kTiny);
-    for (int j = 0; j < k; ++j) {
-      const float* const col = m + j * kM;
-      float sum = col[k];
-      for (int i = 0; i < k; ++i) sum += r[i] * col[i];
-      c[j] = 1.0f / (sum > kTiny ? sum : kTiny);
-    }
+// Row sums column by column (each row's terms still added in the order j = 0, 1, ...).
+void Registration::sinkhorn_rows() {
+  const int k = k_;
+  const float* const m = m_.data();
+  float* const r = r_.data();
+  for (int i = 0; i < k; ++i) r[i] = m[k * kM + i];
+  for (int j = 0; j < k; ++j) {
+    const float* const col = m + j * kM;
+    const float cj = c_[j];
+    for (int i = 0; i < k; ++i) r[i] += col[i] * cj;
   }
+  for (int i = 0; i < k; ++i) r[i] = 1.0f / (r[i] > kTiny ? r[i] : kTiny);
+}
+
+void Registration::sinkhorn_columns() {
+  const int k = k_;
+  const float* const m = m_.data();
+  const float* const r = r_.data();
+  for (int j = 0; j < k; ++j) {
+    const float* const col = m + j * kM;
+    float sum = col[k];
+    for (int i = 0; i < k; ++i) sum += r[i] * col[i];
+    c_[j] = 1.0f / (sum > kTiny ? sum : kTiny);
+  }
+}
+
+void Registration::absorb() {
+  const int k = k_;
+  const float t = t_;
+  float* const m = m_.data();
+  const float* const r = r_.data();
+  const float* const c = c_.data();
+  float* const alpha = alpha_.data();
+  float* const beta = beta_.data();
   for (int j = 0; j < k; ++j) {
     float* const col = m + j * kM;
     for (int i = 0; i < k; ++i) col[i] *= r[i] * c[j];
@@ -281,9 +440,10 @@ void Registration::soft_assign(float t) {
 
 // The TPS of eq. (1) through the soft correspondences y_j = sum_i m_ij x_i / sum_i m_ij
 // (pulled towards v_j by the anchor): the system [K + lambda I, P; P^T, 0] [w; a] = [y; 0]
-// (with the ridge of factor()), then f(v_j) = y_j - lambda w_j, its first n rows: for
+// (with the ridge of kernel_column()), then f(v_j) = y_j - lambda w_j, its first n rows: for
 // lambda = 0 the interpolation f(v_j) = y_j.
-void Registration::tps_update(float lambda) {
+void Registration::tps_update() {
+  const float lambda = level_lambda_;
   const int k = k_;
   const int s = k + 3;
   const float* const m = m_.data();
@@ -352,94 +512,90 @@ void Registration::tps_update(float lambda) {
   }
 }
 
-// lu_ <- the LU factors (partial pivoting, row swaps in perm_) of the TPS system
-// [K + (lambda + eps) I, P; P^T, -eps I], P = [1 v], eps = the regulariser: with eps > 0 it is
-// nonsingular even for coincident targets (two equal kernel rows) or a collinear V (P of rank
-// 2), and otherwise moves f by O(eps).
-void Registration::factor(float lambda) {
-  factored_lambda_ = lambda;
+// lu_ <- the TPS system [K + (lambda + eps) I, P; P^T, -eps I], P = [1 v], eps = the
+// regulariser, column b (b >= k: the affine columns, whose P^T rows the kernel columns wrote):
+// with eps > 0 it is nonsingular even for coincident targets (two equal kernel rows) or a
+// collinear V (P of rank 2), and otherwise moves f by O(eps).
+void Registration::kernel_column(int b) {
   const int k = k_;
   const int s = k + 3;
   float* const lu = lu_.data();  // element (a, b) at lu[b * kS + a]
+  float* const col = lu + b * kS;
+  if (b >= k) {
+    for (int a = k; a < s; ++a) col[a] = a == b ? -eps_ : 0.0f;
+    return;
+  }
   const float* const v = v_.data();
-  for (int b = 0; b < k; ++b) {
-    float* const col = lu + b * kS;
-    for (int a = 0; a < k; ++a) {
-      const float dx = v[2 * a] - v[2 * b];
-      const float dy = v[2 * a + 1] - v[2 * b + 1];
-      col[a] = tps_kernel(dx * dx + dy * dy);
-    }
-    col[b] += lambda + eps_;
-    col[k] = 1.0f;
-    col[k + 1] = v[2 * b];
-    col[k + 2] = v[2 * b + 1];
-    lu[k * kS + b] = 1.0f;
-    lu[(k + 1) * kS + b] = v[2 * b];
-    lu[(k + 2) * kS + b] = v[2 * b + 1];
+  for (int a = 0; a < k; ++a) {
+    const float dx = v[2 * a] - v[2 * b];
+    const float dy = v[2 * a + 1] - v[2 * b + 1];
+    col[a] = tps_kernel(dx * dx + dy * dy);
   }
-  for (int b = k; b < s; ++b) {
-    for (int a = k; a < s; ++a) lu[b * kS + a] = a == b ? -eps_ : 0.0f;
+  col[b] += level_lambda_ + eps_;
+  col[k] = 1.0f;
+  col[k + 1] = v[2 * b];
+  col[k + 2] = v[2 * b + 1];
+  lu[k * kS + b] = 1.0f;
+  lu[(k + 1) * kS + b] = v[2 * b];
+  lu[(k + 2) * kS + b] = v[2 * b + 1];
+}
+
+// One column of the in-place LU factorisation with partial pivoting (row swaps in perm_):
+// the pivot, the multipliers, and the update of the trailing columns.
+void Registration::lu_column(int col) {
+  const int s = k_ + 3;
+  float* const lu = lu_.data();
+  float* const pc = lu + col * kS;
+  int piv = col;
+  float best = fm::abs(pc[col]);
+  for (int a = col + 1; a < s; ++a) {
+    if (fm::abs(pc[a]) > best) {
+      best = fm::abs(pc[a]);
+      piv = a;
+    }
   }
-  for (int col = 0; col < s; ++col) {
-    float* const pc = lu + col * kS;
-    int piv = col;
-    float best = fm::abs(pc[col]);
-    for (int a = col + 1; a < s; ++a) {
-      if (fm::abs(pc[a]) > best) {
-        best = fm::abs(pc[a]);
-        piv = a;
-      }
-    }
-    perm_[static_cast<std::size_t>(col)] = static_cast<std::uint8_t>(piv);
-    for (int b = 0; b < s && piv != col; ++b) {
-      const float tmp = lu[b * kS + col];
-      lu[b * kS + col] = lu[b * kS + piv];
-      lu[b * kS + piv] = tmp;
-    }
-    if (!(fm::abs(pc[col]) > kTiny)) pc[col] = kTiny;
-    const float inv = 1.0f / pc[col];
-    for (int a = col + 1; a < s; ++a) pc[a] *= inv;  // the multipliers l_a
-    for (int b = col + 1; b < s; ++b) {
-      float* const pb = lu + b * kS;
-      const float u = pb[col];
-      if (u == 0.0f) continue;
-      for (int a = col + 1; a < s; ++a) pb[a] -= pc[a] * u;
-    }
+  perm_[static_cast<std::size_t>(col)] = static_cast<std::uint8_t>(piv);
+  for (int b = 0; b < s && piv != col; ++b) {
+    const float tmp = lu[b * kS + col];
+    lu[b * kS + col] = lu[b * kS + piv];
+    lu[b * kS + piv] = tmp;
+  }
+  if (!(fm::abs(pc[col]) > kTiny)) pc[col] = kTiny;
+  const float inv = 1.0f / pc[col];
+  for (int a = col + 1; a < s; ++a) pc[a] *= inv;  // the multipliers l_a
+  for (int b = col + 1; b < s; ++b) {
+    float* const pb = lu + b * kS;
+    const float u = pb[col];
+    if (u == 0.0f) continue;
+    for (int a = col + 1; a < s; ++a) pb[a] -= pc[a] * u;
   }
 }
 
-// M -> a permutation: repeatedly the largest remaining m_ij whose row and column are both
-// still free (ties: the lowest j, then the lowest i). A valid permutation for every M, NaN
-// entries included (they never win a comparison).
-void Registration::harden() {
+// M -> a permutation, one pass per assigned pair: the largest remaining m_ij whose row and
+// column are both still free (ties: the lowest j, then the lowest i). A valid permutation for
+// every M, NaN entries included (they never win a comparison).
+void Registration::harden_pass() {
   const int k = k_;
   const float* const m = m_.data();
-  std::array<bool, kMaxAgents> row_used{};
-  std::array<bool, kMaxAgents> col_used{};
-  float min_w = 1.0f;
-  for (int pass = 0; pass < k; ++pass) {
-    int bi = -1, bj = -1;
-    float best = 0.0f;
-    for (int j = 0; j < k; ++j) {
-      if (col_used[static_cast<std::size_t>(j)]) continue;
-      const float* const col = m + j * kM;
-      for (int i = 0; i < k; ++i) {
-        if (row_used[static_cast<std::size_t>(i)]) continue;
-        const float w = col[i];
-        if (bi < 0 || w > best) {
-          best = w == w ? w : 0.0f;
-          bi = i;
-          bj = j;
-        }
+  int bi = -1, bj = -1;
+  float best = 0.0f;
+  for (int j = 0; j < k; ++j) {
+    if (col_used_[static_cast<std::size_t>(j)]) continue;
+    const float* const col = m + j * kM;
+    for (int i = 0; i < k; ++i) {
+      if (row_used_[static_cast<std::size_t>(i)]) continue;
+      const float w = col[i];
+      if (bi < 0 || w > best) {
+        best = w == w ? w : 0.0f;
+        bi = i;
+        bj = j;
       }
     }
-    row_used[static_cast<std::size_t>(bi)] = true;
-    col_used[static_cast<std::size_t>(bj)] = true;
-    result_.slot_of[static_cast<std::size_t>(bi + off_)] = static_cast<std::uint8_t>(bj + off_);
-    min_w = fm::min(min_w, best);
   }
-  result_.min_assigned_weight = min_w;
-  result_.converged = min_w >= 0.5f;
+  row_used_[static_cast<std::size_t>(bi)] = true;
+  col_used_[static_cast<std::size_t>(bj)] = true;
+  result_.slot_of[static_cast<std::size_t>(bi + off_)] = static_cast<std::uint8_t>(bj + off_);
+  min_weight_ = fm::min(min_weight_, best);
 }
 
 }  // namespace swarm::fw

@@ -40,11 +40,6 @@ fw::AgentConfig agent_config(const Scenario& s, std::size_t index) {
   c.safe_dist_m = static_cast<float>(s.safe_dist_m);
   c.queue_spacing_m = static_cast<float>(s.queue_spacing_m);
   c.slot_tolerance_m = static_cast<float>(s.slot_tolerance_m);
-  // Turn-Back annealing spread over steps: one level costs about k^2 soft-assign entries for
-  // k followers, so fewer levels per step as the swarm grows (docs/REGISTRATION.md).
-  const std::uint32_t k = s.agents > 1 ? s.agents - 1 : 1;
-  c.registration_levels_per_tick =
-      static_cast<std::uint16_t>(std::clamp<std::uint32_t>(256 / (k * k), 1, 8));
   c.state_period_ticks = ticks_for_ms(s, 100);
   c.heartbeat_period_ticks = ticks_for_ms(s, 1000);
   c.offline_after_ticks = ticks_for_ms(s, 3000);

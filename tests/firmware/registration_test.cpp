@@ -236,27 +236,46 @@ TEST(Registration, SmallAndLargestSizes) {
 
 TEST(Registration, BudgetedRunMatchesRunToCompletion) {
   const int n = std::min(20, static_cast<int>(kMaxAgents));
+  const std::uint32_t k = static_cast<std::uint32_t>(n);  // nothing pinned in anchored()
   const Xy x = queue(n), v = v_slots(n, 3.0f, 1.0f, 0.1f);
-  for (const RegistrationParams& p : {RegistrationParams{}, anchored()}) {
+  RegistrationParams annealed_bending;  // refactors the TPS system every level
+  annealed_bending.lambda_anneal = 1.0f;
+  for (const RegistrationParams& p : {RegistrationParams{}, anchored(), annealed_bending}) {
     auto whole = make();
     const RegistrationResult a = whole->solve(x.data(), v.data(), static_cast<std::uint8_t>(n), p);
-    for (std::uint16_t budget : {1, 3, 7}) {
+    const std::uint32_t total = whole->work();
+    EXPECT_GT(total, 0u);
+    for (std::uint32_t budget : {1u, 97u, 2500u, 40000u}) {
       auto steps = make();
       steps->start(x.data(), v.data(), static_cast<std::uint8_t>(n), p);
-      int calls = 0;
-      while (!steps->run(budget)) {
+      EXPECT_EQ(steps->work(), 0u);
+      std::uint32_t calls = 0, sum = 0, largest = 0;
+      bool finished = false;
+      while (!finished) {
+        finished = steps->run(budget);
         ++calls;
-        ASSERT_LT(calls, 10000);
-        EXPECT_FALSE(steps->done());
+        ASSERT_LT(calls, 1000000u);
+        EXPECT_EQ(steps->done(), finished);
+        sum += steps->last_run_work();
+        largest = std::max(largest, steps->last_run_work());
+        // The bound a step relies on: the budget, or one piece where a piece is larger.
+        ASSERT_LE(steps->last_run_work(), std::max(budget, Registration::max_chunk_work(k)));
+        ASSERT_GT(steps->last_run_work(), 0u);  // every call progresses
       }
-      EXPECT_TRUE(steps->done());
-      EXPECT_TRUE(steps->run(budget));  // done stays done
-      // Units of work: every level, plus the one factorisation of the TPS system (lambda is
-      // constant here), which run() does in a unit of its own.
-      EXPECT_EQ(calls, (steps->levels() + 1 + budget - 1) / budget - 1);
+      EXPECT_EQ(sum, steps->work());
+      EXPECT_EQ(steps->work(), total);  // the same pieces, however they are spread
+      // Calls are packed: only the last may end before its budget is nearly used, so the
+      // count is close to total / budget (each call leaves less than one piece unused).
+      if (budget >= Registration::max_chunk_work(k)) {
+        EXPECT_LE(calls, total / (budget - Registration::max_chunk_work(k) + 1) + 1);
+        EXPECT_LE(largest, budget);
+      }
+      EXPECT_TRUE(steps->run(budget));  // done stays done, and costs nothing
+      EXPECT_EQ(steps->last_run_work(), 0u);
       const RegistrationResult& b = steps->result();
       EXPECT_EQ(a.slot_of, b.slot_of);
       EXPECT_EQ(a.temperatures, b.temperatures);
+      EXPECT_EQ(a.converged, b.converged);
       EXPECT_EQ(std::bit_cast<std::uint32_t>(a.final_temperature),
                 std::bit_cast<std::uint32_t>(b.final_temperature));
       EXPECT_EQ(std::bit_cast<std::uint32_t>(a.min_assigned_weight),
@@ -266,7 +285,30 @@ TEST(Registration, BudgetedRunMatchesRunToCompletion) {
   auto idle = make();
   EXPECT_FALSE(idle->done());  // nothing started
   EXPECT_FALSE(idle->run(5));
+  EXPECT_EQ(idle->last_run_work(), 0u);
   EXPECT_EQ(idle->run(0), false);
+}
+
+// The work of a registration grows as k^2 per level (plus k^3 for the factorisation and the
+// hardening) and refactoring every level costs more: the meter follows the algorithm.
+TEST(Registration, WorkFollowsTheSizeOfTheProblem) {
+  if (kMaxAgents < 32) GTEST_SKIP() << "needs kMaxAgents >= 32";
+  auto reg = make();
+  std::uint32_t previous = 0;
+  for (int n : {8, 16, 32}) {
+    const Xy x = queue(n), v = v_slots(n);
+    reg->solve(x.data(), v.data(), static_cast<std::uint8_t>(n), anchored());
+    const std::uint32_t per_level = reg->work() / reg->levels();
+    EXPECT_GT(per_level, previous * 3) << n;  // doubling n: at least three times the work
+    previous = per_level;
+  }
+  // A budget of 0 does nothing.
+  const Xy x = queue(8), v = v_slots(8);
+  reg->start(x.data(), v.data(), 8, anchored());
+  EXPECT_FALSE(reg->run(0));
+  EXPECT_EQ(reg->work(), 0u);
+  EXPECT_FALSE(reg->run(1));
+  EXPECT_EQ(reg->work(), 1u);  // one piece: the first level's set-up
 }
 
 TEST(Registration, DegenerateInputsStillGiveAPermutation) {

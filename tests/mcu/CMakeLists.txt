@@ -24,11 +24,10 @@ set(SWARM_MCU_FOLLOWER 4 CACHE STRING "Agent ID of the follower's PIL run")
 set(SWARM_MCU_REQUIRE_MODES "formation,reshape,turn_back,formation"
     CACHE STRING "Modes the PIL runs must cover, in order (empty: no requirement)")
 set(SWARM_MCU_BUDGET_AGENTS "1 2 3 4 5" CACHE STRING "Agents metered at the scenario's size")
-# The largest swarm we state the Cortex-M4 budget for: 16. Beyond it one annealing level of the
-# leader's Turn-Back registration alone exceeds 20 % of the period at CPI 1.5 (32 agents: about
-# 515 000 instructions, 115 %; 64: 2.5 M); splitting a level across steps is not done yet
-# (docs/MCU.md). Followers stay near 30 % at 64.
-set(SWARM_MCU_BUDGET_MAX_AGENTS 16
+# The step budget is stated at the firmware's maximum swarm size: the leader's Turn-Back
+# registration is metered in work units per step (AgentConfig::registration_work_per_step), so
+# its share of a step does not grow with the swarm (docs/MCU.md).
+set(SWARM_MCU_BUDGET_MAX_AGENTS ${SWARM_MAX_AGENTS}
     CACHE STRING "Swarm size of the step-budget run at the stated maximum")
 # The budget: a share of the control period on the reference part, at an assumed CPI
 # (docs/MCU.md explains the choice).
@@ -163,12 +162,15 @@ set(budget_common ${pil_common}
   --core-hz ${SWARM_MCU_BUDGET_CORE_HZ} --cpi ${SWARM_MCU_BUDGET_CPI}
   --fraction ${SWARM_MCU_BUDGET_FRACTION})
 add_test(NAME mcu.step_budget
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common}
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common} ${modes_arg}
                  --agents "${SWARM_MCU_BUDGET_AGENTS}" --name n5
                  --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget.md
                  --title "Step budget, reference scenario")
-# The leader, the first follower and the last two (the ends of the legs).
+# The leader, the first follower and the last two (the ends of the legs). The reference scenario
+# is laid out for 5 agents: at 64 the swarm does not re-form within it (the V is far wider than
+# the obstacle field; docs/MCU.md), but the leader goes through its whole Turn-Back
+# registration, its heaviest work, and that is required of it here.
 math(EXPR second_last "${SWARM_MCU_BUDGET_MAX_AGENTS} - 1")
 set(max_agents 1 2 ${second_last} ${SWARM_MCU_BUDGET_MAX_AGENTS})
 list(REMOVE_DUPLICATES max_agents)
@@ -176,7 +178,8 @@ list(FILTER max_agents INCLUDE REGEX "^[1-9][0-9]*$")
 list(JOIN max_agents " " max_agents)
 add_test(NAME mcu.step_budget_max
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common}
-                 --agents "${max_agents}"
+                 --agents "${max_agents}" --require-modes formation,reshape,turn_back
+                 --require-modes-of 1
                  --swarm-size ${SWARM_MCU_BUDGET_MAX_AGENTS} --name n${SWARM_MCU_BUDGET_MAX_AGENTS}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max.md

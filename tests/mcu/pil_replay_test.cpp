@@ -179,7 +179,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   c.heartbeat_period_ticks = 51;
   c.offline_after_ticks = 152;
   c.state_stale_after_ticks = 27;
-  c.registration_levels_per_tick = 5;
+  c.registration_work_per_step = 123457;
   c.slot_frames_per_tick = 3;
   c.slot_repeats = 2;
 
@@ -221,7 +221,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   EXPECT_EQ(d.heartbeat_period_ticks, c.heartbeat_period_ticks);
   EXPECT_EQ(d.offline_after_ticks, c.offline_after_ticks);
   EXPECT_EQ(d.state_stale_after_ticks, c.state_stale_after_ticks);
-  EXPECT_EQ(d.registration_levels_per_tick, c.registration_levels_per_tick);
+  EXPECT_EQ(d.registration_work_per_step, c.registration_work_per_step);
   EXPECT_EQ(d.slot_frames_per_tick, c.slot_frames_per_tick);
   EXPECT_EQ(d.slot_repeats, c.slot_repeats);
   // Serialised again, the copy gives the same bytes: nothing was lost on the way.
@@ -236,7 +236,7 @@ TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
   // The trace serialises AgentConfig field by field (hal/replay/src/trace_format.cpp). A new
   // field changes the struct's size: add it to write_agent_config() and read_agent_config()
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
-  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 208u)
+  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 212u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
 }
 

@@ -5,14 +5,16 @@
 #
 #   pil_run.sh --record swarm_pil_record --check swarm_pil_check --qemu qemu-system-arm \
 #              --machine mps2-an386 --elf swarm_fw_pil.elf --scenario S.toml --agents "1 4" \
-#              --work DIR [--name PREFIX] [--swarm-size N] [--require-modes a,b,c] [--timeout S]
+#              --work DIR [--name PREFIX] [--swarm-size N] [--require-modes a,b,c]
+#              [--require-modes-of "1 4"] [--timeout S]
 #
 # Writes DIR/PREFIX_agentN.{trace,result,log}. Exit status 0 when every agent's outputs are
-# identical (and, with --require-modes, its trace went through those modes), 1 otherwise.
+# identical (and, with --require-modes, its trace went through those modes: every agent's, or
+# only those of --require-modes-of), 1 otherwise.
 set -uo pipefail
 
 record="" check="" qemu="" machine="" elf="" scenario="" agents="" work="" name="pil"
-swarm_size="" modes="" timeout_s=300
+swarm_size="" modes="" modes_of="" timeout_s=300
 while [ $# -gt 0 ]; do
   case "$1" in
     --record) record=$2 ;;
@@ -26,6 +28,7 @@ while [ $# -gt 0 ]; do
     --name) name=$2 ;;
     --swarm-size) swarm_size=$2 ;;
     --require-modes) modes=$2 ;;
+    --require-modes-of) modes_of=$2 ;;
     --timeout) timeout_s=$2 ;;
     *)
       echo "pil_run: unknown argument $1" >&2
@@ -88,7 +91,9 @@ for a in $agents; do
     continue
   fi
   cmp_args=(compare "$trace" "$result")
-  [ -n "$modes" ] && cmp_args+=(--require-modes "$modes")
+  if [ -n "$modes" ] && { [ -z "$modes_of" ] || [[ " $modes_of " == *" $a "* ]]; }; then
+    cmp_args+=(--require-modes "$modes")
+  fi
   "$check" "${cmp_args[@]}" || failed=1
   [ "$rc" -eq 1 ] && failed=1
 done

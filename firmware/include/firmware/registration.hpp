@@ -6,7 +6,10 @@
 // describes the algorithm, its parameters, cost and measured quality.
 //
 // Everything is bounded by kMaxAgents and lives inside the object (no heap, nothing large on
-// the stack); run() spreads the annealing over as many calls as the caller likes.
+// the stack). run() spreads the work over as many calls as the caller likes, metered in work
+// units (about one inner-loop multiply-add each; an exp or log counts kTranscendentalWork),
+// so a control step's share is bounded by its budget whatever the swarm size: every call does
+// at most max(budget, max_chunk_work(k)) units. Any split gives the same bits as one call.
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
@@ -80,36 +83,79 @@ class Registration {
   static constexpr int kN = static_cast<int>(kMaxAgents);
   static constexpr int kM = kN + 1;  // soft-assign matrix with the outlier row and column
   static constexpr int kS = kN + 3;  // TPS system: n kernel rows + 3 affine rows
+  // Work units of one exp or log (our fmath polynomials) against a multiply-add.
+  static constexpr std::uint32_t kTranscendentalWork = 6;
+  // The largest indivisible piece of work for k points (the TPS update: the soft
+  // correspondences, 3 k^2, and two triangular solves, 2 (k+3)^2).
+  static constexpr std::uint32_t max_chunk_work(std::uint32_t k) {
+    return 3u * k * k + 2u * (k + 3u) * (k + 3u);
+  }
 
   // Starts a registration of n source points (x0, y0, x1, y1, ...) onto n target points.
   // n > kMaxAgents is clamped. Cheap: copies and normalises the points.
   void start(const float* src_xy, const float* dst_xy, std::uint8_t n, const RegistrationParams& p);
-  // Runs at most `budget` annealing levels (the first level also factors the TPS system, the
-  // last also hardens M); returns true when the registration is done.
-  bool run(std::uint16_t budget);
-  bool done() const { return phase_ == Phase::Done; }
+  // Runs pieces of work (a column of the TPS factorisation, a Sinkhorn half-sweep, a pass of
+  // the hardening, ...) while they fit in `budget` work units, and always at least one when
+  // budget > 0; returns true when the registration is done.
+  bool run(std::uint32_t budget);
+  bool done() const { return stage_ == Stage::Done; }
   const RegistrationResult& result() const { return result_; }
   // Levels the annealing schedule has in total (known after start()).
   std::uint16_t levels() const { return levels_; }
+  // Work units done since start(), and by the last run() call.
+  std::uint32_t work() const { return work_; }
+  std::uint32_t last_run_work() const { return last_run_work_; }
 
   // start() and run() to completion.
   const RegistrationResult& solve(const float* src_xy, const float* dst_xy, std::uint8_t n,
                                   const RegistrationParams& p);
 
  private:
-  enum class Phase : std::uint8_t { Idle, Anneal, Done };
+  // The pieces of one annealing level, in order (Kernel and Lu only when the bending weight
+  // changed), then the hardening passes. cursor_ walks the columns or passes of a stage.
+  enum class Stage : std::uint8_t {
+    Idle,
+    Level,            // next level: refactor the TPS system or go straight to soft-assign
+    Kernel,           // TPS system, column cursor_
+    Lu,               // its LU factorisation, column cursor_
+    Distances,        // soft-assign: reduced squared distances
+    RowShift,         // row potentials
+    ColumnExp,        // column potential and exponentials of column cursor_
+    Outliers,         // outlier row and column
+    SinkhornRows,     // half-sweep sweep_: row scalings
+    SinkhornColumns,  // half-sweep sweep_: column scalings
+    Absorb,           // M and the potentials take the scalings
+    TpsUpdate,        // the warp through the soft correspondences; ends the iteration
+    Harden,           // greedy pass cursor_
+    Done,
+  };
   using Points = Eigen::Matrix<float, 2, kN>;
   using Vec = Eigen::Matrix<float, kN, 1>;
 
-  void level();
-  void soft_assign(float t);
-  void tps_update(float lambda);
-  void factor(float lambda);
-  void harden();
+  std::uint32_t chunk_work() const;
+  void do_chunk();
+  void begin_level();
+  void end_iteration();
+  void kernel_column(int b);
+  void lu_column(int col);
+  void distances();
+  void row_shift();
+  void column_exp(int j);
+  void outliers();
+  void sinkhorn_rows();
+  void sinkhorn_columns();
+  void absorb();
+  void tps_update();
+  void harden_pass();
 
   RegistrationParams p_{};
   RegistrationResult result_{};
-  Phase phase_ = Phase::Idle;
+  Stage stage_ = Stage::Idle;
+  std::uint16_t cursor_ = 0;
+  std::uint8_t sweep_ = 0;      // Sinkhorn sweeps done in this soft-assign
+  std::uint8_t iteration_ = 0;  // soft-assign + TPS alternations done at this temperature
+  std::uint32_t work_ = 0;
+  std::uint32_t last_run_work_ = 0;
   std::uint8_t off_ = 0;  // 1 when point 0 is pinned
   std::uint8_t k_ = 0;    // points registered (n - off_)
   std::uint16_t levels_ = 0;
@@ -124,6 +170,8 @@ class Registration {
   float anchor_ = 0.0f;
   float eps_ = 0.0f;
   float factored_lambda_ = -1.0f;  // bending weight of the factored TPS system
+  float level_lambda_ = 0.0f;      // bending weight of the current level
+  float min_weight_ = 1.0f;        // hardening: smallest assigned m_ij so far
 
   Points x_;   // sources, normalised
   Points v_;   // targets, normalised
@@ -137,6 +185,8 @@ class Registration {
   Eigen::Matrix<float, kS, kS> lu_;  // TPS system, LU-factored in place
   Eigen::Matrix<float, kS, 2> rhs_;
   std::array<std::uint8_t, kS> perm_{};
+  std::array<bool, kN> row_used_{};  // hardening: rows and columns assigned so far
+  std::array<bool, kN> col_used_{};
 };
 
 }  // namespace swarm::fw

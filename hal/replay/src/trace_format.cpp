@@ -89,7 +89,7 @@ void write_agent_config(Writer& w, const fw::AgentConfig& c) {
   w.u16(c.heartbeat_period_ticks);
   w.u16(c.offline_after_ticks);
   w.u16(c.state_stale_after_ticks);
-  w.u16(c.registration_levels_per_tick);
+  w.u32(c.registration_work_per_step);
   w.u8(c.slot_frames_per_tick);
   w.u8(c.slot_repeats);
 }
@@ -146,7 +146,7 @@ bool read_agent_config(Reader& r, fw::AgentConfig& c) {
   c.heartbeat_period_ticks = r.u16();
   c.offline_after_ticks = r.u16();
   c.state_stale_after_ticks = r.u16();
-  c.registration_levels_per_tick = r.u16();
+  c.registration_work_per_step = r.u32();
   c.slot_frames_per_tick = r.u8();
   c.slot_repeats = r.u8();
   return r.ok() && c.id >= 1 && c.id <= c.agent_count;
