@@ -225,6 +225,11 @@ Shape AgentController::current_shape(hal::Tick now) const {
 // Every velocity leaves through here: the separation layer between agents (always on),
 // obstacle avoidance on our own scan (always on), the vehicle's speed limit.
 void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_slow) {
+  // What the layers below reason about is a velocity the vehicle can fly: a slot far away
+  // asks for tens of m/s (gain times error), and the limit at the end would then rescale the
+  // sum so that a push or a closing-speed correction of a few m/s is lost in it, while the
+  // avoidance corridor (3 s ahead at that speed) would reach far beyond the sensor.
+  v = limit(v, cfg_.max_speed_mps);
   // Separation (always on), in two parts around obstacle avoidance:
   //  - closing speed: towards each neighbour we may close in (relative to its velocity) no
   //    faster than we could still stop, sharing the braking with it, before the separation
@@ -283,6 +288,10 @@ void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_s
   limit_closing(v);
   v.x += push.x;
   v.y += push.y;
+  // Obstacles have the last word: the corrections for neighbours above come after avoidance
+  // and can turn its result (its push away from a wall included) back into the wall.
+  v = limit_obstacle_closing(scan_, fix_.heading_rad, v, cfg_.avoid_half_width_m,
+                             0.5f * cfg_.max_accel_mps2);
   v = limit(v, cfg_.max_speed_mps);
   const float speed = fm::hypot(v.x, v.y);
   status_.setpoint = {v.x, v.y, speed > 0.2f ? fm::atan2(v.y, v.x) : heading_if_slow};

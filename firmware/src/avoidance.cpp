@@ -103,4 +103,42 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   return out;
 }
 
+Point limit_obstacle_closing(const hal::RangeScan& scan, float heading_rad, Point v,
+                             float stop_distance, float brake) {
+  if (!scan.valid) return v;
+  const float hit_limit = scan.max_range_m * 0.999f;
+  // In the body frame the beam directions do not depend on the heading: one rotation of the
+  // velocity, then each beam's direction from the previous one by a rotation of one beam
+  // step (four multiplications instead of a sine and a cosine per beam).
+  const float ch = fm::cos(heading_rad), sh = fm::sin(heading_rad);
+  float bx = v.x * ch + v.y * sh;
+  float by = -v.x * sh + v.y * ch;
+  const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
+  const float cs = fm::cos(step), ss = fm::sin(step);
+  const float first = hal::kFirstBeamDeg * fm::kRadPerDeg;
+  bool changed = false;
+  // Two passes: removing the excess towards one return can add a little towards a neighbouring
+  // one of the same wall.
+  for (int pass = 0; pass < 2; ++pass) {
+    float nx = fm::cos(first), ny = fm::sin(first);
+    for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
+      const float range = scan.range_m[i];
+      if (range < hit_limit && range > 1.0e-3f) {
+        const float closing = bx * nx + by * ny;
+        const float allowed = fm::sqrt(2.0f * brake * fm::max(0.0f, range - stop_distance));
+        if (closing > allowed) {
+          bx -= (closing - allowed) * nx;
+          by -= (closing - allowed) * ny;
+          changed = true;
+        }
+      }
+      const float tx = nx * cs - ny * ss;
+      ny = nx * ss + ny * cs;
+      nx = tx;
+    }
+  }
+  if (!changed) return v;  // bit for bit: no rotation round trip when nothing was limited
+  return {bx * ch - by * sh, bx * sh + by * ch};
+}
+
 }  // namespace swarm::fw

@@ -43,4 +43,11 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
                             const AvoidParams& p, AvoidState& state, const Point* others = nullptr,
                             std::size_t n_others = 0);
 
+// The last word on a velocity, after every other layer (agent separation included): towards
+// each return of the scan, no faster than the agent could still stop, braking with `brake`,
+// `stop_distance` short of it. Whatever the layers before it did, the result never closes
+// in on an obstacle it cannot stop short of.
+Point limit_obstacle_closing(const hal::RangeScan& scan, float heading_rad, Point velocity,
+                             float stop_distance, float brake);
+
 }  // namespace swarm::fw
