@@ -65,6 +65,29 @@ TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
   EXPECT_TRUE(pairs.count({5, 4}));
 }
 
+// The reference geometry grown to the firmware's maximum swarm. It is laid out for 5 agents,
+// so the swarm does not re-form within it (docs/MCU.md), but nobody may hit an obstacle or a
+// neighbour, and the leader's Turn-Back registration at full size must finish. At 64 agents
+// this found a crash (the avoidance returns buffer) and agents that the neighbour corrections
+// after avoidance steered into a block (minimum clearance -5 m).
+TEST(Reference, TheLargestSwarmHitsNothing) {
+  auto s = swarm::test::scenario("scenarios/paper.toml");
+  s.agents = static_cast<std::uint32_t>(swarm::fw::kMaxAgents);
+  const nlohmann::json m = run(s, "ref_max_agents");
+  const auto& safety = m["safety"];
+  EXPECT_EQ(safety["clearance_violation_ticks"].get<std::uint64_t>(), 0u) << safety.dump();
+  EXPECT_GE(safety["min_clearance_m"].get<double>(), s.clearance_m) << safety.dump();
+  EXPECT_GE(safety["min_separation_m"].get<double>(), s.separation_m) << safety.dump();
+  // Every agent's slot came out of the registration: the leader sent the set.
+  EXPECT_GE(m["bus"]["frames_by_message"]["SlotAssignment"].get<std::uint64_t>(),
+            static_cast<std::uint64_t>(s.agents));
+  for (const auto& a : m["agent_diagnostics"]) {
+    EXPECT_TRUE(a["rx_rejected"].empty()) << a.dump();
+    EXPECT_EQ(a["tx_refused"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(a["overruns"].get<std::uint64_t>(), 0u);
+  }
+}
+
 TEST(Reference, FollowersReshapeOnTheLeadersMessageBeforeTheirOwnDetection) {
   const auto s = swarm::test::scenario("scenarios/paper.toml");
   std::map<std::size_t, std::uint64_t> reshape_tick, detect_tick;
