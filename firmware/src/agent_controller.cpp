@@ -174,6 +174,7 @@ void AgentController::on_reshape_command(const can::ReshapeCommand& m) {
     queue_slots_ = slots_;  // a Turn-Back of this episode must not reorder the queue
     assignment_applied_ = false;
     has_gap_centre_ = false;
+    emerged_ = false;
     nav_.finish();
   }
   if (m.phase == can::Phase::Formation) {

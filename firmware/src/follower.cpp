@@ -42,6 +42,12 @@ void AgentController::follow(hal::Tick now) {
                       : -1.0f;
     emerged = len > 2.0f * cfg_.exit_margin_m && along > cfg_.exit_margin_m;
   }
+  // Once out, out for the rest of the episode: an agent that avoidance or a neighbour moves
+  // back over the exit line must not fall back to chasing its temporary leader.
+  if (gap_episode && emerged && phase_ == can::Phase::TurnBack && assignment_applied_) {
+    emerged_ = true;
+  }
+  emerged = emerged || (gap_episode && emerged_);
   if (dfrpsr && phase_ == can::Phase::TurnBack && assignment_applied_ && emerged) {
     ok = fly_turn_back_slot(now, v, heading);
     mode = can::Mode::TurnBack;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <vector>
 
 #include "run_helpers.hpp"
 
@@ -73,7 +74,23 @@ TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
 TEST(Reference, TheLargestSwarmHitsNothing) {
   auto s = swarm::test::scenario("scenarios/paper.toml");
   s.agents = static_cast<std::uint32_t>(swarm::fw::kMaxAgents);
-  const nlohmann::json m = run(s, "ref_max_agents");
+  // A follower that has turned back stays turned back for the episode: sliding back over the
+  // exit line (pushed by avoidance or a neighbour) must not send it back to chase its
+  // temporary leader, which has left the queue itself.
+  std::vector<swarm::can::Mode> last(s.agents, swarm::can::Mode::Standby);
+  std::uint64_t fell_back = 0;
+  const nlohmann::json m = run(s, "ref_max_agents", [&](const Simulation& sim) {
+    for (std::size_t i = 1; i < sim.agents(); ++i) {
+      const swarm::can::Mode now = sim.controller(i).status().mode;
+      if (last[i] == swarm::can::Mode::TurnBack &&
+          (now == swarm::can::Mode::Queue || now == swarm::can::Mode::Reshape)) {
+        ++fell_back;
+      }
+      last[i] = now;
+    }
+    return true;
+  });
+  EXPECT_EQ(fell_back, 0u);
   const auto& safety = m["safety"];
   EXPECT_EQ(safety["clearance_violation_ticks"].get<std::uint64_t>(), 0u) << safety.dump();
   EXPECT_GE(safety["min_clearance_m"].get<double>(), s.clearance_m) << safety.dump();

@@ -137,6 +137,7 @@ class AgentController {
   AvoidState avoid_state_;
   bool had_reference_ = false;   // a leader state was ever available (followers)
   bool has_gap_centre_ = false;  // the leader's GapReport (followers)
+  bool emerged_ = false;         // out of this episode's passage once, in Turn-Back (followers)
   Point gap_centre_;
 
   // Swarm phase as the leader commands it (followers) or decides it (leader).
