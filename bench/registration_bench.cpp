@@ -2,7 +2,8 @@
 //   BM_Registration/N        one full registration (start + every level + hardening), the
 //                            paper's defaults, N points (the leader pinned)
 //   BM_RegistrationAnchor/N  the same with anchor = 100
-//   BM_RegistrationLevel/N   one annealing level (run(1)), the unit a control step spends
+//   BM_RegistrationStep/N    one control step's share: run() with the firmware's default
+//                            work budget, turn_back_params()
 // N = 5, 16, 32, 64 (capped at kMaxAgents). Counter "levels": annealing levels per registration.
 #include <benchmark/benchmark.h>
 

@@ -206,13 +206,48 @@ std::uint32_t Registration::chunk_work() const {
     case Stage::TpsUpdate:
       return max_chunk_work(k);
     case Stage::Harden:
-      return (k - cursor_) * k;
-    case Stage::Idle:
+      return (k - cursor_) * k + k + 8u;  // the free entries, the column checks, the pass
     case Stage::Level:
+      return 8u;  // the level's bookkeeping: measured about 90 instructions on the M4F
+    case Stage::Idle:
     case Stage::Done:
       break;
   }
   return 1u;
+}
+
+const char* Registration::stage_name(Stage s) {
+  switch (s) {
+    case Stage::Idle:
+      return "idle";
+    case Stage::Level:
+      return "level";
+    case Stage::Kernel:
+      return "kernel";
+    case Stage::Lu:
+      return "lu";
+    case Stage::Distances:
+      return "distances";
+    case Stage::RowShift:
+      return "row_shift";
+    case Stage::ColumnExp:
+      return "column_exp";
+    case Stage::Outliers:
+      return "outliers";
+    case Stage::SinkhornRows:
+      return "sinkhorn_rows";
+    case Stage::SinkhornColumns:
+      return "sinkhorn_columns";
+    case Stage::Absorb:
+      return "absorb";
+    case Stage::TpsUpdate:
+      return "tps_update";
+    case Stage::Harden:
+      return "harden";
+    case Stage::Done:
+      break;
+  }
+  return "done";
 }
 
 void Registration::do_chunk() {

@@ -4,6 +4,8 @@
 #   hal_cortex_m_startup  Reset_Handler, vector table, default handlers (object library: every
 #                         image links all of it, the vector table above all)
 #   swarm_fw_pil          the processor-in-the-loop image (app/swarm_fw_pil.cpp), .elf
+#   swarm_registration_meter  instructions per work unit of the Turn-Back registration, per
+#                         piece of work (app/swarm_registration_meter.cpp), .elf
 #
 # The board decides the linker script and the processor clock the SysTick meter runs on.
 set(SWARM_MCU_BOARD "mps2-an386" CACHE STRING "Board the Cortex-M images are linked for")
@@ -42,6 +44,11 @@ add_executable(swarm_fw_pil app/swarm_fw_pil.cpp)
 target_link_libraries(swarm_fw_pil PRIVATE hal_replay)
 target_compile_definitions(swarm_fw_pil PRIVATE SWARM_MCU_CORE_HZ=${SWARM_MCU_CORE_HZ})
 swarm_mcu_image(swarm_fw_pil)
+
+add_executable(swarm_registration_meter app/swarm_registration_meter.cpp)
+target_link_libraries(swarm_registration_meter PRIVATE firmware)
+target_compile_definitions(swarm_registration_meter PRIVATE SWARM_MCU_CORE_HZ=${SWARM_MCU_CORE_HZ})
+swarm_mcu_image(swarm_registration_meter)
 
 # A deliberately heap-using image: the no-heap check's proof that it catches an allocation
 # (tests/mcu, mcu.no_heap_elf_catches). Not a product; built only on request.

@@ -308,7 +308,8 @@ TEST(Registration, WorkFollowsTheSizeOfTheProblem) {
   EXPECT_FALSE(reg->run(0));
   EXPECT_EQ(reg->work(), 0u);
   EXPECT_FALSE(reg->run(1));
-  EXPECT_EQ(reg->work(), 1u);  // one piece: the first level's set-up
+  EXPECT_EQ(reg->work(), 8u);  // one piece, whatever its cost: the first level's set-up
+  EXPECT_EQ(reg->stage(), Registration::Stage::Kernel);
 }
 
 TEST(Registration, DegenerateInputsStillGiveAPermutation) {

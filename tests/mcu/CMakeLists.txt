@@ -9,6 +9,8 @@
 #                                     variant proves the check finds one in a canary image
 #   mcu.image_fits                    flash and RAM of the image against the reference part
 #   mcu.step_budget, _max             worst instructions per step, N = 5 and N = maximum
+#   mcu.registration_work_meter       instructions per work unit of each piece of the Turn-Back
+#                                     registration, and per control step's share
 #
 # The images are cross-built from this (host) build tree with the arm-none-eabi toolchain
 # file, as an external project: `cmake --build BUILD` builds them, ctest -L mcu runs the tests.
@@ -34,6 +36,13 @@ set(SWARM_MCU_BUDGET_MAX_AGENTS ${SWARM_MAX_AGENTS}
 set(SWARM_MCU_BUDGET_CORE_HZ 168e6 CACHE STRING "Clock of the reference Cortex-M4 (STM32F405/407)")
 set(SWARM_MCU_BUDGET_CPI 1.5 CACHE STRING "Assumed cycles per instruction on the reference part")
 set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a step may use")
+# The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
+# this many instructions per work unit, and no control step's share more than this many
+# instructions (about half of the step budget at CPI 1.5).
+set(SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS 16
+    CACHE STRING "Largest instructions per registration work unit, any stage")
+set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 240000
+    CACHE STRING "Largest instructions of one control step's registration share")
 # The reference part's memories (STM32F405/407: 1 MiB flash, 128 KiB SRAM plus 64 KiB CCM).
 set(SWARM_MCU_PART_FLASH 1048576 CACHE STRING "Flash of the reference part, bytes")
 set(SWARM_MCU_PART_RAM 131072 CACHE STRING "Main SRAM of the reference part, bytes")
@@ -81,6 +90,7 @@ include(ExternalProject)
 set(SWARM_MCU_M4F_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m4f)
 set(SWARM_MCU_M4F_ELF ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_fw_pil.elf)
 set(SWARM_MCU_M4F_CANARY ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_heap_canary.elf)
+set(SWARM_MCU_M4F_METER ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_registration_meter.elf)
 ExternalProject_Add(swarm_mcu_cortex_m4f
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${SWARM_MCU_M4F_DIR}
@@ -89,10 +99,11 @@ ExternalProject_Add(swarm_mcu_cortex_m4f
     -DCMAKE_BUILD_TYPE=${SWARM_MCU_BUILD_TYPE}
     -DSWARM_MAX_AGENTS=${SWARM_MAX_AGENTS}
     -DSWARM_MCU_BOARD=mps2-an386
-  BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target swarm_fw_pil swarm_heap_canary
+  BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR>
+                --target swarm_fw_pil swarm_heap_canary swarm_registration_meter
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON
-  BUILD_BYPRODUCTS ${SWARM_MCU_M4F_ELF} ${SWARM_MCU_M4F_CANARY}
+  BUILD_BYPRODUCTS ${SWARM_MCU_M4F_ELF} ${SWARM_MCU_M4F_CANARY} ${SWARM_MCU_M4F_METER}
   USES_TERMINAL_CONFIGURE ON
   USES_TERMINAL_BUILD ON)
 
@@ -185,6 +196,15 @@ add_test(NAME mcu.step_budget_max
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max.md
                  --title "Step budget, reference scenario at ${SWARM_MCU_BUDGET_MAX_AGENTS} agents")
 
+add_test(NAME mcu.registration_work_meter
+         COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/registration_meter.py
+                 --qemu ${SWARM_QEMU_ARM} --machine mps2-an386 --elf ${SWARM_MCU_M4F_METER}
+                 --max-agents ${SWARM_MAX_AGENTS}
+                 --max-instructions-per-unit ${SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS}
+                 --max-step-instructions ${SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS}
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/registration_work_meter.md)
+
 set_tests_properties(mcu.pil_leader mcu.pil_follower mcu.no_heap_elf mcu.no_heap_elf_catches
                      mcu.image_fits mcu.step_budget mcu.step_budget_max
+                     mcu.registration_work_meter
                      PROPERTIES LABELS mcu TIMEOUT 900)

@@ -48,8 +48,8 @@ struct AgentConfig {
   std::uint16_t offline_after_ticks = 150;     // no heartbeat for 3 s
   std::uint16_t state_stale_after_ticks = 25;  // a neighbour's state older than 0.5 s is not used
   // Turn-Back's registration spread over steps: work units per step (Registration::run).
-  // Bounds the leader's share of a step whatever the swarm size: measured 12 to 13 Cortex-M4
-  // instructions a unit, so about 200 000 instructions, 45 % of the step budget (docs/MCU.md).
+  // Bounds the leader's share of a step whatever the swarm size: at most 202 000 Cortex-M4
+  // instructions measured, under half of the step budget (docs/MCU.md).
   std::uint32_t registration_work_per_step = 16000;
   std::uint8_t slot_frames_per_tick = 4;  // SlotAssignment frames sent per tick
   std::uint8_t slot_repeats = 3;          // each agent's frame is sent this often

@@ -106,11 +106,6 @@ class Registration {
   std::uint32_t work() const { return work_; }
   std::uint32_t last_run_work() const { return last_run_work_; }
 
-  // start() and run() to completion.
-  const RegistrationResult& solve(const float* src_xy, const float* dst_xy, std::uint8_t n,
-                                  const RegistrationParams& p);
-
- private:
   // The pieces of one annealing level, in order (Kernel and Lu only when the bending weight
   // changed), then the hardening passes. cursor_ walks the columns or passes of a stage.
   enum class Stage : std::uint8_t {
@@ -129,6 +124,16 @@ class Registration {
     Harden,           // greedy pass cursor_
     Done,
   };
+  // The piece the next run() starts with, and its name (the Cortex-M work meter reports per
+  // stage).
+  Stage stage() const { return stage_; }
+  static const char* stage_name(Stage s);
+
+  // start() and run() to completion.
+  const RegistrationResult& solve(const float* src_xy, const float* dst_xy, std::uint8_t n,
+                                  const RegistrationParams& p);
+
+ private:
   using Points = Eigen::Matrix<float, 2, kN>;
   using Vec = Eigen::Matrix<float, kN, 1>;
 

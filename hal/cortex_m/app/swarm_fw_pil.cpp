@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <new>
 
+#include "hal/cortex_m/console_line.hpp"
 #include "hal/cortex_m/semihosting.hpp"
 #include "hal/cortex_m/startup.hpp"
 #include "hal/cortex_m/systick_clock.hpp"
@@ -57,31 +58,7 @@ class ImagePlatform final : public hal::replay::Platform {
   std::uint64_t start_ = 0;
 };
 
-// A line of console text built without printf (newlib's stdio would bring malloc).
-class Line {
- public:
-  Line& operator<<(const char* s) {
-    while (*s != '\0' && n_ + 1 < sizeof buf_) buf_[n_++] = *s++;
-    buf_[n_] = '\0';
-    return *this;
-  }
-  Line& operator<<(std::uint32_t v) {
-    char digits[10];
-    std::size_t k = 0;
-    do {
-      digits[k++] = static_cast<char>('0' + v % 10u);
-      v /= 10u;
-    } while (v != 0 && k < sizeof digits);
-    while (k > 0 && n_ + 1 < sizeof buf_) buf_[n_++] = digits[--k];
-    buf_[n_] = '\0';
-    return *this;
-  }
-  void print() const { sh::write_console(buf_); }
-
- private:
-  char buf_[192]{};
-  std::size_t n_ = 0;
-};
+using Line = hal::cortex_m::ConsoleLine;
 
 // Splits the command line in place into words; returns how many (at most max).
 std::size_t split(char* s, const char** words, std::size_t max) {
