@@ -150,7 +150,8 @@ void AgentController::track_exit(hal::Tick) {
 }
 
 // Turn-Back: register the followers' current positions (CShape) onto the V slots 2..n
-// around the leader's pose now (TShape). The annealing runs a few levels per step.
+// around the leader's pose now (TShape). The registration then gets a fixed share of work
+// units every step (registration_work_per_step).
 void AgentController::start_registration(hal::Tick now) {
   phase_ = can::Phase::TurnBack;
   const std::uint8_t n = cfg_.agent_count;
