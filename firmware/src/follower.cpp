@@ -95,10 +95,16 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
   }
   status_.leader = ahead;
   const Point o = rotate(offset, ref.heading_rad);
-  status_.target = {ref.position.x + o.x, ref.position.y + o.y};
+  return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
+}
+
+// Every follower mode ends here: fly to `target`, which moves with `ref`, with its velocity as
+// feed-forward and a proportional pull on the remaining error.
+bool AgentController::track(Point target, const NeighbourState& ref, Point& v, float& heading) {
+  status_.target = target;
   status_.target_valid = true;
-  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
+  v = {ref.velocity.x + cfg_.slot_gain_per_s * (target.x - fix_.x_m),
+       ref.velocity.y + cfg_.slot_gain_per_s * (target.y - fix_.y_m)};
   heading = ref.heading_rad;
   return true;
 }
@@ -118,13 +124,9 @@ bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
   const float speed = fm::hypot(ref.velocity.x, ref.velocity.y);
   const Point dir = speed > 0.3f ? Point{ref.velocity.x / speed, ref.velocity.y / speed}
                                  : Point{fm::cos(ref.heading_rad), fm::sin(ref.heading_rad)};
-  status_.target = {ref.position.x - dir.x * cfg_.queue_spacing_m,
-                    ref.position.y - dir.y * cfg_.queue_spacing_m};
-  status_.target_valid = true;
-  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
-  heading = ref.heading_rad;
-  return true;
+  return track({ref.position.x - dir.x * cfg_.queue_spacing_m,
+                ref.position.y - dir.y * cfg_.queue_spacing_m},
+               ref, v, heading);
 }
 
 // Turn-Back: straight to the slot the registration gave us, relative to the swarm leader
@@ -134,12 +136,7 @@ bool AgentController::fly_turn_back_slot(hal::Tick now, Point& v, float& heading
   if (!neighbour(1, now, ref)) return false;
   status_.leader = 1;
   const Point o = rotate(slot_offset(slots_.slot_of(cfg_.id), cfg_.v), ref.heading_rad);
-  status_.target = {ref.position.x + o.x, ref.position.y + o.y};
-  status_.target_valid = true;
-  v = {ref.velocity.x + cfg_.slot_gain_per_s * (status_.target.x - fix_.x_m),
-       ref.velocity.y + cfg_.slot_gain_per_s * (status_.target.y - fix_.y_m)};
-  heading = ref.heading_rad;
-  return true;
+  return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
 }
 
 }  // namespace swarm::fw

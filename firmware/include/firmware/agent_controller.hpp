@@ -118,6 +118,7 @@ class AgentController {
   bool fly_v_slot(hal::Tick now, Point& v, float& heading);
   bool fly_queue(hal::Tick now, Point& v, float& heading);
   bool fly_turn_back_slot(hal::Tick now, Point& v, float& heading);
+  bool track(Point target, const NeighbourState& ref, Point& v, float& heading);
 
   AgentConfig cfg_;
   hal::Hal hal_;

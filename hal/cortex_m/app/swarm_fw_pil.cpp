@@ -13,11 +13,11 @@
 // written, 70 hard fault.
 #include <cstddef>
 #include <cstdint>
-#include <new>
 
 #include "hal/cortex_m/console_line.hpp"
 #include "hal/cortex_m/semihosting.hpp"
 #include "hal/cortex_m/startup.hpp"
+#include "hal/cortex_m/static_slot.hpp"
 #include "hal/cortex_m/systick_clock.hpp"
 #include "hal/replay/pil_runner.hpp"
 
@@ -79,13 +79,8 @@ std::size_t split(char* s, const char** words, std::size_t max) {
   sh::exit(status);
 }
 
-// Zeroed static storage (.bss) for an object built at run time: no load image in flash, and
-// the size report (arm-none-eabi-size, tools/mcu_size_report.sh) accounts for it.
 template <typename T>
-struct Slot {
-  alignas(T) std::byte bytes[sizeof(T)];
-  T& make() { return *new (bytes) T(); }
-};
+using Slot = hal::cortex_m::StaticSlot<T>;
 
 // The image's one runner and one controller.
 using Runner = Slot<hal::replay::PilRunner>;

@@ -13,7 +13,6 @@
 // Exit status 0, 70 on a hard fault.
 #include <cstddef>
 #include <cstdint>
-#include <new>
 
 #include "firmware/agent_config.hpp"
 #include "firmware/capacities.hpp"
@@ -21,6 +20,7 @@
 #include "firmware/registration.hpp"
 #include "hal/cortex_m/console_line.hpp"
 #include "hal/cortex_m/semihosting.hpp"
+#include "hal/cortex_m/static_slot.hpp"
 #include "hal/cortex_m/systick_clock.hpp"
 
 #ifndef SWARM_MCU_CORE_HZ
@@ -66,10 +66,7 @@ void queue_to_v(int k, Problem& p) {
 }
 
 template <typename T>
-struct Slot {
-  alignas(T) std::byte bytes[sizeof(T)];
-  T& make() { return *new (bytes) T(); }
-};
+using Slot = hal::cortex_m::StaticSlot<T>;
 constinit Slot<Registration> reg_slot{};  // freestanding-allow(mutable-global): image state
 constinit Problem problem{};              // freestanding-allow(mutable-global): image state
 
