@@ -118,8 +118,8 @@ Point limit_obstacle_closing(const hal::RangeScan& scan, float heading_rad, Poin
   const float first = hal::kFirstBeamDeg * fm::kRadPerDeg;
   bool changed = false;
   // Two passes: removing the excess towards one return can add a little towards a neighbouring
-  // one of the same wall.
-  for (int pass = 0; pass < 2; ++pass) {
+  // one of the same wall. A pass that changed nothing would be repeated identically: stop.
+  for (int pass = 0; pass < 2 && (pass == 0 || changed); ++pass) {
     float nx = fm::cos(first), ny = fm::sin(first);
     for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
       const float range = scan.range_m[i];
