@@ -23,6 +23,9 @@ PACKAGES=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # SocketCAN inside user-mode Linux
   user-mode-linux kmod can-utils iproute2
+  # run videos (swarm_replay.py: MP4/GIF through ffmpeg, ffprobe in the test) and the replay
+  # page's test in headless Chromium driven by WebDriver
+  ffmpeg chromium chromium-driver python3-selenium python3-pil
 )
 
 log() { printf 'setup: %s\n' "$*"; }
@@ -85,10 +88,10 @@ mapfile -t still < <(missing_packages)
 
 # The tools the build actually calls.
 for tool in cmake ninja g++ git clang-format arm-none-eabi-g++ arm-none-eabi-nm arm-none-eabi-size \
-  qemu-system-arm linux.uml candump; do
+  qemu-system-arm linux.uml candump ffmpeg ffprobe chromium chromedriver; do
   command -v "$tool" >/dev/null 2>&1 || die "$tool not on PATH after installation"
 done
-/usr/bin/python3 -c 'import can, canmatrix, matplotlib, numpy' ||
-  die "python modules can/canmatrix/matplotlib/numpy not importable by /usr/bin/python3"
+/usr/bin/python3 -c 'import can, canmatrix, matplotlib, numpy, selenium' ||
+  die "python modules can/canmatrix/matplotlib/numpy/selenium not importable by /usr/bin/python3"
 
 log "installed ${#missing[@]} package(s); all ${#PACKAGES[@]} present"
