@@ -42,3 +42,18 @@ add_test(NAME tooling.swarm_report
          COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/tooling/report_test.py
                  --tool ${CMAKE_SOURCE_DIR}/tools/swarm_report.py)
 set_tests_properties(tooling.swarm_report PROPERTIES LABELS unit)
+
+# tools/swarm_replay.py: the replay page of the reference run used in headless Chromium (seek
+# into the gap, drawn positions and links against trace.csv, details, play/pause, broken pages
+# must fail), the video through ffprobe. Label browser: run by the default preset (every
+# label), not by the sanitizer preset, which builds nothing this test uses.
+add_test(NAME tooling.replay
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.py
+                 --tool ${PROJECT_SOURCE_DIR}/tools/swarm_replay.py
+                 --run ${SWARM_REFERENCE_RUN}
+                 --scenario ${PROJECT_SOURCE_DIR}/scenarios/paper.toml
+                 --decoder $<TARGET_FILE:swarm_decode>
+                 --dbc ${PROJECT_SOURCE_DIR}/can_protocol/swarm.dbc
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/replay)
+set_tests_properties(tooling.replay PROPERTIES LABELS browser TIMEOUT 400
+                     FIXTURES_REQUIRED swarm_reference_run)
