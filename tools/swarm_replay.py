@@ -36,6 +36,8 @@ DEFAULT_DBC = HERE.parent / "can_protocol" / "swarm.dbc"
 FFMPEG = os.environ.get("SWARM_FFMPEG", "ffmpeg")
 BATCH = 12  # frames per round trip to the browser, encoded in parallel there
 
+run_data = None   # tools/replay/run_data.py, imported in main() so that --help needs no numpy
+
 
 class ToolError(Exception):
     """An external program missing or failed, or an output that cannot be written: exit 3."""
@@ -158,7 +160,6 @@ def write_atomic(path, data):
 
 
 def build_page(args):
-    import run_data
     t = time.monotonic()
     run = run_data.load_run(args.run, scenario=args.scenario, events=args.events,
                             dbc=args.dbc, frames=not args.no_frames)
@@ -201,7 +202,7 @@ def frame_plan(run, t0, t1, speed, fps):
     t0 = t[0] if t0 is None else max(t0, t[0])
     t1 = t[-1] if t1 is None else min(t1, t[-1])
     if t1 < t0:
-        raise ToolError(f"the range {t0:g}..{t1:g} s has no tick (the trace spans "
+        raise run_data.InputError(f"the range {t0:g}..{t1:g} s has no tick (the trace spans "
                         f"{t[0]:g}..{t[-1]:g} s)")
     n = max(1, int(round((t1 - t0) * fps / speed)))
     times = t0 + np.arange(n) * speed / fps
@@ -307,7 +308,8 @@ def cmd_frame(args):
     if args.tick is not None:
         k = int(np.searchsorted(run.ticks, args.tick))
         if k >= len(run.ticks) or run.ticks[k] != args.tick:
-            raise ToolError(f"tick {args.tick} is not in the trace ({run.ticks[0]}..{run.ticks[-1]})")
+            raise run_data.InputError(f"tick {args.tick} is not in the trace "
+                                      f"({run.ticks[0]}..{run.ticks[-1]})")
     else:
         k = int(max(0, np.searchsorted(run.t, args.at + 1e-9, side="right") - 1))
     pngs = []
@@ -319,9 +321,10 @@ def cmd_frame(args):
 
 def main(argv=None):
     args = parse_args(argv)
+    global run_data
     try:
-        import run_data
-        import numpy  # noqa: F401
+        import run_data as module
+        run_data = module
     except ImportError as e:
         print(f"{PROG}: error: {e}; run with Debian's /usr/bin/python3 (python3-numpy, "
               "python3-canmatrix, python3-selenium)", file=sys.stderr)

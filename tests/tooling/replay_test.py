@@ -162,7 +162,8 @@ def check_drawing(b, at, modes, links_expected):
         probes.append((a, int(px), int(py), g["fill"]))
     # The canvas itself: the pixel at each trace position has the colour of a disc.
     pix = b.js("""const c = document.getElementById('view').getContext('2d');
-                  return arguments[0].map(([x, y]) => Array.from(c.getImageData(x, y, 1, 1).data));""",
+                  return arguments[0].map(([x, y]) =>
+                    Array.from(c.getImageData(x, y, 1, 1).data));""",
                [[x, y] for _, x, y, _ in probes])
     for (a, x, y, fill), p in zip(probes, pix):
         if tuple(p[:3]) != hex_rgb(fill):
@@ -329,7 +330,8 @@ def main():
                   f"{sig['CentreY']['value']}, width {sig['Width']['value']} m)")
             s = st["drawn"]["view"]["s"]
             seg = math.hypot(g["px2"] - g["px1"], g["py2"] - g["py1"])
-            check(abs(seg - sig["Width"]["value"] * s) < 0.01, "the gap's segment is its width long")
+            check(abs(seg - sig["Width"]["value"] * s) < 0.01,
+                  "the gap's segment is its width long")
         cap = st["drawn"]["caption"][1]
         want_phase = phase[1]["Phase"]["label"] if phase and cutoff_us - phase[0] <= 500_000 \
             else "formation"
@@ -485,6 +487,53 @@ def main():
         r = run(tool + ["page", str(ev_run), "--scenario", a.scenario, "-o", str(ev_page), "-q"])
         check(r.returncode == 2 and "t_s" in r.stderr,
               f"events.json without a time: exit 2 ({r.returncode}: {r.stderr.strip()})")
+
+    # --- events the page derives from the trace: failsafe, a leader change, rejected frames.
+    # The reference run has none, so a copy of its trace gets them.
+    fault_run = work / "run_with_faults"
+    fault_run.mkdir()
+    for n in ("metrics.json", "frames.log"):
+        os.symlink((run_dir / n).resolve(), fault_run / n)
+    fs0, fs1, lead_k, rej_k = ticks[1000], ticks[1100], ticks[4000], ticks[3000]
+    with open(run_dir / "trace.csv", newline="") as f, \
+            open(fault_run / "trace.csv", "w", newline="") as g:
+        rd = csv.DictReader(f)
+        wr = csv.DictWriter(g, fieldnames=rd.fieldnames, lineterminator="\n")
+        wr.writeheader()
+        failsafe = next(v for v, name in modes.items() if name == "failsafe")
+        for r in rd:
+            k, ag = int(r["tick"]), int(r["agent"])
+            if ag == 3 and fs0 <= k < fs1:
+                r["mode"] = str(failsafe)
+            if k >= lead_k and ag in (1, 2):
+                r["role"] = "1" if ag == 2 else "0"
+            if ag == 4 and k >= rej_k:
+                r["rx_rejected"] = str(int(r["rx_rejected"]) + 5)
+            wr.writerow(r)
+    fpage = work / "replay_faults.html"
+    r = run(tool + ["page", str(fault_run), "--scenario", a.scenario, "-o", str(fpage), "-q"])
+    check(r.returncode == 0, f"page of the run with faults ({r.stderr.strip()})")
+    with Browser(width=1500, height=950) as b:
+        b.open_page(fpage, f"tick={(fs0 + fs1) // 2}")
+        st = b.js("return window.replay.state()")
+        got = {(e["kind"], e["text"], e["k"]) for e in st["events"]}
+        for want in (("failsafe", "UAV 3 in failsafe", 1000),
+                     ("failsafe", "UAV 3 out of failsafe", 1100),
+                     ("leader", "UAV 2 is the leader (was UAV 1)", 4000),
+                     ("rejected", "UAV 4 rejected 5 frames", 3000)):
+            check(want in got, f"derived event {want}")
+        ag3 = {x["id"]: x for x in st["drawn"]["agents"]}[3]
+        check(ag3["mode"] == "failsafe" and
+              any(e["text"] == "UAV 3 in failsafe" and e["agents"] == [3]
+                  for e in st["drawn"]["events"]),
+              "UAV 3 is drawn in failsafe, with its event marked, during the failsafe")
+        b.js("window.replay.seekTick(arguments[0])", lead_k + 10)
+        st = b.js("return window.replay.state()")
+        roles = {x["id"]: x["role"] for x in st["drawn"]["agents"]}
+        check(roles[2] == 1 and roles[1] == 0 and
+              any(e["kind"] == "leader" for e in st["drawn"]["events"]),
+              "after the leader change UAV 2 is drawn as the leader and the change is marked")
+        check(not b.console_errors(), "no console errors on the run with faults")
 
     # --- the video: a 4 s window around the middle of the gap at 2x, 25 fps: 50 frames ---
     mp4, gif = work / "gap.mp4", work / "gap.gif"

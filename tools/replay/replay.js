@@ -332,6 +332,11 @@
         }
         last = t;
       }
+      const end = cutoffUs(R.T - 1);
+      if (cur !== 'formation' && end - last > STALE_S * 1e6) {
+        add(indexAtTime((last + STALE_S * 1e6) / 1e6), 'phase', 'notice', [],
+          'phase formation (no ReshapeCommand for 0.5 s)');
+      }
     }
     // Leader changes (the agent with role "leader"), failsafe, rejected and refused frames.
     if (col.role) {

@@ -542,14 +542,15 @@ def pack(run, title):
     return header
 
 
-def page_html(header, template_dir, render_note=""):
+def page_html(header, template_dir):
     d = Path(template_dir)
     html = (d / "page.html").read_text(encoding="utf-8")
     css = (d / "replay.css").read_text(encoding="utf-8")
     js = (d / "replay.js").read_text(encoding="utf-8")
     data = json.dumps(header, separators=(",", ":"), ensure_ascii=True).replace("</", "<\\/")
     title = str(header.get("title", "swarm replay")).replace("&", "&amp;").replace("<", "&lt;")
-    for key, val in (("/*REPLAY_CSS*/", css), ("/*REPLAY_JS*/", js.replace("</script", "<\\/script")),
+    js = js.replace("</script", "<\\/script")
+    for key, val in (("/*REPLAY_CSS*/", css), ("/*REPLAY_JS*/", js),
                      ("REPLAY_TITLE", title), ("/*REPLAY_DATA*/", data)):
         if key not in html:
             raise RuntimeError(f"page template lacks {key}")
