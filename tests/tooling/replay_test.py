@@ -25,7 +25,6 @@ page's still frame of the same tick. A screenshot of the page in the gap is kept
 """
 
 import argparse
-import bisect
 import csv
 import json
 import math
@@ -231,7 +230,6 @@ def main():
     step_us = int(metrics["step_ms"]) * 1000
     rows, times = read_trace(run_dir / "trace.csv")
     frames = read_frames(run_dir / "frames.log")
-    frame_t = [f[0] for f in frames]
     dec = decoded(a.decoder, str(run_dir / "frames.log"))
     modes = mode_names(a.dbc)
     ticks = sorted(rows)
@@ -339,7 +337,6 @@ def main():
               f"phase {want_phase}" in cap, f"caption '{cap}' has tick, time, phase {want_phase}")
 
         # click the last agent of the queue: its details and last frames
-        canvas = drv.find_element(By.ID, "view")
         rect = b.js("const r = document.getElementById('view').getBoundingClientRect();"
                     "return [r.left, r.top, r.width / document.getElementById('view').width];")
         temp = sorted(x for x in links_expected if x[2] == "temporary")
@@ -488,32 +485,31 @@ def main():
         check(r.returncode == 2 and "t_s" in r.stderr,
               f"events.json without a time: exit 2 ({r.returncode}: {r.stderr.strip()})")
 
-    # --- events the page derives from the trace: failsafe, a leader change, rejected frames.
-    # The reference run has none, so a copy of its trace gets them.
-    fault_run = work / "run_with_faults"
-    fault_run.mkdir()
-    for n in ("metrics.json", "frames.log"):
-        os.symlink((run_dir / n).resolve(), fault_run / n)
-    fs0, fs1, lead_k, rej_k = ticks[1000], ticks[1100], ticks[4000], ticks[3000]
-    with open(run_dir / "trace.csv", newline="") as f, \
-            open(fault_run / "trace.csv", "w", newline="") as g:
-        rd = csv.DictReader(f)
-        wr = csv.DictWriter(g, fieldnames=rd.fieldnames, lineterminator="\n")
-        wr.writeheader()
-        failsafe = next(v for v, name in modes.items() if name == "failsafe")
-        for r in rd:
-            k, ag = int(r["tick"]), int(r["agent"])
-            if ag == 3 and fs0 <= k < fs1:
-                r["mode"] = str(failsafe)
-            if k >= lead_k and ag in (1, 2):
-                r["role"] = "1" if ag == 2 else "0"
-            if ag == 4 and k >= rej_k:
-                r["rx_rejected"] = str(int(r["rx_rejected"]) + 5)
-            wr.writerow(r)
-    fpage = work / "replay_faults.html"
-    r = run(tool + ["page", str(fault_run), "--scenario", a.scenario, "-o", str(fpage), "-q"])
-    check(r.returncode == 0, f"page of the run with faults ({r.stderr.strip()})")
-    with Browser(width=1500, height=950) as b:
+        # --- events the page derives from the trace: failsafe, a leader change, rejected frames.
+        # The reference run has none, so a copy of its trace gets them.
+        fault_run = work / "run_with_faults"
+        fault_run.mkdir()
+        for n in ("metrics.json", "frames.log"):
+            os.symlink((run_dir / n).resolve(), fault_run / n)
+        fs0, fs1, lead_k, rej_k = ticks[1000], ticks[1100], ticks[4000], ticks[3000]
+        with open(run_dir / "trace.csv", newline="") as f, \
+                open(fault_run / "trace.csv", "w", newline="") as g:
+            rd = csv.DictReader(f)
+            wr = csv.DictWriter(g, fieldnames=rd.fieldnames, lineterminator="\n")
+            wr.writeheader()
+            failsafe = next(v for v, name in modes.items() if name == "failsafe")
+            for r in rd:
+                k, ag = int(r["tick"]), int(r["agent"])
+                if ag == 3 and fs0 <= k < fs1:
+                    r["mode"] = str(failsafe)
+                if k >= lead_k and ag in (1, 2):
+                    r["role"] = "1" if ag == 2 else "0"
+                if ag == 4 and k >= rej_k:
+                    r["rx_rejected"] = str(int(r["rx_rejected"]) + 5)
+                wr.writerow(r)
+        fpage = work / "replay_faults.html"
+        r = run(tool + ["page", str(fault_run), "--scenario", a.scenario, "-o", str(fpage), "-q"])
+        check(r.returncode == 0, f"page of the run with faults ({r.stderr.strip()})")
         b.open_page(fpage, f"tick={(fs0 + fs1) // 2}")
         st = b.js("return window.replay.state()")
         got = {(e["kind"], e["text"], e["k"]) for e in st["events"]}
