@@ -69,9 +69,15 @@ class Run:
 
 
 def load_trace(run, path):
+    skip = 0   # lines before the header: blank or '#' comments (loadtxt skips those too)
     try:
         with open(path, newline="") as f:
-            header = f.readline()
+            for header in f:
+                skip += 1
+                if header.strip() and not header.lstrip().startswith("#"):
+                    break
+            else:
+                header = ""
     except OSError as e:
         raise InputError(f"cannot open {path}: {e.strerror}") from e
     header = [h.strip() for h in header.strip().split(",")]
@@ -82,7 +88,8 @@ def load_trace(run, path):
         raise InputError(f"{path}: header lacks column(s) {', '.join(missing)} "
                          f"(header: {','.join(header)})")
     try:
-        a = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
+        a = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2, dtype=np.float64,
+                       comments="#")
     except ValueError as e:
         raise InputError(f"{path}: malformed row ({e})") from e
     if a.size == 0:
