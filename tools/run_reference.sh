@@ -2,7 +2,7 @@
 # Reproduces the reference run: installs packages, builds preset `default`, flies the paper's
 # scenario (scenarios/paper.toml) with DFRPSR and with the sense & avoid baseline, decodes the
 # CAN log and writes the report (figures like the paper's, a table beside the paper's numbers)
-# to out/reference/.
+# and, for each run, a replay page and a video (tools/swarm_replay.py) to out/reference/.
 #
 #   bash tools/run_reference.sh
 #
@@ -45,6 +45,12 @@ build/default/tools/swarm_decode/swarm_decode "$OUT/dfrpsr/frames.log" > "$OUT/d
 log "report (figures like the paper's, numbers beside the paper's) -> $OUT/report"
 /usr/bin/python3 tools/swarm_report.py --dfrpsr "$OUT/dfrpsr" --sense-avoid "$OUT/sense_avoid" \
   --scenario "$SCENARIO" --out "$OUT/report"
+
+log "replay page and video of each run -> $OUT/{dfrpsr,sense_avoid}/replay.{html,mp4,gif}"
+for run in dfrpsr sense_avoid; do
+  /usr/bin/python3 tools/swarm_replay.py page "$OUT/$run" --scenario "$SCENARIO" --quiet
+  /usr/bin/python3 tools/swarm_replay.py video "$OUT/$run" --scenario "$SCENARIO" --speed 10 --quiet
+done
 
 log "done: scenario $SCENARIO"
 printf 'outputs in %s/%s:\n' "$ROOT" "$OUT"
