@@ -23,6 +23,8 @@ PACKAGES=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # SocketCAN inside user-mode Linux
   user-mode-linux kmod can-utils iproute2
+  # campaign tool: statistics cross-check (scipy), the one-node Slurm cluster of its test
+  python3-scipy slurm-wlm munge
 )
 
 log() { printf 'setup: %s\n' "$*"; }
