@@ -48,7 +48,11 @@ def _origin(campaign_dir: str, message: str) -> str:
         return ""
     try:
         with open(os.path.join(campaign_dir, m.group(1)), encoding="utf-8") as f:
-            line = f.read().splitlines()[int(m.group(2)) - 1]
+            lines = f.read().splitlines()
+        no = int(m.group(2)) - 1
+        line = lines[no]
+        if line.startswith("[") and no + 1 < len(lines):
+            line = lines[no + 1]  # a table's header: its first key's origin
     except (OSError, IndexError):
         return ""
     c = re.search(r"# (campaign line (\d+)|geometry|campaign seed stream)$", line)
@@ -67,12 +71,10 @@ def _origin(campaign_dir: str, message: str) -> str:
 def _expand(args, camp: spec.Campaign, out: str) -> dict:
     plan = planner.expand(camp, out, args.sim, args.limit, getattr(args, "force", False))
     if plan["skipped"] and not getattr(args, "quiet", False):
-        from collections import Counter
-        why = Counter(re.sub(r"[-+]?\d+(\.\d+)?", "#", x["reason"].split(": ", 1)[1])
-                      for x in plan["skipped"])
-        _err(f"warning: {len(plan['skipped'])} of {plan['campaign']['scenes_planned']} scenes "
-             "cannot be built and are left out (listed in the report): " +
-             "; ".join(f"{n} x {w}" for w, n in why.most_common()))
+        sk = plan["skipped"]
+        _err(f"warning: {len(sk)} of {plan['campaign']['scenes_planned']} scenes cannot be "
+             "built and are left out (listed in the report), e.g. " +
+             "; ".join(x["reason"] for x in sk[:3]))
     return plan
 
 
@@ -174,10 +176,7 @@ def cmd_run(args) -> int:
              "command.")
         return EXIT_INTERRUPTED
     if not args.no_report:
-        s = _report(out, plan, None, quiet=args.quiet)
-    else:
-        from . import report
-        s = report.analyse(plan, recs)
+        _report(out, plan, None, figures=not args.no_figures, quiet=args.quiet)
     bad = [r for r in plan["runs"] if r["id"] not in recs or
            recs[r["id"]]["status"] != simulator.COMPLETED]
     if bad:
@@ -381,7 +380,10 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--retry-crashed", action="store_true", help="rerun crashed runs too")
     r.add_argument("--run-timeout", type=float, default=3600.0,
                    help="seconds of wall time before a run is killed (retried on resume); 0: none")
-    r.add_argument("--no-report", action="store_true")
+    r.add_argument("--no-report", action="store_true",
+                   help="do not aggregate at the end (`report DIR` does it later)")
+    r.add_argument("--no-figures", action="store_true",
+                   help="aggregate without figures and HTML (no matplotlib needed)")
     r.add_argument("--strict", action="store_true", help="exit 1 when any run failed")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress")
     s = r.add_argument_group("slurm engine")

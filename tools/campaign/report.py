@@ -458,6 +458,11 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
     statuses = sorted({k for a in algs for k in s["status"][a]})
     d.table(["algorithm"] + statuses, [[alg_name(a)] + [str(s["status"][a].get(k, 0))
                                                          for k in statuses] for a in algs])
+    skipped = plan.get("skipped", [])
+    if skipped:
+        d.p(f"**{len(skipped)} of {n_scenes} scenes could not be built** from their sampled "
+            "values and are left out (the campaign is conditioned on valid scenes): " +
+            "; ".join(x["reason"] for x in skipped) + ".")
     if s["unfinished"]:
         d.p(f"**{len(s['unfinished'])} runs are not finished** (missing, interrupted or timed "
             "out): rerun the same command to resume. They are left out of every number below.")
