@@ -63,9 +63,9 @@ SPEC: dict[str, tuple[Any, str, Any]] = {
     "run_out_m": ("auto", "from the last block's far side to the destination; auto: 164 m "
                   "(the paper) or, for long swarms, the queue's length or the V's depth + 40 m",
                   _AUTO_POS),
-    "duration_margin_s": (30.0, "simulated time after the leader's nominal arrival and the "
-                          "tail's catch-up (vary run.duration_s to set the duration itself)",
-                          _NONNEG),
+    "duration_margin_s": (30.0, "simulated time beyond the leader's route and a detour around "
+                          "each pair of blocks at cruise speed and the tail's catch-up (vary "
+                          "run.duration_s to set the duration itself)", _NONNEG),
     "heading_deg": (0.0, "turns the whole scene about the start", _angle(360)),
 }
 DEFAULTS = {k: v[0] for k, v in SPEC.items()}
@@ -320,7 +320,12 @@ def build(g: dict[str, Any], s: dict[str, Any]) -> dict[str, Any]:
     s.setdefault("mission", {})["route"] = route
     s["swarm"]["heading_deg"] = heading
     route_length = math.hypot(destination[0], destination[1])
-    duration = (route_length / cruise + (queue_length + v_depth) / vmax +
+    # Time enough that "destination reached" measures the swarm, not the run's length: the
+    # route at cruise speed, plus a detour around each pair of blocks (a gap below Safe_dist
+    # is one obstacle, to be flown around: out to the blocks' reach and back), plus the
+    # queue's tail catching up with its slot at full speed, plus a margin.
+    detour = 2.0 * reach * len(gaps)
+    duration = ((route_length + detour) / cruise + (queue_length + v_depth) / vmax +
                 float(g["duration_margin_s"]))
     duration = math.ceil(duration / 10.0) * 10.0  # whole tens of seconds, whole ticks
     if not g.get("_duration_varied"):

@@ -214,6 +214,14 @@ def expand(c: Campaign, out_dir: str, sim: str, limit: Optional[int] = None,
         raise CampaignError(f"{c.shown}: no scene can be built; scene 0: "
                             f"{skipped[0]['reason'] if skipped else '?'}")
     params = c.parameters()
+    software = {**git_identity(), "simulator": display_path(sim),
+                "simulator_digest": file_digest(sim) if os.path.exists(sim) else "missing"}
+    if os.path.exists(plan_path):
+        # The runs already made came from this simulator binary: keep the commit it was
+        # recorded with (a later commit that leaves the binary alone changes nothing).
+        old_sw = load_plan(out_dir).get("software", {})
+        if old_sw.get("simulator_digest") == software["simulator_digest"]:
+            software = old_sw
     plan = {
         "tool_version": TOOL_VERSION,
         "campaign": {
@@ -223,8 +231,7 @@ def expand(c: Campaign, out_dir: str, sim: str, limit: Optional[int] = None,
             "base": c.base_shown, "base_digest": hashlib.sha256(c.base_text.encode()).hexdigest(),
             "generator": c.generator,
         },
-        "software": {**git_identity(), "simulator": display_path(sim),
-                     "simulator_digest": file_digest(sim) if os.path.exists(sim) else "missing"},
+        "software": software,
         "parameters": {n: params[n].describe() for n in params},
         "varied": c.varied(),
         "skipped": skipped,
