@@ -533,6 +533,17 @@ class Analysis(unittest.TestCase):
         self.assertTrue(results.is_done(dict(done, status=simulator.CRASHED), run, "S"))
 
 
+class Docs(unittest.TestCase):
+    def test_reference_tables_match_the_code(self):
+        """docs/CAMPAIGN.md's generated tables (geometry keys, flags, result columns) are the
+        code's: `tools/swarm_campaign.py docs` rewrites them."""
+        from campaign import report
+        with open(os.path.join(ROOT, "docs", "CAMPAIGN.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertEqual(report.replace_tables(text), text,
+                         "docs/CAMPAIGN.md is stale: run tools/swarm_campaign.py docs")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--root", required=True)

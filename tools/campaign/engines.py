@@ -18,7 +18,7 @@ import subprocess
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from typing import Any, Optional
 
 from . import results, simulator
@@ -162,6 +162,10 @@ def run_local(campaign_dir: str, todo: list[dict], done_recs: dict[str, dict], t
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
             futures = [pool.submit(one, r) for r in todo]
             try:
+                pending = set(futures)
+                while pending:  # a progress line also while long runs are running
+                    _, pending = wait(pending, timeout=1.0)
+                    progress.update(running=running[0])
                 for fu in futures:
                     fu.result()
             except BaseException:

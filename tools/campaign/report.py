@@ -579,6 +579,13 @@ def write(campaign_dir: str, plan: dict, recs: dict, out_dir: str, html_page: bo
         json.dump(s, f, indent=1, sort_keys=True)
         f.write("\n")
     os.makedirs(out_dir, exist_ok=True)
+    if os.path.abspath(out_dir) != os.path.abspath(os.path.join(campaign_dir, "report")):
+        # A report written elsewhere (docs/) carries its data along.
+        for name in ("results.csv", "summary.json"):
+            with open(os.path.join(campaign_dir, name), encoding="utf-8") as f:
+                data = f.read()
+            with open(os.path.join(out_dir, name), "w", encoding="utf-8") as f:
+                f.write(data)
     fig_dir = os.path.join(out_dir, "figures")
     figs = figures(s, plan, recs, fig_dir) if figures_enabled else []
     doc = document(s, plan, figs)
@@ -615,3 +622,48 @@ def into(doc_path: str, campaign_dir: str, plan: dict, recs: dict, out_dir: str)
     _, tail = rest.split(END, 1)
     with open(doc_path, "w", encoding="utf-8") as f:
         f.write(head + BEGIN + "\n\n" + text + END + tail)
+
+
+# --- reference tables of docs/CAMPAIGN.md, generated from their sources ---------------------------
+def reference_tables() -> dict[str, str]:
+    """Markdown tables whose source of truth is the code: the [geometry] keys, the result
+    columns, the failure flags. docs/CAMPAIGN.md holds them between markers; a unit test checks
+    they match (`swarm_campaign.py docs --into docs/CAMPAIGN.md` rewrites them)."""
+    from . import geometry
+    from .scenario_toml import value
+
+    g = ["| key | default | meaning |", "|---|---|---|"]
+    for k, (default, what, _) in geometry.SPEC.items():
+        g.append(f"| `{k}` | `{value(default)}` | {what} |")
+    r = ["| column | meaning |", "|---|---|",
+         "| `run`, `scene`, `replicate`, `algorithm` | the run's identity |",
+         "| `status` | " + ", ".join(f"`{x}`" for x in (
+             simulator.COMPLETED, simulator.REJECTED, simulator.CRASHED, "missing")) + " |",
+         "| `exit_code` | swarm_sim's exit status |",
+         "| `success` | regained, destination reached and no bound violated |",
+         "| `failure`, `flags` | the failed run's class and all its flags (below) |"]
+    for k, (what, unit) in simulator.FIELDS.items():
+        r.append(f"| `{k}` | {what}" + (f" ({unit})" if unit else "") + " |")
+    r += ["| `frames_sha256` | SHA-256 of the run's candump log (frames.log) |",
+          "| `message` | swarm_sim's first error line, if any |",
+          "| every parameter | its value in the scene, by name (`swarm.agents`, "
+          "`geometry.gap_width_m`, ...) and derived ones (`geometry.block_reach_m`, "
+          "`geometry.route_blocked`, `geometry.below_safe_dist`, ...) |"]
+    f = ["| flag | meaning |", "|---|---|"] + [f"| `{k}` | {t} |" for k, t in results.FLAGS]
+    return {"geometry": "\n".join(g), "columns": "\n".join(r), "flags": "\n".join(f)}
+
+
+def table_markers(name: str) -> tuple[str, str]:
+    return (f"<!-- campaign-table:{name}:begin (tools/swarm_campaign.py docs) -->",
+            f"<!-- campaign-table:{name}:end -->")
+
+
+def replace_tables(text: str) -> str:
+    for name, table in reference_tables().items():
+        b, e = table_markers(name)
+        if b not in text or e not in text:
+            raise ValueError(f"no {name} table markers ({b})")
+        head, rest = text.split(b, 1)
+        _, tail = rest.split(e, 1)
+        text = head + b + "\n" + table + "\n" + e + tail
+    return text
