@@ -514,6 +514,11 @@ class Analysis(unittest.TestCase):
         rec = {"status": simulator.COMPLETED, "metrics": x}
         self.assertEqual(results.flags(rec), ["collision", "separation", "no_destination",
                                               "not_regained"])
+        # Complete only when simulated to the end and not marked otherwise.
+        self.assertTrue(simulator._complete(m, 170.0))
+        self.assertFalse(simulator._complete(m, 171.0))
+        self.assertFalse(simulator._complete(dict(m, run={"end": "interrupted"}), 170.0))
+        self.assertTrue(simulator._complete(dict(m, run={"end": "complete"}), 170.0))
         # Missing keys read as None, never raise (swarm_sim's outputs are changing).
         y = simulator.extract({})
         self.assertIsNone(y["min_separation_m"])

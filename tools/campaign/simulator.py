@@ -29,7 +29,7 @@ EXIT_INTERRUPTED = 130
 # Exit statuses that end a run that did complete, with metrics written (a safety bound
 # broken, once swarm_sim reports it by status). Unknown statuses with complete metrics are
 # treated the same way, so this set only documents what is known.
-COMPLETED_EXITS = {EXIT_OK}
+COMPLETED_EXITS = {EXIT_OK, 7}  # 7: a safety bound broken (h/cli, issue 9 section 6)
 
 DEFAULT_SIM = "build/default/sim_host/swarm_sim"
 
@@ -192,6 +192,9 @@ def _complete(m: dict, duration_s: float) -> bool:
     if not isinstance(sim_s, (int, float)):
         return False
     if m.get("interrupted") is True or m.get("complete") is False:
+        return False
+    run = m.get("run")  # h/cli's run identity: end is "complete", "interrupted", "stopped", ...
+    if isinstance(run, dict) and "end" in run and run["end"] != "complete":
         return False
     return sim_s >= duration_s - step_ms / 1000.0 * 0.5 - 1e-9
 
