@@ -134,6 +134,18 @@ def main():
           f"resume after SIGINT ({p.stdout.splitlines()[:1]})")
     same(d1, d3, "interrupted and resumed", figures=False)
 
+    # A campaign that grows: the first half of the scenes, then all with --force.
+    d4 = os.path.join(work, "grown")
+    p = tool(["run", camp, "-o", d4, "--limit", "3", "--no-report"] + sim, root)
+    half = len([r for r in plan["runs"] if r["scene"] < 3])
+    check(p.returncode == 0 and f"{half} to run" in p.stdout, f"--limit 3: {half} runs")
+    p = tool(["run", camp, "-o", d4, "--no-figures"] + sim, root)
+    check(p.returncode == 2 and "--force" in p.stderr, "another --limit is refused without --force")
+    p = tool(["run", camp, "-o", d4, "--force", "--no-figures"] + sim, root)
+    check(p.returncode == 0 and f"{half} finished before, {n_runs - half} to run" in p.stdout,
+          f"--force keeps the finished runs ({p.stdout.splitlines()[:1]})")
+    same(d1, d4, "grown campaign", figures=False)
+
     # One run reproduced from the campaign file alone, with every output.
     rid = plan["runs"][0]["id"]
     with open(os.path.join(d1, "runs", rid, "result.json")) as f:

@@ -398,7 +398,8 @@ def parser() -> argparse.ArgumentParser:
     common_sim(r)
     r.add_argument("--limit", type=int, help="only the first LIMIT scenes (a quick look)")
     r.add_argument("--force", action="store_true",
-                   help="replace a campaign directory that holds another campaign")
+                   help="replan a directory that holds another version of the campaign (or "
+                        "another --limit): finished runs of unchanged scenario files are kept")
     r.add_argument("--keep-outputs", action="store_true",
                    help="keep every run's frames.log (deleted after hashing by default)")
     r.add_argument("--keep-stale", action="store_true",
