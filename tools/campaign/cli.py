@@ -141,7 +141,8 @@ def cmd_run(args) -> int:
     total = len(plan["runs"])
     if not args.quiet:
         print(f"campaign: {camp.name}: {total} runs in {out}; {len(done)} finished before"
-              + (f", {stale} stale (another simulator binary) rerun" if stale else "")
+              + (f", {stale} stale (another scenario file or simulator binary) to rerun"
+                 if stale else "")
               + f", {len(todo)} to run ({args.engine})", flush=True)
     started = time.time()
     ok = True

@@ -272,6 +272,14 @@ class Doc:
         return "\n".join(out) + "\n"
 
 
+def _expanded(plan: dict) -> str:
+    e = plan.get("expanded_by")
+    if not e or e.get("commit") == plan["software"]["commit"]:
+        return ""
+    return f"; scenario files expanded at commit `{e['commit'][:12]}`" + (
+        " with uncommitted changes" if e.get("dirty") else "")
+
+
 def _pct(r: dict) -> str:
     if not r["n"]:
         return "-"
@@ -439,9 +447,9 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
         f"base scenario `{c['base']}`, generator `{c['generator']}`: {n_scenes} scenes"
         + (f" (of {c['scenes']})" if n_scenes != c["scenes"] else "")
         + f" x {c['replicates']} replicate(s) x {len(algs)} algorithm(s) = {s['planned']} runs. "
-        f"Commit `{sw['commit'][:12]}`" + (" with uncommitted changes" if sw.get("dirty") else "")
-        + f", simulator `{sw['simulator']}` (sha256 `{sw['simulator_digest'][:16]}`). "
-        "Written by `tools/swarm_campaign.py report`.")
+        f"Simulator `{sw['simulator']}` (sha256 `{sw['simulator_digest'][:16]}`), recorded at "
+        f"commit `{sw['commit'][:12]}`" + (" with uncommitted changes" if sw.get("dirty") else "")
+        + _expanded(plan) + ". Written by `tools/swarm_campaign.py report`.")
     if len(s["simulator_digests"]) > 1:
         d.p(f"**Mixed simulators:** the runs come from {len(s['simulator_digests'])} different "
             "swarm_sim binaries (kept with --keep-stale).")
