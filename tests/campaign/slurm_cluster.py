@@ -7,8 +7,9 @@ directory with their own key, socket, ports, state and logs, so they disturb not
 
 Cleanup on every exit path: jobs cancelled and waited for, then the daemons stopped (SIGTERM,
 then SIGKILL) by the pids this object started, job step daemons of this cluster (found by the
-SLURM_CONF in their environment) killed. The daemons run in the foreground as children with
-PR_SET_PDEATHSIG = SIGKILL, so they die with the test even when it is killed outright.
+SLURM_CONF in their environment) killed. When the test is killed outright: the daemons run in
+the foreground as its children with PR_SET_PDEATHSIG = SIGKILL, so they die with it, and a
+detached slurm_reaper.py kills the job steps they leave and removes the scratch directory.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 
@@ -86,7 +88,30 @@ class OneNodeCluster:
                                             preexec_fn=_die_with_parent, cwd=self.dir)
         log.close()
 
+    def _start_reaper(self) -> None:
+        """slurm_reaper.py, detached (double fork, new session, no inherited descriptors), so
+        that a test killed outright still leaves no job step behind."""
+        reaper = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slurm_reaper.py")
+        with open(f"/proc/{os.getpid()}/stat") as f:
+            ticks = f.read().rsplit(")", 1)[1].split()[19]
+        argv = [sys.executable, reaper, str(os.getpid()), ticks, self.dir]
+        pid = os.fork()
+        if pid == 0:  # child: a new session, then the grandchild execs the reaper
+            try:
+                os.setsid()
+                if os.fork() > 0:
+                    os._exit(0)
+                null = os.open(os.devnull, os.O_RDWR)
+                for fd in (0, 1, 2):
+                    os.dup2(null, fd)
+                os.closerange(3, 65536)
+                os.execv(argv[0], argv)
+            finally:
+                os._exit(127)
+        os.waitpid(pid, 0)
+
     def _start(self) -> None:
+        self._start_reaper()
         key = self.path("munge.key")
         with open(key, "wb") as f:
             f.write(os.urandom(128))
