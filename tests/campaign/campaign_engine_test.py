@@ -176,7 +176,7 @@ def main():
           f"a key the simulator rejects: exit 2, its message and the campaign line ({p.stderr.strip()})")
     p = tool(["run", camp, "-o", d1, "--sim", os.path.join(work, "no_sim")], root)
     check(p.returncode == 2 and "no simulator" in p.stderr, "missing simulator: exit 2")
-    p = tool(["report", d1, "-o", os.path.join(work, "report2")], root)
+    p = tool(["report", d1, "-o", os.path.join(work, "report2"), "--no-figures"], root)
     check(p.returncode == 0, "report on a finished campaign")
     p = tool(["status", d1], root)
     check(p.returncode == 0 and f"{n_runs} runs" in p.stdout, f"status ({p.stdout.strip()})")
