@@ -432,7 +432,8 @@ class Analysis(unittest.TestCase):
                 m.update({"regained": regained, "destination": True, "passed": True,
                           "bounds_ok": sep_ok, "separation_violation_ticks": 0 if sep_ok else 4,
                           "clearance_violation_ticks": 0, "min_separation_m": 4.0 if sep_ok else 2.5,
-                          "min_clearance_m": 2.0, "reformation_after_exit_s": 10.0 + width})
+                          "min_clearance_m": 2.0, "reformation_after_exit_s": 10.0 + width,
+                          "min_separation_phase": "obstacles" if scene % 2 else "after"})
                 recs[rid] = {"run": rid, "status": status, "exit_code": 0 if status == "completed"
                              else 4, "message": "" if status == "completed" else "boom",
                              "metrics": m if status == simulator.COMPLETED else None,
@@ -477,6 +478,9 @@ class Analysis(unittest.TestCase):
         self.assertEqual(s["classes"]["dfrpsr"]["primary"]["crashed"]["k"], 1)
         sep = sum(1 for t in truth if t[1] == "sense_avoid" and not t[6])
         self.assertEqual(s["classes"]["sense_avoid"]["primary"]["separation"]["k"], sep)
+        odd = sum(1 for t in truth if t[1] == "sense_avoid" and not t[6] and t[0] % 2)
+        self.assertEqual(s["classes"]["sense_avoid"]["phases"]["separation"],
+                         {k: v for k, v in (("after", sep - odd), ("obstacles", odd)) if v})
         # Every failure is listed, with its reproduce command in the report.
         failed = {f"s{t[0]:05d}-r0-{t[1]}" for t in truth if not t[4]}
         self.assertEqual({f["run"] for f in s["failures"]}, failed)
@@ -505,7 +509,11 @@ class Analysis(unittest.TestCase):
              "agent_diagnostics": [{"rx_rejected": {"crc": 2}, "tx_refused": 1, "overruns": 0,
                                     "leader_lost_steps": 5}, {"rx_rejected": {}, "tx_refused": 0,
                                                               "overruns": 0, "leader_lost_steps": 0}]}
+        m["safety"].update({"min_separation_pair": [2, 3], "min_separation_t_s": 40.0,
+                            "min_clearance_t_s": 60.0, "min_clearance_agent": 3})
         x = simulator.extract(m)
+        self.assertEqual((x["min_separation_pair"], x["min_separation_phase"],
+                          x["min_clearance_phase"]), ("2-3", "obstacles", "after"))
         self.assertEqual(x["extra_path_mean_m"], 6.0)
         self.assertEqual(x["extra_path_max_m"], 8.0)
         self.assertEqual((x["rx_rejected"], x["tx_refused"], x["leader_lost_steps"]), (2, 1, 5))

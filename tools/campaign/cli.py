@@ -221,6 +221,30 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_reextract(args) -> int:
+    """Rereads every completed run's metrics.json through simulator.extract(): after a change
+    of the coupling (new fields, a changed swarm_sim output), without rerunning anything."""
+    plan = planner.load_plan(args.dir)
+    changed = 0
+    for r in plan["runs"]:
+        rec = results.read(args.dir, r["id"])
+        if rec is None or rec.get("status") != simulator.COMPLETED:
+            continue
+        try:
+            with open(os.path.join(results.run_dir(args.dir, r["id"]), "metrics.json"),
+                      encoding="utf-8") as f:
+                m = simulator.extract(json.load(f))
+        except (OSError, ValueError) as e:
+            _err(f"{r['id']}: {e}")
+            continue
+        if m != rec.get("metrics"):
+            rec["metrics"] = m
+            results.write(args.dir, r["id"], rec)
+            changed += 1
+    print(f"campaign: {changed} run records updated from their metrics.json")
+    return EXIT_OK
+
+
 def cmd_status(args) -> int:
     plan = planner.load_plan(args.dir)
     recs = results.load_all(args.dir, plan["runs"])
@@ -448,6 +472,11 @@ def parser() -> argparse.ArgumentParser:
     st = sub.add_parser("status", help="how many runs are finished, failed, missing")
     st.add_argument("dir")
     st.set_defaults(fn=cmd_status)
+
+    rx = sub.add_parser("reextract", help="reread the runs' metrics.json into their records "
+                                          "(after a change of tools/campaign/simulator.py)")
+    rx.add_argument("dir")
+    rx.set_defaults(fn=cmd_reextract)
 
     sc = sub.add_parser("scenario", help="print one generated scenario file")
     sc.add_argument("campaign")

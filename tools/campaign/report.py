@@ -29,6 +29,8 @@ DISTRIBUTIONS = (
     ("min_separation_m", "minimum separation", "m", "higher"),
     ("min_clearance_m", "minimum clearance", "m", "higher"),
 )
+PHASES = ("before", "obstacles", "after", "arrived")
+PHASE_TEXT = ("before the obstacles", "among them", "after them", "after arrival")
 # Derived scene features worth a breakdown of their own (the rest follow from varied values).
 DERIVED_BREAKDOWN = ("geometry.below_safe_dist", "geometry.route_blocked")
 
@@ -136,8 +138,16 @@ def analyse(plan: dict, recs: dict[str, dict]) -> dict[str, Any]:
                 combos[" + ".join(f)] += 1
                 for x in f:
                     flag_count[x] += 1
+        phases = {}
+        for flag, key in (("separation", "min_separation_phase"),
+                          ("clearance", "min_clearance_phase"), ("collision", "min_clearance_phase")):
+            c = Counter(((rec.get("metrics") or {}).get(key) or "?") for _, rec in xs
+                        if flag in results.flags(rec))
+            if c:
+                phases[flag] = dict(sorted(c.items()))
         classes[a] = {
             "runs": n,
+            "phases": phases,
             "primary": {k: _rate(v, n) for k, v in sorted(prim.items(), key=_order)},
             "flags": {k: _rate(v, n) for k, v in sorted(flag_count.items(), key=_order)},
             "combinations": dict(sorted(combos.items(), key=lambda kv: (-kv[1], kv[0]))),
@@ -533,6 +543,16 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
             if combos:
                 d.p(f"{alg_name(a)}, flag combinations: " +
                     ", ".join(f"{k} ({v})" for k, v in combos.items()) + ".")
+        rows = []
+        for a in algs:
+            for flag, cnt in s["classes"][a].get("phases", {}).items():
+                rows.append([alg_name(a), f"`{flag}`"] +
+                            [str(cnt.get(ph, 0)) for ph in PHASES])
+        if rows:
+            d.p("When the smallest separation or clearance of a run with that flag happened: "
+                "before the obstacles' zone, among the obstacles (first agent in to last agent "
+                "out), after them, or after the leader's arrival at the destination.")
+            d.table(["algorithm", "flag"] + list(PHASE_TEXT), rows)
     else:
         d.p("No run failed.")
 

@@ -234,6 +234,13 @@ FIELDS: dict[str, tuple[str, str]] = {
     "min_clearance_m": ("smallest distance between an agent and an obstacle", "m"),
     "separation_violation_ticks": ("agent-pair ticks below safety.separation_m", ""),
     "clearance_violation_ticks": ("agent ticks below safety.clearance_m", ""),
+    "min_separation_t_s": ("when the smallest separation happened", "s"),
+    "min_separation_pair": ("the two agents (ids, as a-b)", ""),
+    "min_separation_phase": ("where: before the obstacles, among them (first agent in to last "
+                             "out), after them, after the leader's arrival", ""),
+    "min_clearance_t_s": ("when the smallest clearance happened", "s"),
+    "min_clearance_agent": ("the agent", ""),
+    "min_clearance_phase": ("where, as for the separation", ""),
     "final_slot_error_max_m": ("largest slot error at the end", "m"),
     "leader_lost_steps": ("controller steps without the leader, summed over agents", ""),
     "rx_rejected": ("frames rejected by receivers (CRC, counter, ...), summed", ""),
@@ -270,6 +277,24 @@ def extract(m: dict) -> dict[str, Any]:
         return sum(vals) if vals else None
 
     bus = _get(m, "bus", default={})
+    entry = _num(_get(mission, "gap_entry_t_s"))
+    exit_ = _num(_get(mission, "gap_exit_t_s"))
+    arrival = _num(_get(mission, "destination_t_s"))
+
+    def phase(t):
+        if t is None:
+            return None
+        if arrival is not None and t > arrival:
+            return "arrived"
+        if entry is None or t < entry:
+            return "before"
+        if exit_ is None or t <= exit_:
+            return "obstacles"
+        return "after"
+
+    pair = _get(safety, "min_separation_pair")
+    sep_t = _num(_get(safety, "min_separation_t_s"))
+    clr_t = _num(_get(safety, "min_clearance_t_s"))
     dropped = [_get(bus, "tx_dropped"), _get(bus, "rx_dropped")]
     return {
         "regained": _get(mission, "formation_regained") is True,
@@ -287,6 +312,12 @@ def extract(m: dict) -> dict[str, Any]:
         "min_clearance_m": min_clr,
         "separation_violation_ticks": sep_ticks,
         "clearance_violation_ticks": clr_ticks,
+        "min_separation_t_s": sep_t,
+        "min_separation_pair": "-".join(str(x) for x in pair) if isinstance(pair, list) else None,
+        "min_separation_phase": phase(sep_t),
+        "min_clearance_t_s": clr_t,
+        "min_clearance_agent": _get(safety, "min_clearance_agent"),
+        "min_clearance_phase": phase(clr_t) if min_clr is not None else None,
         "final_slot_error_max_m": _num(_get(m, "formation", "final_slot_error_max_m")),
         "leader_lost_steps": total("leader_lost_steps"),
         "rx_rejected": total("rx_rejected"),
