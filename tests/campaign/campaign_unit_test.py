@@ -166,6 +166,18 @@ class CampaignFile(unittest.TestCase):
                                      'present = { uniform = [0, 1] }\n'))
         self.assertRegex(e, r"c\.toml:10: vary\.fault\.present: must be true, false or")
 
+    def test_report_bins(self):
+        from campaign import spec
+        p = write(self.tmp, "c.toml", campaign_text(
+            '[vary.swarm]\nagents = { int_uniform = [2, 64] }\n'
+            '[report]\nbins = { "swarm.agents" = [2, 5, 9, 17, 33, 64] }\n'))
+        self.assertEqual(spec.load(p).bins, {"swarm.agents": [2, 5, 9, 17, 33, 64]})
+        e = self.error(campaign_text('[report]\nbins = { "swarm.agnets" = [2, 5] }\n'))
+        self.assertRegex(e, r"c\.toml:8: report\.bins: 'swarm\.agnets' is neither varied")
+        e = self.error(campaign_text('[vary.swarm]\nagents = { int_uniform = [2, 64] }\n'
+                                     '[report]\nbins = { "swarm.agents" = [5, 2] }\n'))
+        self.assertIn("increasing", e)
+
     def test_generic_tables_and_blocks_pass_through(self):
         """Tables the tool does not know (the fault mix, later) are varied the same way and
         left to the simulator to validate."""
@@ -394,6 +406,16 @@ class Statistics(unittest.TestCase):
             v = list(rng.normal(size=n))
             for q in (0.0, 0.1, 0.5, 0.9, 1.0):
                 self.assertAlmostEqual(quantile(v, q), float(np.percentile(v, 100 * q)), places=12)
+
+    def test_edge_bins(self):
+        from campaign.stats import edge_bins
+        g = edge_bins([2, 5, 9, 17, 33, 64], ints=True)
+        self.assertEqual([label for label, _ in g], ["2..4", "5..8", "9..16", "17..32", "33..64"])
+        for v in range(2, 65):
+            self.assertEqual(sum(1 for _, t in g if t(v)), 1, v)
+        g = edge_bins([3.0, 6.0, 12.0], ints=False)
+        self.assertEqual([label for label, _ in g], ["[3, 6)", "[6, 12]"])
+        self.assertEqual([t(6.0) for _, t in g], [False, True])
 
     def test_bins_cover_every_value_once(self):
         from campaign.stats import bins

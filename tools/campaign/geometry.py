@@ -78,6 +78,9 @@ NEEDS = ("swarm.agents", "swarm.spacing_m", "swarm.v_angle_deg", "swarm.start",
          "mission.cruise_speed_mps", "vehicle.max_speed_mps", "dfrpsr.queue_spacing_m",
          "dfrpsr.safe_dist_m", "sensor.range_m", "safety.clearance_m")
 MAX_COORDINATE_M = 5000.0  # the scenario format's limit
+# What build() derives, beside the sampled values (results and breakdowns know them by name).
+DERIVED = ("geometry.block_reach_m", "geometry.run_out_m", "geometry.route_length_m",
+           "geometry.route_blocked", "geometry.below_safe_dist", "geometry.v_half_width_m")
 
 
 class GeometryError(ValueError):

@@ -235,6 +235,7 @@ def expand(c: Campaign, out_dir: str, sim: str, limit: Optional[int] = None,
         "expanded_by": git_identity(),
         "parameters": {n: params[n].describe() for n in params},
         "varied": c.varied(),
+        "report_bins": c.bins,
         "skipped": skipped,
         "runs": [asdict(r) for r in runs],
     }

@@ -159,7 +159,13 @@ def analyse(plan: dict, recs: dict[str, dict]) -> dict[str, Any]:
     breakdown = {}
     for p in names:
         values = [r["params"].get(p) for r in runs]
-        groups = stats.bins(values)
+        edges = plan.get("report_bins", {}).get(p)
+        if edges:
+            ints = all(isinstance(v, int) and not isinstance(v, bool) for v in values
+                       if v is not None)
+            groups = stats.edge_bins(edges, ints and all(isinstance(e, int) for e in edges))
+        else:
+            groups = stats.bins(values)
         rows = []
         for label, test in groups:
             row = {"bin": label}
@@ -558,8 +564,9 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
 
     d.h(2, "Success by varied parameter")
     d.p("Each varied parameter (and two derived features: the gap narrower than "
-        "`dfrpsr.safe_dist_m`, the straight route blocked by a block) in ranges of about equal "
-        "counts: success rate with its 95 % Wilson interval and the most common failure class.")
+        "`dfrpsr.safe_dist_m`, the straight route blocked by a block) by value, or in ranges "
+        "(the campaign file's `[report] bins`, else of about equal counts): success rate with "
+        "its 95 % Wilson interval and the most common failure class.")
     for p, rowsd in s["breakdown"].items():
         d.h(3, f"`{p}`")
         rows = []

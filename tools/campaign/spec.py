@@ -21,7 +21,8 @@ ALGORITHMS = ("dfrpsr", "sense_avoid")
 GENERATORS = ("gap", "none")
 CAMPAIGN_KEYS = ("name", "description", "seed", "scenes", "replicates", "algorithms", "base",
                  "generator")
-TOP_TABLES = ("campaign", "geometry", "vary")
+TOP_TABLES = ("campaign", "geometry", "vary", "report")
+REPORT_KEYS = ("bins",)
 # Keys the campaign itself decides (per run), never varied.
 OWNED = {"scenario.name": "the campaign names every scenario",
          "run.algorithm": "set [campaign] algorithms instead (every scene is flown by each)"}
@@ -129,6 +130,7 @@ class Campaign:
     vary: dict[str, dist.Distribution] = field(default_factory=dict)       # "TABLE.KEY"
     blocks: list[Block] = field(default_factory=list)
     lines: dict[str, int] = field(default_factory=dict)                    # parameter -> line
+    bins: dict[str, list[float]] = field(default_factory=dict)  # report: breakdown edges
 
     def parameters(self) -> dict[str, dist.Distribution]:
         """Every sampled parameter (geometry and scenario keys) by its name."""
@@ -316,6 +318,26 @@ def load(path: str) -> Campaign:
         fail("vary.run.algorithm", "either vary run.algorithm or list [campaign] algorithms")
     if replicates > 1 and "run.seed" in camp.vary:
         fail("vary.run.seed", "with replicates > 1 the campaign draws one seed per replicate")
+
+    # --- report -------------------------------------------------------------------------------
+    rep = doc.get("report", {})
+    if not isinstance(rep, dict):
+        fail("report", "must be a table")
+    for k in rep:
+        if k not in REPORT_KEYS:
+            fail(f"report.{k}", "unknown key" + _suggest(k, REPORT_KEYS))
+    bins = rep.get("bins", {})
+    if not isinstance(bins, dict):
+        fail("report.bins", 'must be a table of edges: { "swarm.agents" = [2, 5, 9, 17, 33, 65] }')
+    known = set(camp.parameters()) | set(geometry.DERIVED)
+    for name, edges in bins.items():
+        if name not in known:
+            fail("report.bins", f"{name!r} is neither varied nor derived" + _suggest(name, known))
+        if not (isinstance(edges, list) and len(edges) >= 2 and all(
+                dist._is_number(e) for e in edges) and all(
+                a < b for a, b in zip(edges, edges[1:]))):
+            fail("report.bins", f"{name}: needs two or more increasing numbers (got {edges!r})")
+        camp.bins[name] = edges
 
     # --- references ------------------------------------------------------------------------------
     params = camp.parameters()

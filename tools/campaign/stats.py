@@ -106,3 +106,20 @@ def _label(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:g}"
     return str(v)
+
+
+def edge_bins(edges: Sequence[float], ints: bool) -> list[tuple[str, Any]]:
+    """Groups [e0, e1), [e1, e2), ..., [e(n-1), en] from given edges (integers: lo..hi)."""
+    out = []
+    for i in range(len(edges) - 1):
+        lo, hi = edges[i], edges[i + 1]
+        last = i == len(edges) - 2
+        if ints:
+            top = hi if last else hi - 1
+            label = f"{_label(lo)}" if top == lo else f"{_label(lo)}..{_label(top)}"
+        else:
+            label = f"[{lo:g}, {hi:g}]" if last else f"[{lo:g}, {hi:g})"
+        out.append((label, (lambda x, lo=lo, hi=hi, last=last:
+                            x is not None and not isinstance(x, bool) and
+                            lo <= x and (x <= hi if last else x < hi))))
+    return out
