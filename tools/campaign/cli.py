@@ -331,29 +331,34 @@ def throughput_text(campaign_dir: str, plan: dict, nodes: int, cores: int, runs:
     lines.append(f"- swarm_sim CPU time per run (user + system): mean {mean_cpu:.2f} s, median "
                  f"{stats.quantile(cpu, .5):.2f} s, p90 {stats.quantile(cpu, .9):.2f} s, max "
                  f"{max(cpu):.2f} s; wall time per run: mean {sum(wall) / len(wall):.2f} s.")
+    interrupted = [s for s in sessions if s.get("interrupted")]
     for s in sessions:
         span = s["ended_unix"] - s["started_unix"]
-        if s["executed"] and span > 0:
+        if s["executed"] and span > 0 and not s.get("interrupted"):
             lines.append(
                 f"- session on `{s['host']}` ({s['nproc']} cores, engine {s['engine']}"
                 + (f", {s['jobs']} workers" if s.get("jobs") else "") + f", nice {s.get('nice', 0)}"
-                + (f", load average {s['load_average_end']:g} at the end"
-                   if "load_average_end" in s else "")
+
                 + f"): {s['executed']} runs in {span:.0f} s wall = "
-                f"**{3600 * s['executed'] / span:.0f} runs/hour**"
-                + (" (interrupted)" if s.get("interrupted") else "") + ".")
+                f"**{3600 * s['executed'] / span:.0f} runs/hour**.")
+    if interrupted:
+        lines.append(f"- ({len(interrupted)} interrupted session(s) not listed: their wall time "
+                     "includes the wait for the interruption.)")
     lines.append(f"- CPU-bound capacity of one {cores}-core machine like this one, from the CPU "
                  f"time per run: {cores * 3600 / mean_cpu:.0f} runs/hour (the sessions above "
                  "shared the machine: their wall-clock rate is lower).")
     core_h = mean_cpu * runs / 3600.0
     cluster_s = mean_cpu * runs / (nodes * cores)
+    per_task = max(1, -(-runs // 1000))  # Slurm's default MaxArraySize is 1001
+    tasks = -(-runs // per_task)
     lines.append(
         f"- {runs} runs of this mix need {core_h:.0f} core-hours; on {nodes} nodes of "
         f"{cores} cores like these (one run per core, CPU-bound, results on a shared file "
         f"system) about **{_hours(cluster_s)}** ({nodes * cores * 3600 / mean_cpu:.0f} "
-        f"runs/hour) plus Slurm's scheduling; with --runs-per-task 50 that is "
-        f"{(runs + 49) // 50} array tasks (Slurm's default MaxArraySize is 1001: raise it, or "
-        f"submit in parts).")
+        f"runs/hour), as `--runs-per-task {per_task}`: {tasks} array tasks of about "
+        f"{per_task * mean_cpu / 60:.0f} CPU-minutes each (Slurm's default MaxArraySize is "
+        f"1001), so the per-task start-up of a second or two does not count; the slowest run "
+        f"took {max(cpu):.0f} s.")
     return "\n".join(lines) + "\n"
 
 

@@ -115,6 +115,12 @@ def build_scene(c: Campaign, index: int) -> Scene:
     runs, texts = [], {}
     algorithms = c.algorithms or [params["run.algorithm"]]
     sampled = ", ".join(f"{n} = {_fmt(params[n])}" for n in c.varied())
+    if c.generator == "gap" and not params.get("geometry.second_gap", geometry.DEFAULTS["second_gap"]):
+        # Drawn but unused: None in the results, so the breakdowns count only scenes that
+        # have a second gap (the scenario file is the same either way).
+        for k in geometry.SPEC:
+            if k.startswith("second_gap_") and f"geometry.{k}" in params:
+                params[f"geometry.{k}"] = None
     for rep in range(c.replicates):
         if "run.seed" in c.vary:
             seed = params["run.seed"]

@@ -593,7 +593,8 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
     if fl and failures_in_full:
         rows = []
         for f in fl:
-            ps = ", ".join(f"{_short(k)}={_value(v)}" for k, v in f["params"].items())
+            ps = ", ".join(f"{_short(k)}={_value(v)}" for k, v in f["params"].items()
+                           if v is not None)
             extra = (f"; {f['message']}" if f["message"] else "")
             rows.append([f"`{f['run']}`", " + ".join(f["flags"]), ps + extra,
                          f"`{tool_cmd} {f['run']}`"])
