@@ -176,6 +176,8 @@ def analyse(plan: dict, recs: dict[str, dict]) -> dict[str, Any]:
                 fails = Counter(results.flags(rec)[0] for rec in xs if not results.success(rec))
                 row[a]["top_failure"] = (sorted(fails.items(), key=lambda kv: (-kv[1], kv[0]))[0]
                                          if fails else None)
+                flagged = Counter(f for rec in xs for f in results.flags(rec))
+                row[a]["flags"] = dict(sorted(flagged.items(), key=_order))
             rows.append(row)
         breakdown[p] = rows
     out["breakdown"] = breakdown
@@ -366,16 +368,22 @@ def figures(s: dict, plan: dict, recs: dict, fig_dir: str) -> list[str]:
     # 2. Distributions (empirical CDFs).
     fig, axes = plt.subplots(1, len(DISTRIBUTIONS), figsize=(12, 2.8))
     for ax, (m, title, unit, _) in zip(axes, DISTRIBUTIONS):
+        every = []
         for a in algs:
             v = sorted((rec.get("metrics") or {}).get(m) for r in plan["runs"]
                        if r["algorithm"] == a and (rec := recs.get(r["id"])) and
                        rec.get("status") == simulator.COMPLETED and
                        (rec.get("metrics") or {}).get(m) is not None)
+            every += v
             if v:
                 ax.step(v, [(i + 1) / len(v) for i in range(len(v))], where="post",
                         label=alg_name(a), color=colours.get(a))
+        # Long tails (a swarm circling the blocks) would squeeze the bulk into one corner.
+        log = every and min(every) > 0 and max(every) > 10 * stats.quantile(every, 0.5)
+        if log:
+            ax.set_xscale("log")
         ax.set_title(title)
-        ax.set_xlabel(unit)
+        ax.set_xlabel(unit + (" (log scale)" if log else ""))
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("share of runs")
     axes[0].legend(loc="lower right")
@@ -566,7 +574,7 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
     d.p("Each varied parameter (and two derived features: the gap narrower than "
         "`dfrpsr.safe_dist_m`, the straight route blocked by a block) by value, or in ranges "
         "(the campaign file's `[report] bins`, else of about equal counts): success rate with "
-        "its 95 % Wilson interval and the most common failure class.")
+        "its 95 % Wilson interval, then how many runs carry each failure flag.")
     for p, rowsd in s["breakdown"].items():
         d.h(3, f"`{p}`")
         rows = []
@@ -574,8 +582,9 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
             cells = [row["bin"]]
             for a in algs:
                 r = row[a]
-                tf = r.get("top_failure")
-                cells.append(_pct(r) + (f", mostly {tf[0]} ({tf[1]})" if tf else ""))
+                fl = r.get("flags") or {}
+                cells.append(_pct(r) + ("; " + ", ".join(f"{k} {v}" for k, v in fl.items())
+                                        if fl else ""))
             rows.append(cells)
         d.table(["value"] + [alg_name(a) for a in algs], rows)
     if "breakdown.png" in figs:
