@@ -20,6 +20,8 @@ from . import scenario_toml
 from .spec import Campaign, CampaignError, display_path, repo_root
 
 PLAN_FILE = "plan.json"
+SOURCE_PATHS = ("CMakeLists.txt", "CMakePresets.json", "cmake", "can_protocol", "firmware", "hal",
+                "sim_host", "scenarios", "tools")
 SCENARIO_DIR = "scenarios"
 
 
@@ -167,8 +169,11 @@ def git_identity() -> dict[str, Any]:
     try:
         head = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True,
                               text=True, timeout=30).stdout.strip()
-        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=30).stdout.strip() != ""
+        # Uncommitted changes that can change a run: the code, the scenarios, the build (not
+        # docs, where generated reports land).
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no",
+                                "--", *SOURCE_PATHS], capture_output=True, text=True,
+                               timeout=30).stdout.strip() != ""
     except (OSError, subprocess.SubprocessError):
         head, dirty = "", False
     return {"commit": head or "unknown", "dirty": dirty}
