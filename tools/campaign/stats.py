@@ -85,19 +85,7 @@ def bins(values: Sequence[Any], max_levels: int = 10, n_bins: int = 5) -> list[t
             e = max(e, distinct[-1])
         if not edges or e > edges[-1]:
             edges.append(e)
-    out = []
-    for i in range(len(edges) - 1):
-        lo, hi = edges[i], edges[i + 1]
-        last = i == len(edges) - 2
-        if ints:
-            top = hi if last else hi - 1
-            label = f"{lo}" if top == lo else f"{lo}..{top}"
-        else:
-            label = f"[{lo:g}, {hi:g}]" if last else f"[{lo:g}, {hi:g})"
-        out.append((label, (lambda x, lo=lo, hi=hi, last=last:
-                            x is not None and not isinstance(x, bool) and
-                            lo <= x and (x <= hi if last else x < hi))))
-    return out
+    return edge_bins(edges, ints)
 
 
 def _label(v: Any) -> str:
