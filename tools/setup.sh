@@ -26,6 +26,8 @@ PACKAGES=(
   # run videos (swarm_replay.py: MP4/GIF through ffmpeg, ffprobe in the test) and the replay
   # page's test in headless Chromium driven by WebDriver
   ffmpeg chromium chromium-driver python3-selenium python3-pil
+  # campaign tool: statistics cross-check (scipy), the one-node Slurm cluster of its test
+  python3-scipy slurm-wlm munge
 )
 
 log() { printf 'setup: %s\n' "$*"; }
