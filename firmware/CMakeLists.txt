@@ -8,6 +8,7 @@ add_library(firmware STATIC
   src/neighbour_table.cpp
   src/obstacle_detection.cpp
   src/registration.cpp
+  src/safe_velocity.cpp
 )
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)

@@ -223,24 +223,22 @@ Shape AgentController::current_shape(hal::Tick now) const {
   return shape;
 }
 
-// Every velocity leaves through here: the separation layer between agents (always on),
-// obstacle avoidance on our own scan (always on), the vehicle's speed limit.
-void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_slow) {
+// Every velocity leaves through here: obstacle avoidance on our own scan picks the direction
+// (always on), then the safety layer (safe_velocity.hpp) gives the velocity flown: the one
+// closest to avoidance's that can still stop short of every obstacle and every neighbour,
+// all constraints solved at once, within the vehicle's speed.
+void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_slow,
+                                      bool hold_heading) {
   // What the layers below reason about is a velocity the vehicle can fly: a slot far away
-  // asks for tens of m/s (gain times error), and the limit at the end would then rescale the
-  // sum so that a push or a closing-speed correction of a few m/s is lost in it, while the
-  // avoidance corridor (3 s ahead at that speed) would reach far beyond the sensor.
+  // asks for tens of m/s (gain times error), and the avoidance corridor (3 s ahead at that
+  // speed) would reach far beyond the sensor.
   v = limit(v, cfg_.max_speed_mps);
-  // Separation (always on), in two parts around obstacle avoidance:
-  //  - closing speed: towards each neighbour we may close in (relative to its velocity) no
-  //    faster than we could still stop, sharing the braking with it, before the separation
-  //    distance plus a margin; applied before avoidance and again after it;
-  //  - the neighbours close by are obstacles to avoidance's corridor, so a dodge never aims
-  //    at one; inside the separation distance, a push straight away from it.
   struct Near {
     Point offset;
     Point velocity;
     float distance;
+    float age_s;
+    bool reciprocal;  // it runs this layer too (not hovering in standby or failsafe)
   };
   std::array<Near, kMaxAgents> near{};
   std::size_t n_near = 0;
@@ -251,51 +249,61 @@ void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_s
     const Point off{s.position.x - fix_.x_m, s.position.y - fix_.y_m};
     const float d = fm::hypot(off.x, off.y);
     if (d >= 30.0f || d <= 1.0e-3f) continue;
-    near[n_near++] = {off, s.velocity, d};
+    const bool reciprocal = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
+    near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
   }
-  const float brake = 0.5f * cfg_.max_accel_mps2;  // each of a pair brakes half
-  const float margin = 1.0f;
-  auto limit_closing = [&](Point& u) {
-    for (std::size_t i = 0; i < n_near; ++i) {
-      const Point n{near[i].offset.x / near[i].distance, near[i].offset.y / near[i].distance};
-      const float closing = (u.x - near[i].velocity.x) * n.x + (u.y - near[i].velocity.y) * n.y;
-      const float room = fm::max(0.0f, near[i].distance - cfg_.separation_m - margin);
-      const float allowed = fm::sqrt(2.0f * brake * room);
-      if (closing > allowed) {
-        u.x -= (closing - allowed) * n.x;
-        u.y -= (closing - allowed) * n.y;
-      }
-    }
-  };
-  limit_closing(v);
+  // Neighbours close by are obstacles to avoidance's corridor, so a dodge never aims at one.
   std::array<Point, kMaxAgents> close{};
   std::size_t n_close = 0;
-  Point push{0.0f, 0.0f};
   for (std::size_t i = 0; i < n_near; ++i) {
-    const float d = near[i].distance;
-    if (d < 2.0f * cfg_.separation_m) close[n_close++] = near[i].offset;
-    if (d < cfg_.separation_m) {
-      const float k = cfg_.separation_gain_per_s * (cfg_.separation_m - d) / d;
-      push.x -= near[i].offset.x * k;
-      push.y -= near[i].offset.y * k;
-    }
+    if (near[i].distance < 2.0f * cfg_.separation_m) close[n_close++] = near[i].offset;
   }
   AvoidParams ap;
   ap.corridor_half_width_m = cfg_.avoid_half_width_m;
   const AvoidResult a =
       avoid_obstacles(scan_, fix_.heading_rad, v, ap, avoid_state_, close.data(), n_close);
-  v = a.velocity;
   status_.avoiding = a.active;
-  limit_closing(v);
-  v.x += push.x;
-  v.y += push.y;
-  // Obstacles have the last word: the corrections for neighbours above come after avoidance
-  // and can turn its result (its push away from a wall included) back into the wall.
-  v = limit_obstacle_closing(scan_, fix_.heading_rad, v, cfg_.avoid_half_width_m,
-                             0.5f * cfg_.max_accel_mps2);
-  v = limit(v, cfg_.max_speed_mps);
+
+  // The safety layer. Braking is planned with half the vehicle's acceleration (the rest is
+  // for the manoeuvre and what the plan does not know); the command takes effect from the
+  // next tick. Obstacles (hard): every return of our own scan, a corridor half-width short.
+  const float dt = dt_s();
+  const float brake = 0.5f * cfg_.max_accel_mps2;
+  VelocityConstraints safe;
+  add_obstacle_constraints(scan_, fix_.heading_rad, cfg_.avoid_half_width_m, brake, dt,
+                           cfg_.max_speed_mps, safe);
+  // Neighbours (soft): towards each, the pair may close no faster than it could still stop
+  // before the separation distance plus a margin (position errors). Its state is age_s old:
+  // since then it may have moved up to a t^2 / 2 off its extrapolation and changed its
+  // velocity by up to a t, both taken off what is allowed. Inside the separation distance the
+  // pair must open up. A neighbour that runs this layer too takes half of the correction
+  // (reciprocal, as in ORCA): our velocity towards it may exceed the mean of the two current
+  // velocities by half the allowed closing. (Taking it all, each agent must also flee a
+  // neighbour closing in from behind: in a file of agents the constraints then contradict each
+  // other.) A hovering one (standby, failsafe) does nothing: we take all of it.
+  const float margin = 1.0f;
+  const Point own{fix_.vx_mps, fix_.vy_mps};
+  for (std::size_t i = 0; i < n_near; ++i) {
+    const Near& nb = near[i];
+    const Point n{nb.offset.x / nb.distance, nb.offset.y / nb.distance};
+    const float t = nb.age_s;
+    const float room =
+        nb.distance - cfg_.separation_m - margin - 0.5f * cfg_.max_accel_mps2 * t * t;
+    float allowed =
+        room > 0.0f ? closing_speed_limit(room, brake, dt)
+                    : -cfg_.separation_gain_per_s * fm::max(0.0f, cfg_.separation_m - nb.distance);
+    allowed -= cfg_.max_accel_mps2 * t;
+    const float theirs = nb.velocity.x * n.x + nb.velocity.y * n.y;
+    const float bound =
+        nb.reciprocal ? 0.5f * (own.x * n.x + own.y * n.y + theirs + allowed) : theirs + allowed;
+    if (bound < cfg_.max_speed_mps) safe.add_soft(n, bound);  // else no velocity breaks it
+  }
+  const VelocityConstraints::Result r = safe.solve(a.velocity, cfg_.max_speed_mps);
+  if (!r.feasible) ++diag_.separation_infeasible;
+  v = r.velocity;
   const float speed = fm::hypot(v.x, v.y);
-  status_.setpoint = {v.x, v.y, speed > 0.2f ? fm::atan2(v.y, v.x) : heading_if_slow};
+  const bool along = speed > 0.2f && !(hold_heading && !status_.avoiding);
+  status_.setpoint = {v.x, v.y, along ? fm::atan2(v.y, v.x) : heading_if_slow};
   hal_.motion.command(status_.setpoint);
 }
 

@@ -103,42 +103,56 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   return out;
 }
 
-Point limit_obstacle_closing(const hal::RangeScan& scan, float heading_rad, Point v,
-                             float stop_distance, float brake) {
-  if (!scan.valid) return v;
+void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, float stop_distance,
+                              float brake, float reaction_s, float max_speed,
+                              VelocityConstraints& out) {
+  if (!scan.valid) return;
   const float hit_limit = scan.max_range_m * 0.999f;
-  // In the body frame the beam directions do not depend on the heading: one rotation of the
-  // velocity, then each beam's direction from the previous one by a rotation of one beam
-  // step (four multiplications instead of a sine and a cosine per beam).
-  const float ch = fm::cos(heading_rad), sh = fm::sin(heading_rad);
-  float bx = v.x * ch + v.y * sh;
-  float by = -v.x * sh + v.y * ch;
   const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
-  const float cs = fm::cos(step), ss = fm::sin(step);
-  const float first = hal::kFirstBeamDeg * fm::kRadPerDeg;
-  bool changed = false;
-  // Two passes: removing the excess towards one return can add a little towards a neighbouring
-  // one of the same wall. A pass that changed nothing would be repeated identically: stop.
-  for (int pass = 0; pass < 2 && (pass == 0 || changed); ++pass) {
-    float nx = fm::cos(first), ny = fm::sin(first);
-    for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
-      const float range = scan.range_m[i];
-      if (range < hit_limit && range > 1.0e-3f) {
-        const float closing = bx * nx + by * ny;
-        const float allowed = fm::sqrt(2.0f * brake * fm::max(0.0f, range - stop_distance));
-        if (closing > allowed) {
-          bx -= (closing - allowed) * nx;
-          by -= (closing - allowed) * ny;
-          changed = true;
-        }
-      }
-      const float tx = nx * cs - ny * ss;
-      ny = nx * ss + ny * cs;
-      nx = tx;
-    }
+  // A beam between two neighbouring constraint directions m_k, m_k+1 (an angle w apart) has
+  // the direction alpha m_k + beta m_k+1 with alpha, beta >= 0 and alpha + beta =
+  // cos(e - w/2) / cos(w/2) >= 1, e its angle from m_k; so u . m_k <= B and u . m_k+1 <= B
+  // give u . m <= (alpha + beta) B, and B <= a cos(w/2) / cos(e - w/2) keeps that within the
+  // beam's limit a. The factor depends only on e (in beams) and is the same for both sides.
+  std::array<float, kBeamsPerSector> factor{};
+  const float half = 0.5f * static_cast<float>(kBeamsPerSector) * step;
+  for (std::size_t e = 0; e < kBeamsPerSector; ++e) {
+    factor[e] = fm::cos(half) / fm::cos(static_cast<float>(e) * step - half);
   }
-  if (!changed) return v;  // bit for bit: no rotation round trip when nothing was limited
-  return {bx * ch - by * sh, bx * sh + by * ch};
+  float weakest = 1.0f;
+  for (const float f : factor) weakest = fm::min(weakest, f);
+  // Returns beyond `reach` cannot bind: their bound exceeds what any velocity in the disc
+  // closes at.
+  const float fastest = max_speed / weakest;
+  const float reach = stop_distance + fastest * reaction_s + fastest * fastest / (2.0f * brake);
+  std::array<float, kObstacleSectors> bound;
+  bound.fill(max_speed);
+  bool any = false;
+  for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
+    const float range = scan.range_m[i];
+    if (!(range < hit_limit) || range >= reach) continue;
+    const std::size_t k = i / kBeamsPerSector, e = i % kBeamsPerSector;
+    const float b = closing_speed_limit(range - stop_distance, brake, reaction_s) * factor[e];
+    bound[k] = fm::min(bound[k], b);
+    if (e != 0) {
+      const std::size_t next = k + 1 == kObstacleSectors ? 0 : k + 1;
+      bound[next] = fm::min(bound[next], b);
+    }
+    any = true;
+  }
+  if (!any) return;
+  // Constraint k points along beam k * kBeamsPerSector; each from the previous one by a
+  // rotation of one sector (no sine and cosine per constraint).
+  const float first = hal::kFirstBeamDeg * fm::kRadPerDeg + heading_rad;
+  float nx = fm::cos(first), ny = fm::sin(first);
+  const float sector = static_cast<float>(kBeamsPerSector) * step;
+  const float cs = fm::cos(sector), ss = fm::sin(sector);
+  for (std::size_t k = 0; k < kObstacleSectors; ++k) {
+    if (bound[k] < max_speed) out.add_hard({nx, ny}, bound[k]);  // else no velocity breaks it
+    const float tx = nx * cs - ny * ss;
+    ny = nx * ss + ny * cs;
+    nx = tx;
+  }
 }
 
 }  // namespace swarm::fw

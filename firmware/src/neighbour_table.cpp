@@ -66,6 +66,7 @@ bool NeighbourTable::state(can::NodeId id, hal::Tick now, std::uint16_t stale_af
   if (now - e.pose_tick > stale_after || now - e.motion_tick > stale_after) return false;
   // A frame received at tick k left its sender at tick k-1 at the latest: age counts from there.
   const float age_s = static_cast<float>(now - e.pose_tick + 1u) * dt_s;
+  out.age_s = age_s;
   out.velocity = {e.motion.vx_mps, e.motion.vy_mps};
   out.position = {e.pose.x_m + e.motion.vx_mps * age_s, e.pose.y_m + e.motion.vy_mps * age_s};
   out.heading_rad = e.pose.heading_deg * fm::kRadPerDeg;

@@ -8,6 +8,7 @@ swarm_gtest(firmware_test unit
   agent_controller_test.cpp
   queue_test.cpp
   avoidance_test.cpp
+  safe_velocity_test.cpp
   registration_test.cpp
 )
 target_link_libraries(firmware_test PRIVATE firmware hal_sim)

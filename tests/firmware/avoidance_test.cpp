@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -9,13 +10,15 @@
 
 namespace {
 
+using swarm::fw::add_obstacle_constraints;
 using swarm::fw::avoid_obstacles;
 using swarm::fw::AvoidParams;
 using swarm::fw::AvoidResult;
 using swarm::fw::AvoidState;
+using swarm::fw::closing_speed_limit;
 using swarm::fw::kMaxAgents;
-using swarm::fw::limit_obstacle_closing;
 using swarm::fw::Point;
+using swarm::fw::VelocityConstraints;
 using swarm::hal::kBeamStepDeg;
 using swarm::hal::kFirstBeamDeg;
 using swarm::hal::kRangeBeams;
@@ -125,52 +128,108 @@ TEST(Avoidance, FullScanPlusEveryNeighbourFits) {
   EXPECT_TRUE(std::isfinite(r.velocity.x) && std::isfinite(r.velocity.y));
 }
 
-// The last layer of every velocity: towards a return, no faster than the agent can still stop
-// (braking with `brake`) `stop` metres short of it; away from it and along it, unchanged.
+// The obstacles' constraints of the safety layer: towards a return, no faster than the agent
+// can still stop (reacting after one tick, braking with `brake`) `stop` metres short of it;
+// away from it and along it, unchanged. Checked beam by beam against the exact limit.
+constexpr float kStop = 2.0f, kBrake = 0.75f, kReaction = 0.02f, kVmax = 3.0f;
+
+Point constrained(const RangeScan& s, float heading, Point v) {
+  VelocityConstraints c;
+  add_obstacle_constraints(s, heading, kStop, kBrake, kReaction, kVmax, c);
+  return c.solve(v, kVmax).velocity;
+}
+
+// Worst excess over the exact per-beam limit, and the largest limit-to-closing gap of the
+// tightest beam (how conservative the sector is).
+float worst_excess(const RangeScan& s, float heading, Point v) {
+  float worst = -1e9f;
+  for (std::size_t i = 0; i < kRangeBeams; ++i) {
+    if (s.range_m[i] >= s.max_range_m) continue;
+    const float b = heading + (kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg) / 57.2957795f;
+    const float closing = v.x * std::cos(b) + v.y * std::sin(b);
+    worst = std::max(worst, closing - closing_speed_limit(s.range_m[i] - kStop, kBrake, kReaction));
+  }
+  return worst;
+}
+
 TEST(Avoidance, ObstacleClosingIsLimitedToWhatTheAgentCanStopFrom) {
-  constexpr float kStop = 2.0f, kBrake = 0.75f;
   RangeScan s = empty_scan();
   hit(s, 0.0f, 0.0f, 4.0f);  // one return 4 m ahead
-  // Flying at it at 3 m/s: at most sqrt(2 * 0.75 * (4 - 2)) = 1.73 m/s towards it.
-  Point v = limit_obstacle_closing(s, 0.0f, {3.0f, 0.0f}, kStop, kBrake);
-  EXPECT_NEAR(v.x, std::sqrt(2.0f * kBrake * 2.0f), 1e-4f);
+  const float limit = closing_speed_limit(2.0f, kBrake, kReaction);
+  // Flying at it at 3 m/s: the beam's limit (it is a constraint direction itself).
+  Point v = constrained(s, 0.0f, {3.0f, 0.0f});
+  EXPECT_NEAR(v.x, limit, 1e-4f);
   EXPECT_NEAR(v.y, 0.0f, 1e-5f);
+  EXPECT_LE(worst_excess(s, 0.0f, v), 1e-4f);
   // Sideways and away: untouched.
-  v = limit_obstacle_closing(s, 0.0f, {0.0f, 3.0f}, kStop, kBrake);
+  v = constrained(s, 0.0f, {0.0f, 3.0f});
   EXPECT_NEAR(v.x, 0.0f, 1e-6f);
   EXPECT_EQ(v.y, 3.0f);
-  v = limit_obstacle_closing(s, 0.0f, {-3.0f, 1.0f}, kStop, kBrake);
-  EXPECT_EQ(v.x, -3.0f);
+  v = constrained(s, 0.0f, {-2.0f, 1.0f});
+  EXPECT_EQ(v.x, -2.0f);
   EXPECT_EQ(v.y, 1.0f);
   // Inside the stop distance: no closing at all, the sideways part stays.
   RangeScan near = empty_scan();
   hit(near, 0.0f, 0.0f, 1.5f);
-  v = limit_obstacle_closing(near, 0.0f, {2.0f, 1.0f}, kStop, kBrake);
+  v = constrained(near, 0.0f, {2.0f, 1.0f});
   EXPECT_LE(v.x, 1e-5f);
   EXPECT_NEAR(v.y, 1.0f, 1e-4f);
   // The scan is in the body frame: heading 90 deg puts beam 0 deg on the world's +y.
-  v = limit_obstacle_closing(s, 1.5707963f, {0.0f, 3.0f}, kStop, kBrake);
-  EXPECT_NEAR(v.y, std::sqrt(2.0f * kBrake * 2.0f), 1e-3f);
-  // A whole wall ahead (many returns) still leaves no more than the allowed closing speed
-  // towards any of them; an invalid scan changes nothing.
+  v = constrained(s, 1.5707963f, {0.0f, 3.0f});
+  EXPECT_NEAR(v.y, limit, 1e-3f);
+  // A return between two constraint directions: its own limit holds, within 0.1 % of it.
+  RangeScan odd = empty_scan();
+  hit(odd, 2.0f, 0.0f, 4.0f);
+  const float c2 = std::cos(2.0f / 57.2957795f), s2 = std::sin(2.0f / 57.2957795f);
+  v = constrained(odd, 0.0f, {3.0f * c2, 3.0f * s2});
+  EXPECT_LE(v.x * c2 + v.y * s2, limit + 1e-4f);
+  EXPECT_GE(v.x * c2 + v.y * s2, 0.999f * limit - 1e-4f);
+  // Far returns bind nothing and add no constraint; an invalid scan adds none either.
+  RangeScan far = empty_scan();
+  hit(far, 0.0f, 30.0f, 12.0f);
+  VelocityConstraints c;
+  add_obstacle_constraints(far, 0.0f, kStop, kBrake, kReaction, kVmax, c);
+  EXPECT_EQ(c.hard_count(), 0u);
+  far.valid = false;
+  hit(far, 0.0f, 30.0f, 3.0f);
+  add_obstacle_constraints(far, 0.0f, kStop, kBrake, kReaction, kVmax, c);
+  EXPECT_EQ(c.hard_count(), 0u);
+}
+
+// A whole wall ahead, and a corridor of two walls, at every heading and many velocities: no
+// beam's exact limit is exceeded (removing the part towards an oblique return must not add
+// closing towards another), and the agent still moves along.
+TEST(Avoidance, NoBeamOfAWallOrCorridorIsExceeded) {
   RangeScan wall = empty_scan();
+  RangeScan corridor = empty_scan();
   for (std::size_t i = 0; i < kRangeBeams; ++i) {
     const float b = (kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg) / 57.2957795f;
     if (std::cos(b) > 0.3f) wall.range_m[i] = 5.0f / std::cos(b);
+    // Walls 1.6 m to the right and 6.4 m to the left (an agent near one side of an 8 m gap).
+    if (std::sin(b) < -0.05f) corridor.range_m[i] = std::min(kMaxRange, -1.6f / std::sin(b));
+    if (std::sin(b) > 0.05f) corridor.range_m[i] = std::min(kMaxRange, 6.4f / std::sin(b));
   }
-  v = limit_obstacle_closing(wall, 0.0f, {3.0f, -1.0f}, kStop, kBrake);
-  EXPECT_LE(v.x, std::sqrt(2.0f * kBrake * 3.0f) + 1e-3f);  // the nearest return, 5 m ahead
-  EXPECT_GT(v.x, 0.5f);                                     // still closing, just slower
-  for (std::size_t i = 0; i < kRangeBeams; ++i) {
-    if (wall.range_m[i] >= kMaxRange) continue;
-    const float b = (kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg) / 57.2957795f;
-    const float closing = v.x * std::cos(b) + v.y * std::sin(b);
-    EXPECT_LE(closing, std::sqrt(2.0f * kBrake * (wall.range_m[i] - kStop)) + 0.02f) << i;
+  Point v = constrained(wall, 0.0f, {3.0f, -1.0f});
+  EXPECT_LE(v.x, closing_speed_limit(3.0f, kBrake, kReaction) + 1e-3f);  // nearest, 5 m ahead
+  EXPECT_GT(v.x, 0.5f);  // still closing, just slower
+  for (int k = 0; k < 72; ++k) {
+    const float heading = static_cast<float>(k) * 5.0f / 57.2957795f;
+    for (int m = 0; m < 16; ++m) {
+      const float a = static_cast<float>(m) * 22.5f / 57.2957795f;
+      const Point want{3.0f * std::cos(a), 3.0f * std::sin(a)};
+      // The walls are fixed in the body frame here: rotate the wanted velocity with it.
+      const Point w{want.x * std::cos(heading) - want.y * std::sin(heading),
+                    want.x * std::sin(heading) + want.y * std::cos(heading)};
+      EXPECT_LE(worst_excess(wall, heading, constrained(wall, heading, w)), 2e-4f) << k << " " << m;
+      EXPECT_LE(worst_excess(corridor, heading, constrained(corridor, heading, w)), 2e-4f)
+          << k << " " << m;
+    }
   }
-  RangeScan off = wall;
-  off.valid = false;
-  v = limit_obstacle_closing(off, 0.0f, {2.0f, -2.0f}, kStop, kBrake);
-  EXPECT_EQ(v.x, 2.0f);
+  // Along the corridor (body +x) the agent keeps flying, slower: the wall's returns ahead and
+  // to the right are points it closes in on (it could not stop short of those 40 deg off at
+  // full speed).
+  v = constrained(corridor, 0.0f, {3.0f, 0.0f});
+  EXPECT_GT(v.x, 1.5f);
 }
 
 }  // namespace

@@ -102,7 +102,9 @@ class AgentController {
   Shape current_shape(hal::Tick now) const;
   float dt_s() const;
   bool neighbour(can::NodeId id, hal::Tick now, NeighbourState& out) const;
-  void finish_velocity(hal::Tick now, Point v, float heading_if_slow);
+  // heading_if_slow is the heading when hardly moving; with hold_heading, always (unless the
+  // avoidance layer turned the velocity).
+  void finish_velocity(hal::Tick now, Point v, float heading_if_slow, bool hold_heading = false);
 
   // leader.cpp: route, gap passage, the swarm's phases, Turn-Back registration
   void lead(hal::Tick now);

@@ -13,6 +13,7 @@
 #include <cstdint>
 
 #include "firmware/agent_config.hpp"
+#include "firmware/safe_velocity.hpp"
 #include "hal/range_sensor.hpp"
 
 namespace swarm::fw {
@@ -43,11 +44,14 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
                             const AvoidParams& p, AvoidState& state, const Point* others = nullptr,
                             std::size_t n_others = 0);
 
-// The last word on a velocity, after every other layer (agent separation included): towards
-// each return of the scan, no faster than the agent could still stop, braking with `brake`,
-// `stop_distance` short of it. Whatever the layers before it did, the result never closes
-// in on an obstacle it cannot stop short of.
-Point limit_obstacle_closing(const hal::RangeScan& scan, float heading_rad, Point velocity,
-                             float stop_distance, float brake);
+// The obstacles' part of the safety layer (safe_velocity.hpp): towards every return of the
+// scan, no faster than the agent could still stop `stop_distance` short of it, reacting after
+// `reaction_s` and braking with `brake`. One hard constraint along every kBeamsPerSector-th
+// beam, whose bound makes it and its neighbour imply the limit of every beam between them
+// (at most 0.1 % below the limit of the tightest beam); directions whose returns cannot bind
+// within `max_speed` add nothing. Every bound is >= 0: standing still is always allowed.
+void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, float stop_distance,
+                              float brake, float reaction_s, float max_speed,
+                              VelocityConstraints& out);
 
 }  // namespace swarm::fw

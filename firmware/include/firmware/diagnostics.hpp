@@ -27,6 +27,9 @@ struct Diagnostics {
   std::uint32_t encode_errors = 0;  // a value outside its signal's range (not sent)
   std::uint32_t localization_invalid = 0;
   std::uint32_t leader_lost = 0;  // steps without usable leader state
+  // Steps in which no velocity could keep every neighbour's braking constraint (crowded
+  // against obstacles): the obstacles' held, the neighbours' worst violation was minimised.
+  std::uint32_t separation_infeasible = 0;
 
   std::uint32_t rejected_total() const {
     std::uint32_t n = rx_own_id + rx_foreign_id + rx_repeated;

@@ -16,6 +16,7 @@ namespace swarm::fw {
 struct NeighbourState {
   Point position;  // extrapolated to the asking tick
   Point velocity;
+  float age_s = 0.0f;  // how old the pose is (what the neighbour may have changed since)
   float heading_rad = 0.0f;
   can::Mode mode = can::Mode::Standby;
   can::NodeId leader = 0;
