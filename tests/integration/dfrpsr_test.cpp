@@ -1,7 +1,11 @@
 // DFRPSR on the reference scenario and its variants: what the paper shows, asserted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <map>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "run_helpers.hpp"
@@ -35,19 +39,59 @@ void expect_safe_and_reformed(const nlohmann::json& m, const swarm::sim::Scenari
   }
 }
 
-class Variant : public testing::TestWithParam<const char*> {};
+// Every scenario shipped in scenarios/ that has obstacles (the straight V flights without
+// any are VFlight's): both algorithms fly each, so the baseline the paper compares against is
+// held to the same bounds, and a scenario added there is tested without being listed here.
+std::vector<std::string> shipped_scenarios() {
+  std::vector<std::string> names;
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/scenarios")) {
+    if (e.path().extension() != ".toml") continue;
+    const std::string name = e.path().stem().string();
+    if (!swarm::test::scenario("scenarios/" + name + ".toml").obstacles.empty()) {
+      names.push_back(name);
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+using VariantParam = std::tuple<std::string, Algorithm>;
+
+class Variant : public testing::TestWithParam<VariantParam> {};
+
+std::string variant_name(const testing::TestParamInfo<VariantParam>& info) {
+  return std::get<0>(info.param) +
+         (std::get<1>(info.param) == Algorithm::SenseAvoid ? "_sense_avoid" : "_dfrpsr");
+}
 
 }  // namespace
 
 TEST_P(Variant, SafeAndReformed) {
-  const std::string name = GetParam();
-  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
-  expect_safe_and_reformed(run(s, "variant_" + name), s);
+  const auto& [name, algorithm] = GetParam();
+  auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  s.algorithm = algorithm;
+  expect_safe_and_reformed(run(s, "variant_" + variant_name({GetParam(), 0})), s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, Variant,
-                         testing::Values("paper", "gap_left", "gap_right", "gap_ahead",
-                                         "single_obstacle", "narrow_gap", "n7", "n15", "two_gaps"));
+                         testing::Combine(testing::ValuesIn(shipped_scenarios()),
+                                          testing::Values(Algorithm::Dfrpsr,
+                                                          Algorithm::SenseAvoid)),
+                         variant_name);
+
+// Guards the list above: it holds the scenarios of every class the variants are for (the
+// reference and its variants, the crowded passages of issue 9 section 3), and nothing
+// without obstacles.
+TEST(Variant, EveryShippedScenarioWithObstaclesIsFlown) {
+  const std::vector<std::string> names = shipped_scenarios();
+  for (const char* expected :
+       {"paper", "gap_left", "gap_right", "narrow_gap", "n15", "two_gaps", "crowd_n8_deep",
+        "crowd_n12_wide", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
+  }
+  EXPECT_EQ(std::find(names.begin(), names.end(), "v_flight_5"), names.end());
+}
 
 TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
   auto s = swarm::test::scenario("scenarios/paper.toml");
