@@ -10,6 +10,7 @@ add_library(sim_host STATIC
   src/run_recorder.cpp
   src/run.cpp
   src/mission_metrics.cpp
+  src/streaming_stats.cpp
 )
 target_include_directories(sim_host PUBLIC include)
 find_package(tomlplusplus REQUIRED)

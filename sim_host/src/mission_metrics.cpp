@@ -13,14 +13,6 @@ double round6(double v) {
   return std::round(v * 1e6) / 1e6;
 }
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
-}
-
 nlohmann::json time_or_null(double t) {
   return t < 0 ? nlohmann::json(nullptr) : nlohmann::json(round6(t));
 }
@@ -77,7 +69,7 @@ void MissionMetrics::sample(const Simulation& sim) {
     if (err > tolerance) all_in_slot = false;
     const fw::ControllerStatus& st = sim.agent(i).status();
     if (st.leader != 0 && st.leader <= sim.agents()) {
-      follow_[{static_cast<int>(i + 1), static_cast<int>(st.leader)}].push_back(
+      follow_[{static_cast<int>(i + 1), static_cast<int>(st.leader)}].add(
           distance(p, w.vehicle(st.leader - 1u).position));
     }
   }
@@ -112,14 +104,18 @@ nlohmann::json MissionMetrics::json(const Simulation& sim) const {
   for (const auto& [key, d] : follow_) {
     pairs.push_back({{"agent", key.first},
                      {"followed", key.second},
-                     {"samples", d.size()},
-                     {"min", round6(*std::min_element(d.begin(), d.end()))},
-                     {"max", round6(*std::max_element(d.begin(), d.end()))},
-                     {"median", round6(percentile(d, 0.5))},
-                     {"p25", round6(percentile(d, 0.25))},
-                     {"p75", round6(percentile(d, 0.75))}});
+                     {"samples", d.count()},
+                     {"min", round6(d.min())},
+                     {"max", round6(d.max())},
+                     {"mean", round6(d.mean())},
+                     {"median", round6(d.quantile(0.5))},
+                     {"p25", round6(d.quantile(0.25))},
+                     {"p75", round6(d.quantile(0.75))}});
   }
   m["follow_distance"] = pairs;
+  // Streaming statistics (memory independent of the run's length): samples, min, max and
+  // mean exact; median and quartiles within this relative accuracy of the exact ones.
+  m["follow_distance_quantile_relative_accuracy"] = StreamingStats::kRelativeAccuracy;
   // Extra path: beyond the leader's, which flies the route (every slot of a V moving straight
   // covers the leader's distance).
   nlohmann::json agents = nlohmann::json::array();

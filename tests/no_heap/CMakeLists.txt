@@ -39,3 +39,8 @@ target_link_libraries(alloc_counter_test PRIVATE Threads::Threads)
 swarm_no_heap_test(firmware_no_heap_test firmware_no_heap_test.cpp)
 target_link_libraries(firmware_no_heap_test PRIVATE sim_host)
 target_compile_definitions(firmware_no_heap_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The mission metrics' memory does not grow with the run's length.
+swarm_no_heap_test(metrics_memory_test metrics_memory_test.cpp)
+target_link_libraries(metrics_memory_test PRIVATE sim_host)
+target_compile_definitions(metrics_memory_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -14,3 +14,7 @@ target_link_libraries(scenario_test PRIVATE sim_host)
 target_compile_definitions(scenario_test PRIVATE SWARM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 swarm_gtest(world_test unit world_test.cpp)
 target_link_libraries(world_test PRIVATE sim_host)
+
+# Streaming statistics of the mission metrics
+swarm_gtest(streaming_stats_test unit streaming_stats_test.cpp)
+target_link_libraries(streaming_stats_test PRIVATE sim_host)

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "sim_host/streaming_stats.hpp"
+
 namespace swarm::sim {
 
 class Simulation;
@@ -28,7 +30,7 @@ class MissionMetrics {
   double last_bad_t_ = -1.0;  // last time, after the exit, some agent was out of its slot
   double destination_t_ = -1.0;
   double last_t_ = 0.0, dt_ = 0.0;
-  std::map<std::pair<int, int>, std::vector<double>> follow_;  // (agent, followed) -> distances
+  std::map<std::pair<int, int>, StreamingStats> follow_;  // (agent, followed) -> distances
   std::vector<double> max_slot_error_;
   std::vector<double> path_;
   std::vector<double> last_x_, last_y_;
