@@ -53,6 +53,7 @@ TRACE_REQUIRED = ("tick", "t_s", "agent", "x_m", "y_m", "leader")
 TRACE_OPTIONAL = ("mode", "slot", "slot_error_m")
 
 DEFAULT_SLOT_TOLERANCE_M = 1.0   # scenarios/README.md, [dfrpsr] slot_tolerance_m
+DEFAULT_FORMATION_HOLD_S = 5.0   # sim_host/include/sim_host/mission_metrics.hpp, kFormationHold_s
 DEFAULT_SEPARATION_M = 3.0       # [safety] separation_m
 DEFAULT_CLEARANCE_M = 1.0        # [safety] clearance_m
 CROSSCHECK_TOL_M = 0.05          # trace-derived vs metrics.json follow distances
@@ -464,19 +465,38 @@ def analyse(run):
     # --- reformation: metrics.json, and an estimate from slot_error_m ---
     tol, tol_src = scenario_value(run, "dfrpsr", "slot_tolerance_m", DEFAULT_SLOT_TOLERANCE_M)
     r["slot_tol"], r["slot_tol_src"] = tol, tol_src
+    hold = num(run.mission("formation_hold_s"))
+    r["formation_hold"] = hold if hold is not None else DEFAULT_FORMATION_HOLD_S
     r["reform_trace"] = None
     r["reform_trace_state"] = "no slot_error_m column"
     if run.slot_err is not None:
+        # metrics.json's definition: the first time after the gap exit from which every
+        # agent stays within the tolerance for the hold time. Without the gap exit: after the
+        # first tick out of tolerance (the formation must have been lost to be regained).
         viol = np.any(run.slot_err > tol, axis=1)
-        if not viol.any():
-            r["reform_trace"] = float(t[0])
-            r["reform_trace_state"] = "never out of tolerance"
-        elif viol[-1]:
-            r["reform_trace_state"] = "still out of tolerance at the end of the run"
+        if r["gap_exit"] is not None:
+            start = r["gap_exit"]
+        elif viol.any():
+            start = float(t[int(np.flatnonzero(viol)[0])])
         else:
-            last = int(np.flatnonzero(viol)[-1])
-            r["reform_trace"] = float(t[last + 1])
-            r["reform_trace_state"] = "ok"
+            start = float(t[0])
+        ok = ~viol & (t >= start)
+        dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+        since = None
+        for i in range(t.size):
+            if not ok[i]:
+                since = None
+                continue
+            if since is None:
+                since = i
+            if t[i] - t[since] >= r["formation_hold"] - 0.5 * dt:
+                r["reform_trace"] = float(t[since])
+                break
+        if r["reform_trace"] is not None:
+            r["reform_trace_state"] = "ok" if viol.any() else "never out of tolerance"
+        else:
+            r["reform_trace_state"] = (f"not within tolerance for {r['formation_hold']:g} s "
+                                       "before the end of the run")
     mission = run.metrics.get("mission") if run.metrics_ok else None
     r["has_mission"] = isinstance(mission, dict)
     if r["has_mission"] and "reformation_t_s" in mission:
@@ -894,11 +914,14 @@ def write_report(path, title, d, da, s, sa, figs, whiskers):
         row("some agent follows a temporary leader (s, trace)", ts),
     ]
     L += table(hdr, rows) + [""]
-    L.append("The trace estimate of the reformation time is the first tick after the last tick "
-             "at which any agent's `slot_error_m` exceeds the slot tolerance "
+    L.append("The trace estimate of the reformation time is the first tick after the gap exit "
+             "from which every agent's `slot_error_m` stays within the slot tolerance "
              + ", ".join(dict.fromkeys(f"{a['slot_tol']:g} m ({a['slot_tol_src']})"
                                        for _, a in runs))
-             + "; metrics.json's `reformation_t_s` is preferred where present.")
+             + " for "
+             + ", ".join(dict.fromkeys(f"{a['formation_hold']:g} s" for _, a in runs))
+             + " (metrics.json's definition); metrics.json's `reformation_t_s` is preferred "
+               "where present.")
     for r, a in runs:
         if a["reform_metrics"] is not None and a["reform_trace"] is not None and \
                 a["reform_trace_state"] == "ok" and \

@@ -56,6 +56,7 @@ void MissionMetrics::sample(const Simulation& sim) {
   const World& w = sim.world();
   const double tolerance = sim.scenario().slot_tolerance_m;
   bool all_past = true, any_in = false, all_in_slot = true;
+  double worst = 0.0;
   for (std::size_t i = 0; i < sim.agents(); ++i) {
     const Vec2 p = w.vehicle(i).position;
     const double along = (p.x - start_x_) * route_ux_ + (p.y - start_y_) * route_uy_;
@@ -66,6 +67,7 @@ void MissionMetrics::sample(const Simulation& sim) {
     last_y_[i] = p.y;
     const double err = slot_error_m(sim, i);
     max_slot_error_[i] = std::max(max_slot_error_[i], err);
+    worst = std::max(worst, err);
     if (err > tolerance) all_in_slot = false;
     const fw::ControllerStatus& st = sim.agent(i).status();
     if (st.leader != 0 && st.leader <= sim.agents()) {
@@ -79,6 +81,21 @@ void MissionMetrics::sample(const Simulation& sim) {
   }
   const bool after_exit = !has_obstacles_ || exit_t_ >= 0;
   if (!all_in_slot || !after_exit) last_bad_t_ = t;
+  if (all_in_slot && after_exit) {
+    if (in_since_ < 0) {
+      in_since_ = t;
+      in_max_error_ = 0.0;
+    }
+    in_max_error_ = std::max(in_max_error_, worst);
+    // Half a tick of slack: t - in_since_ is a multiple of the step, in floating point.
+    if (reform_t_ < 0 && t - in_since_ >= kFormationHold_s - 0.5 * dt_) {
+      reform_t_ = in_since_;
+      after_reform_max_error_ = in_max_error_;
+    }
+  } else {
+    in_since_ = -1.0;
+  }
+  if (reform_t_ >= 0) after_reform_max_error_ = std::max(after_reform_max_error_, worst);
   if (destination_t_ < 0 && sim.agent(0).status().route_done) destination_t_ = t;
 }
 
@@ -89,16 +106,25 @@ nlohmann::json MissionMetrics::json(const Simulation& sim) const {
   m["time_through_gap_s"] = entry_t_ >= 0 && exit_t_ >= 0
                                 ? nlohmann::json(round6(exit_t_ - entry_t_))
                                 : nlohmann::json(nullptr);
-  // Back in formation from the first tick after which every agent stayed within the slot
-  // tolerance to the end of the run; never if the last tick was still out.
-  const bool regained = initialised_ && last_bad_t_ < last_t_;
-  const double reform_t = last_bad_t_ < 0 ? 0.0 : last_bad_t_ + dt_;
+  // Back in formation (mission_metrics.hpp): from the first time after the exit at which
+  // every follower's true slot error stayed within the tolerance for the hold time.
+  const bool regained = reform_t_ >= 0;
   m["formation_regained"] = regained;
   m["slot_tolerance_m"] = sim.scenario().slot_tolerance_m;
-  m["reformation_t_s"] = regained ? nlohmann::json(round6(reform_t)) : nlohmann::json(nullptr);
+  m["formation_hold_s"] = kFormationHold_s;
+  m["formation_regained_definition"] =
+      "first time after gap_exit_t_s from which every follower's true slot error (true "
+      "position vs its slot around the true leader pose) stays within slot_tolerance_m for "
+      "formation_hold_s";
+  m["reformation_t_s"] = regained ? nlohmann::json(round6(reform_t_)) : nlohmann::json(nullptr);
   m["reformation_after_exit_s"] = regained && exit_t_ >= 0
-                                      ? nlohmann::json(round6(reform_t - exit_t_))
+                                      ? nlohmann::json(round6(reform_t_ - exit_t_))
                                       : nlohmann::json(nullptr);
+  // Whether it then held to the end of the run (the reformation time's former definition),
+  // and the largest slot error of any follower from the reformation on.
+  m["formation_held_to_end"] = regained && last_bad_t_ < reform_t_;
+  m["max_slot_error_after_reformation_m"] =
+      regained ? nlohmann::json(round6(after_reform_max_error_)) : nlohmann::json(nullptr);
   m["destination_t_s"] = time_or_null(destination_t_);
   nlohmann::json pairs = nlohmann::json::array();
   for (const auto& [key, d] : follow_) {

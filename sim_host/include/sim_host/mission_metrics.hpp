@@ -2,6 +2,15 @@
 // The mission's figures of merit, from ground truth, as the DFRPSR paper reports them:
 // when the swarm entered and left the obstacles, when it was back in formation, how far each
 // agent kept from the agent it followed (Figures 2b, 2c, 3), path lengths, time to destination.
+//
+// Back in formation (docs/ALGORITHM.md, "Formation regained"): the first time, once every agent
+// is past the obstacles, from which every follower's slot error stays within the slot
+// tolerance for kFormationHold_s. Slot errors are true positions against the slots around the
+// true leader pose, so sensor noise counts only through what the vehicles really did; the
+// hold keeps a swarm that merely sweeps through the tolerance from counting as re-formed, and
+// an event long after (the approach to the destination, a second obstacle) no longer moves
+// the reformation time, as "within tolerance to the end of the run" did. That older reading
+// is kept as formation_held_to_end, with the largest slot error after the reformation.
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -16,6 +25,8 @@ class Simulation;
 
 class MissionMetrics {
  public:
+  static constexpr double kFormationHold_s = 5.0;
+
   void sample(const Simulation& sim);
   nlohmann::json json(const Simulation& sim) const;
 
@@ -27,7 +38,11 @@ class MissionMetrics {
   double route_ux_ = 1.0, route_uy_ = 0.0, start_x_ = 0.0, start_y_ = 0.0;
   double zone_begin_ = 0.0, zone_end_ = 0.0;  // obstacles' extent along the route, from the start
   double entry_t_ = -1.0, exit_t_ = -1.0;
-  double last_bad_t_ = -1.0;  // last time, after the exit, some agent was out of its slot
+  double last_bad_t_ = -1.0;   // last time, after the exit, some agent was out of its slot
+  double in_since_ = -1.0;     // since when, after the exit, every agent is in its slot
+  double in_max_error_ = 0.0;  // the largest slot error since in_since_
+  double reform_t_ = -1.0;     // the first in_since_ that lasted kFormationHold_s
+  double after_reform_max_error_ = 0.0;
   double destination_t_ = -1.0;
   double last_t_ = 0.0, dt_ = 0.0;
   std::map<std::pair<int, int>, StreamingStats> follow_;  // (agent, followed) -> distances
