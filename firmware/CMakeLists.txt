@@ -2,6 +2,7 @@
 add_library(firmware STATIC
   src/agent_controller.cpp
   src/leader.cpp
+  src/fix_filter.cpp
   src/follower.cpp
   src/avoidance.cpp
   src/navigation.cpp

@@ -49,6 +49,7 @@ AgentController::AgentController(const AgentConfig& config, hal::Hal hal)
   queue_slots_ = slots_;
   status_.slot = slots_.slot_of(cfg_.id);
   status_.role = cfg_.id == 1 ? can::Role::Leader : can::Role::Follower;
+  fix_filter_.configure(cfg_.fix_sigma_m, cfg_.fix_velocity_sigma_mps, dt_s());
 }
 
 float AgentController::dt_s() const {
@@ -76,7 +77,7 @@ void AgentController::step() {
   ++diag_.steps;
 
   receive(now);
-  fix_ = hal_.localization.read();
+  fix_ = fix_filter_.update(hal_.localization.read());
   hal_.range.read(scan_);
   if (!fix_.valid) {
     ++diag_.localization_invalid;

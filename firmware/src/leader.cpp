@@ -74,9 +74,13 @@ void AgentController::lead(hal::Tick now) {
     }
   }
 
-  Point v = (phase_ == can::Phase::Reshape && gap_.latched && !gap_.passed) ? gap_velocity()
-                                                                            : route_velocity();
-  finish_velocity(now, v, fix_.heading_rad);
+  // On the route the V faces along the leg (its bearing, not the direction to the waypoint,
+  // which swings with every fix error as the waypoint comes near); through a gap, along the
+  // passage.
+  float heading = fix_.heading_rad;
+  const bool in_gap = phase_ == can::Phase::Reshape && gap_.latched && !gap_.passed;
+  const Point v = in_gap ? gap_velocity() : route_velocity(heading);
+  finish_velocity(now, v, heading, !in_gap);
   if (status_.avoiding) {
     status_.mode = dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid;
   } else if (phase_ == can::Phase::Reshape) {
@@ -177,18 +181,27 @@ void AgentController::start_registration(hal::Tick now) {
   registration_started_ = true;
 }
 
-Point AgentController::route_velocity() {
+Point AgentController::route_velocity(float& heading) {
+  if (!leg_origin_known_) {
+    leg_origin_ = {fix_.x_m, fix_.y_m};
+    leg_origin_known_ = true;
+  }
   while (status_.waypoint < cfg_.route_length) {
     const Point w = cfg_.route[status_.waypoint];
     if (fm::hypot(w.x - fix_.x_m, w.y - fix_.y_m) > cfg_.waypoint_radius_m) break;
+    leg_origin_ = w;
     ++status_.waypoint;
   }
   if (status_.waypoint >= cfg_.route_length) {
     status_.route_done = true;
     status_.target_valid = false;
-    return {0.0f, 0.0f};  // destination reached: hover
+    return {0.0f, 0.0f};  // destination reached: hover, facing as on the last leg
   }
   const Point w = cfg_.route[status_.waypoint];
+  const Point leg{w.x - leg_origin_.x, w.y - leg_origin_.y};
+  heading = fm::hypot(leg.x, leg.y) > cfg_.waypoint_radius_m
+                ? fm::atan2(leg.y, leg.x)
+                : fm::atan2(w.y - fix_.y_m, w.x - fix_.x_m);
   status_.target = w;
   status_.target_valid = true;
   const float dx = w.x - fix_.x_m;

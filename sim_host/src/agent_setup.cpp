@@ -36,6 +36,10 @@ fw::AgentConfig agent_config(const Scenario& s, std::size_t index) {
     c.route[i] = {static_cast<float>(s.route[i].x), static_cast<float>(s.route[i].y)};
   }
   c.route_length = static_cast<std::uint8_t>(s.route.size());
+  // The fix filter is told the localization's accuracy. It never takes the velocity for more
+  // accurate than 5 cm/s: an ideal velocity would make it stop listening to the fixes.
+  c.fix_sigma_m = static_cast<float>(s.position_noise_m);
+  c.fix_velocity_sigma_mps = static_cast<float>(std::max(s.velocity_noise_mps, 0.05));
   c.separation_m = static_cast<float>(s.separation_m);
   c.safe_dist_m = static_cast<float>(s.safe_dist_m);
   c.queue_spacing_m = static_cast<float>(s.queue_spacing_m);

@@ -31,6 +31,7 @@ constexpr double kMaxTurnRate_dps = 1000.0;
 constexpr double kMaxSpacing_m = 100.0;
 constexpr double kMaxSensorRange_m = 200.0;  // ObstacleReport Distance carries 0..204.75 m
 constexpr double kMaxNoise_m = 100.0;
+constexpr double kMaxVelocityNoise_mps = 10.0;
 constexpr double kMaxSafeDist_m = 100.0;     // GapReport Width carries 0..102.375 m
 constexpr double kMaxQueueSpacing_m = 25.5;  // ReshapeCommand Spacing carries 0..25.5 m
 constexpr double kMaxTolerance_m = 100.0;
@@ -53,7 +54,7 @@ const std::vector<TableSchema>& schema() {
       {"vehicle", false, {"max_speed_mps", "max_accel_mps2", "max_turn_rate_dps"}},
       {"mission", false, {"cruise_speed_mps", "route"}},
       {"sensor", false, {"range_m", "range_noise_m"}},
-      {"localization", false, {"position_noise_m"}},
+      {"localization", false, {"position_noise_m", "velocity_noise_mps"}},
       {"bus", false, {"bitrate_bps", "interface"}},
       {"dfrpsr", false, {"safe_dist_m", "queue_spacing_m", "slot_tolerance_m"}},
       {"safety", false, {"separation_m", "clearance_m"}},
@@ -529,6 +530,8 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   const Section loc = section(r, root, "localization");
   sc.position_noise_m =
       loc.number("position_noise_m", sc.position_noise_m, incl(0), incl(kMaxNoise_m));
+  sc.velocity_noise_mps =
+      loc.number("velocity_noise_mps", sc.velocity_noise_mps, incl(0), incl(kMaxVelocityNoise_mps));
 
   // [bus]
   const Section bus = section(r, root, "bus");

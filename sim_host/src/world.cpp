@@ -146,11 +146,19 @@ hal::LocalizationFix World::localize(std::size_t i) {
     const double ny = rng.normal();
     p = p + Vec2{sigma * nx, sigma * ny};
   }
+  Vec2 vel = v.velocity;
+  const double sigma_v = scenario_.velocity_noise_mps;
+  if (sigma_v > 0.0) {  // drawn after the position's, so position noise alone is unchanged
+    Rng& rng = localization_rng_[i];
+    const double nx = rng.normal();
+    const double ny = rng.normal();
+    vel = vel + Vec2{sigma_v * nx, sigma_v * ny};
+  }
   hal::LocalizationFix fix;
   fix.x_m = static_cast<float>(p.x);
   fix.y_m = static_cast<float>(p.y);
-  fix.vx_mps = static_cast<float>(v.velocity.x);
-  fix.vy_mps = static_cast<float>(v.velocity.y);
+  fix.vx_mps = static_cast<float>(vel.x);
+  fix.vy_mps = static_cast<float>(vel.y);
   fix.heading_rad = static_cast<float>(v.heading_rad);
   fix.valid = true;
   return fix;

@@ -9,6 +9,7 @@ swarm_gtest(firmware_test unit
   queue_test.cpp
   avoidance_test.cpp
   safe_velocity_test.cpp
+  fix_filter_test.cpp
   registration_test.cpp
 )
 target_link_libraries(firmware_test PRIVATE firmware hal_sim)

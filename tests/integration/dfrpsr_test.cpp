@@ -37,6 +37,12 @@ void expect_safe_and_reformed(const nlohmann::json& m, const swarm::sim::Scenari
     EXPECT_TRUE(a["rx_rejected"].empty()) << a.dump();
     EXPECT_EQ(a["tx_refused"].get<std::uint64_t>(), 0u);
   }
+  // With noisy sensors (issue 9, section 4) the formation, once regained, stays within the
+  // tolerance to the end, the approach to the destination included: noise must not break it.
+  if (s.position_noise_m > 0.0 || s.velocity_noise_mps > 0.0 || s.range_noise_m > 0.0) {
+    EXPECT_TRUE(mission["formation_held_to_end"].get<bool>()) << mission.dump();
+    EXPECT_LE(mission["max_slot_error_after_reformation_m"].get<double>(), s.slot_tolerance_m);
+  }
 }
 
 // Every scenario shipped in scenarios/ that has obstacles (the straight V flights without
@@ -81,13 +87,14 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, Variant,
                          variant_name);
 
 // Guards the list above: it holds the scenarios of every class the variants are for (the
-// reference and its variants, the crowded passages of issue 9 section 3), and nothing
-// without obstacles.
+// reference and its variants, the crowded passages of issue 9 section 3, the noisy sensors of
+// section 4), and nothing without obstacles.
 TEST(Variant, EveryShippedScenarioWithObstaclesIsFlown) {
   const std::vector<std::string> names = shipped_scenarios();
   for (const char* expected :
        {"paper", "gap_left", "gap_right", "narrow_gap", "n15", "two_gaps", "crowd_n8_deep",
-        "crowd_n12_wide", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32"}) {
+        "crowd_n12_wide", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32", "noise_fix",
+        "noise_fix_range", "noise_fix_velocity"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   }
   EXPECT_EQ(std::find(names.begin(), names.end(), "v_flight_5"), names.end());

@@ -166,6 +166,8 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   c.route[1] = {30.0f, 4.5f};
   c.route[2] = {-7.0f, 8.25f};
   c.waypoint_radius_m = 2.5f;
+  c.fix_sigma_m = 0.25f;
+  c.fix_velocity_sigma_mps = 0.075f;
   c.slot_gain_per_s = 0.65f;
   c.separation_m = 3.25f;
   c.separation_gain_per_s = 1.55f;
@@ -208,6 +210,8 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
     EXPECT_EQ(d.route[i].y, c.route[i].y) << i;
   }
   EXPECT_EQ(d.waypoint_radius_m, c.waypoint_radius_m);
+  EXPECT_EQ(d.fix_sigma_m, c.fix_sigma_m);
+  EXPECT_EQ(d.fix_velocity_sigma_mps, c.fix_velocity_sigma_mps);
   EXPECT_EQ(d.slot_gain_per_s, c.slot_gain_per_s);
   EXPECT_EQ(d.separation_m, c.separation_m);
   EXPECT_EQ(d.separation_gain_per_s, c.separation_gain_per_s);
@@ -236,7 +240,7 @@ TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
   // The trace serialises AgentConfig field by field (hal/replay/src/trace_format.cpp). A new
   // field changes the struct's size: add it to write_agent_config() and read_agent_config()
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
-  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 212u)
+  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 220u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
 }
 

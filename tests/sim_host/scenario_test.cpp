@@ -72,6 +72,7 @@ TEST(Scenario, FullFileParses) {
       "range_noise_m = 0.1",
       "[localization]",
       "position_noise_m = 0.2",
+      "velocity_noise_mps = 0.05",
       "[bus]",
       "bitrate_bps = 500000",
       "interface = \"can1\"",
@@ -111,6 +112,7 @@ TEST(Scenario, FullFileParses) {
   EXPECT_EQ(s.sensor_range_m, 50.0);
   EXPECT_EQ(s.range_noise_m, 0.1);
   EXPECT_EQ(s.position_noise_m, 0.2);
+  EXPECT_EQ(s.velocity_noise_mps, 0.05);
   EXPECT_EQ(s.bitrate_bps, 500000u);
   EXPECT_EQ(s.interface, "can1");
   EXPECT_EQ(s.safe_dist_m, 7.0);
@@ -149,6 +151,7 @@ TEST(Scenario, OmittedKeysTakeTheStructDefaults) {
   EXPECT_EQ(s.sensor_range_m, d.sensor_range_m);
   EXPECT_EQ(s.range_noise_m, d.range_noise_m);
   EXPECT_EQ(s.position_noise_m, d.position_noise_m);
+  EXPECT_EQ(s.velocity_noise_mps, d.velocity_noise_mps);
   EXPECT_EQ(s.bitrate_bps, d.bitrate_bps);
   EXPECT_EQ(s.interface, d.interface);
   EXPECT_EQ(s.safe_dist_m, d.safe_dist_m);

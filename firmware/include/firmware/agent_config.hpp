@@ -31,6 +31,11 @@ struct AgentConfig {
   std::uint8_t route_length = 0;
   float waypoint_radius_m = 2.0f;
 
+  // Localization accuracy (FixFilter): standard deviation of a fix's x and y, and of its
+  // velocity's components. A fix sigma of 0 is an ideal fix: used as it is.
+  float fix_sigma_m = 0.0f;
+  float fix_velocity_sigma_mps = 0.05f;
+
   float slot_gain_per_s = 0.6f;  // P gain on slot error (velocity per metre)
   float separation_m = 3.0f;     // always-on separation layer acts inside this distance
   float separation_gain_per_s = 1.5f;

@@ -23,6 +23,7 @@
 #include "firmware/agent_config.hpp"
 #include "firmware/avoidance.hpp"
 #include "firmware/diagnostics.hpp"
+#include "firmware/fix_filter.hpp"
 #include "firmware/navigation.hpp"
 #include "firmware/neighbour_table.hpp"
 #include "firmware/obstacle_detection.hpp"
@@ -112,7 +113,7 @@ class AgentController {
   void track_gap();
   void track_exit(hal::Tick now);
   void start_registration(hal::Tick now);
-  Point route_velocity();
+  Point route_velocity(float& heading);
   Point gap_velocity();
 
   // follower.cpp: V slot, queue place, Turn-Back slot
@@ -135,7 +136,8 @@ class AgentController {
   SlotAssignmentCollector collector_;
   hal::RangeScan scan_{};
   Detection detection_{};
-  hal::LocalizationFix fix_{};
+  hal::LocalizationFix fix_{};  // filtered (FixFilter): what the controller flies by
+  FixFilter fix_filter_;
   Counters counters_;
   AvoidState avoid_state_;
   bool had_reference_ = false;   // a leader state was ever available (followers)
@@ -149,6 +151,8 @@ class AgentController {
   bool assignment_applied_ = false;  // Turn-Back slots of this epoch in force
 
   // Leader only.
+  Point leg_origin_;  // where the current route leg began: its bearing orients the V
+  bool leg_origin_known_ = false;
   GapTrack gap_;
   ExitLine exit_;
   Registration registration_;

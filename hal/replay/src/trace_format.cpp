@@ -76,6 +76,8 @@ void write_agent_config(Writer& w, const fw::AgentConfig& c) {
     w.f32(c.route[i].y);
   }
   w.f32(c.waypoint_radius_m);
+  w.f32(c.fix_sigma_m);
+  w.f32(c.fix_velocity_sigma_mps);
   w.f32(c.slot_gain_per_s);
   w.f32(c.separation_m);
   w.f32(c.separation_gain_per_s);
@@ -133,6 +135,8 @@ bool read_agent_config(Reader& r, fw::AgentConfig& c) {
     c.route[i].y = r.f32();
   }
   c.waypoint_radius_m = r.f32();
+  c.fix_sigma_m = r.f32();
+  c.fix_velocity_sigma_mps = r.f32();
   c.slot_gain_per_s = r.f32();
   c.separation_m = r.f32();
   c.separation_gain_per_s = r.f32();

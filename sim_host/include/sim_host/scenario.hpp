@@ -49,7 +49,8 @@ struct Scenario {
   double range_noise_m = 0.0;  // standard deviation, 0 = ideal
 
   // [localization]
-  double position_noise_m = 0.0;  // standard deviation, 0 = ideal (the paper's assumption)
+  double position_noise_m = 0.0;    // standard deviation, 0 = ideal (the paper's assumption)
+  double velocity_noise_mps = 0.0;  // of the fix's velocity components, 0 = ideal
 
   // [bus]
   std::uint32_t bitrate_bps = 1000000;
