@@ -97,6 +97,7 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
           {"encode_errors", d.encode_errors},
           {"localization_invalid", d.localization_invalid},
           {"leader_lost_steps", d.leader_lost},
+          {"separation_infeasible_steps", d.separation_infeasible},
           {"rejected_total", d.rejected_total()}};
 }
 

@@ -221,7 +221,8 @@ nlohmann::json RunRecorder::finish(const Simulation& sim) {
          {"tx_frames", d.tx_frames},
          {"tx_refused", d.tx_refused},
          {"encode_errors", d.encode_errors},
-         {"leader_lost_steps", d.leader_lost}});
+         {"leader_lost_steps", d.leader_lost},
+         {"separation_infeasible_steps", d.separation_infeasible}});
   }
   m["agent_diagnostics"] = agents;
 
