@@ -2,12 +2,14 @@
 add_library(firmware STATIC
   src/agent_controller.cpp
   src/leader.cpp
+  src/fix_filter.cpp
   src/follower.cpp
   src/avoidance.cpp
   src/navigation.cpp
   src/neighbour_table.cpp
   src/obstacle_detection.cpp
   src/registration.cpp
+  src/safe_velocity.cpp
 )
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)
