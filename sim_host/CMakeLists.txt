@@ -9,18 +9,32 @@ add_library(sim_host STATIC
   src/simulation.cpp
   src/run_recorder.cpp
   src/run.cpp
+  src/run_outputs.cpp
+  src/interrupt.cpp
+  src/sha256.cpp
   src/mission_metrics.cpp
 )
 target_include_directories(sim_host PUBLIC include)
+# The build's version and git commit, for the run identity (sim_host/run_outputs.hpp):
+# regenerated at every build, rewritten only when it changes.
+set(SWARM_VERSION_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(swarm_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${SWARM_VERSION_DIR}/sim_host/version.hpp -DVERSION=${PROJECT_VERSION}
+          -P ${PROJECT_SOURCE_DIR}/cmake/SwarmVersion.cmake
+  BYPRODUCTS ${SWARM_VERSION_DIR}/sim_host/version.hpp
+  VERBATIM)
+add_dependencies(sim_host swarm_version)
+target_include_directories(sim_host PRIVATE ${SWARM_VERSION_DIR})
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(sim_host PUBLIC firmware hal_sim can_protocol nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus)
+  PRIVATE candump_format cli_text tomlplusplus::tomlplusplus)
 swarm_host(sim_host)
 
 find_package(CLI11 REQUIRED)
 add_executable(swarm_sim app/swarm_sim.cpp)
-target_link_libraries(swarm_sim PRIVATE sim_host CLI11::CLI11)
+target_link_libraries(swarm_sim PRIVATE sim_host cli_text CLI11::CLI11)
 swarm_host(swarm_sim)
 
 # Processor-in-the-loop traces (docs/MCU.md): recorder, readers, comparison, host replay; the
@@ -29,10 +43,10 @@ add_library(sim_host_pil STATIC src/pil.cpp)
 target_link_libraries(sim_host_pil PUBLIC sim_host hal_replay)
 swarm_host(sim_host_pil)
 add_executable(swarm_pil_record app/swarm_pil_record.cpp)
-target_link_libraries(swarm_pil_record PRIVATE sim_host_pil CLI11::CLI11)
+target_link_libraries(swarm_pil_record PRIVATE sim_host_pil cli_text CLI11::CLI11)
 swarm_host(swarm_pil_record)
 add_executable(swarm_pil_check app/swarm_pil_check.cpp)
-target_link_libraries(swarm_pil_check PRIVATE sim_host_pil CLI11::CLI11)
+target_link_libraries(swarm_pil_check PRIVATE sim_host_pil cli_text CLI11::CLI11)
 swarm_host(swarm_pil_check)
 
 # Live modes over SocketCAN (docs/HOSTED_NODES.md): mirror to an interface,
@@ -48,5 +62,5 @@ target_link_libraries(sim_hosted PUBLIC sim_host hal_linux)
 swarm_host(sim_hosted)
 target_link_libraries(swarm_sim PRIVATE sim_hosted)
 add_executable(swarm_node app/swarm_node.cpp)
-target_link_libraries(swarm_node PRIVATE sim_hosted CLI11::CLI11)
+target_link_libraries(swarm_node PRIVATE sim_hosted cli_text CLI11::CLI11)
 swarm_host(swarm_node)

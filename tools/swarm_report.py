@@ -11,7 +11,11 @@ describes every figure and number.
 
 trace.csv is required; metrics.json is used where present, and whatever it lacks (the whole
 file, its "mission" section, a key) is named in the report and, where possible, recomputed
-from trace.csv. Obstacles come from --scenario, else from the scenario file named in
+from trace.csv. A directory's manifest.json (written last by swarm_sim: the run identity and
+every output's size and SHA-256) is checked first: files that do not match it, or that it does
+not list, are refused (exit 2: the directory mixes runs); a run that did not complete
+(interrupted, stopped) is flagged at the top of the report; a directory without a manifest is
+noted as unchecked. Obstacles come from --scenario, else from the scenario file named in
 metrics.json ("file"), else they are not drawn.
 
 Exit status: 0 report written; 2 usage error or missing/unusable input (message on stderr);
@@ -20,6 +24,7 @@ Exit status: 0 report written; 2 usage error or missing/unusable input (message 
 
 import argparse
 import csv
+import hashlib
 import json
 import math
 import os
@@ -134,6 +139,8 @@ class Run:
         self.scenario_path = None
         self.obstacles = []       # list of (name, [(x, y), ...])
         self.route = []
+        self.identity = None      # manifest.json "run", when the directory has a manifest
+        self.incomplete = None    # why the run's numbers cover only part of it, or None
 
     def note(self, text):
         self.notes.append(text)
@@ -166,6 +173,7 @@ def load_run(key, label, directory):
         raise InputError(f"{label} output directory {d} does not exist")
     if not d.is_dir():
         raise InputError(f"{label} output directory {d} is not a directory")
+    check_manifest(run)
     trace = d / "trace.csv"
     if not trace.is_file():
         raise InputError(f"{label} run: {trace} is missing (is {d} a swarm_sim output "
@@ -173,6 +181,74 @@ def load_run(key, label, directory):
     load_trace(run, trace)
     load_metrics(run, d / "metrics.json")
     return run
+
+
+MANIFEST_FORMAT = "swarm_sim run manifest 1"
+
+
+def file_digest(path):
+    h = hashlib.sha256()
+    n = 0
+    with open(path, "rb") as f:
+        while True:
+            b = f.read(1 << 20)
+            if not b:
+                break
+            h.update(b)
+            n += len(b)
+    return n, h.hexdigest()
+
+
+def check_manifest(run):
+    """The directory's files are the ones its manifest.json names, byte for byte; refuses
+    (InputError) a directory that mixes runs, notes one without a manifest."""
+    d = run.dir
+    path = d / "manifest.json"
+    partial = sorted(p.name for p in d.glob("*.partial"))
+    if not path.is_file():
+        if partial:
+            raise InputError(f"{run.label} run {d}: no manifest.json and {', '.join(partial)}: "
+                             "the run was killed before it ended; run it again")
+        run.note("no manifest.json (a swarm_sim without run manifests, or files put together "
+                 "by hand): trace.csv and metrics.json are not checked to be of one run")
+        print(f"{PROG}: warning: {path} is missing: cannot check that the files of {d} are "
+              "of one run", file=sys.stderr)
+        return
+    try:
+        with open(path) as f:
+            man = json.load(f)
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path} is unreadable ({e})") from e
+    if not isinstance(man, dict) or man.get("format") != MANIFEST_FORMAT \
+            or not isinstance(man.get("files"), dict) or not isinstance(man.get("run"), dict):
+        raise InputError(f"{path} is not a swarm_sim run manifest (\"{MANIFEST_FORMAT}\")")
+    files = man["files"]
+    for name in ("trace.csv", "metrics.json"):
+        if name not in files and (d / name).exists():
+            raise InputError(f"{d / name} is not an output of the run in {path} (the manifest "
+                             "does not list it): a file left by another run")
+    for name, want in sorted(files.items()):
+        p = d / name
+        if not p.is_file():
+            raise InputError(f"{p} is missing, but {path} lists it")
+        try:
+            size, sha = file_digest(p)
+        except OSError as e:
+            raise InputError(f"cannot read {p}: {e.strerror}") from e
+        if not isinstance(want, dict) or size != want.get("bytes") or sha != want.get("sha256"):
+            raise InputError(f"{p} ({size} bytes) is not the file the run in {path} wrote "
+                             f"({want.get('bytes') if isinstance(want, dict) else '?'} bytes, "
+                             "another SHA-256): the directory mixes the files of different runs")
+    run.identity = man["run"]
+    end = run.identity.get("end")
+    if end != "complete":
+        why = run.identity.get("error")
+        text = (f"the run did not complete: it ended \"{end}\" after "
+                f"{run.identity.get('ticks')} of {run.identity.get('planned_ticks')} ticks"
+                + (f" ({why})" if why else "") + "; every number covers only the ticks run")
+        run.note(text)
+        run.incomplete = text
+        print(f"{PROG}: warning: {run.label} run {d}: {text}", file=sys.stderr)
 
 
 def load_trace(run, path):
@@ -289,6 +365,10 @@ def load_metrics(run, path):
         return
     run.metrics = m
     run.metrics_ok = True
+    if run.identity is not None and isinstance(m.get("run"), dict) \
+            and m["run"].get("id") != run.identity.get("id"):
+        raise InputError(f"{path}: run id {m['run'].get('id')} is not the manifest's "
+                         f"{run.identity.get('id')}: the directory mixes runs")
     for k in ("scenario", "algorithm", "agents", "step_ms", "safety", "mission"):
         if k not in m:
             what = ' (gap, reformation and destination times are not available; the ' \
@@ -794,6 +874,9 @@ def write_report(path, title, d, da, s, sa, figs, whiskers):
                 "; no sense & avoid run was given (--sense-avoid)."))
     L.append("Paper: Simulation Results of `dfrpsr.tex` (Figures 2(a)–(c), 3). How to read "
              "this report: `docs/REPORT.md`.")
+    for r, _ in runs:
+        if r.incomplete:
+            L += ["", f"**Warning ({r.label}): {r.incomplete}.**"]
     L += ["", "**" + statement(d, da, s, sa) + "**", ""]
 
     # --- runs ---
@@ -803,8 +886,15 @@ def write_report(path, title, d, da, s, sa, figs, whiskers):
     def mv(r, *k):
         v = r.m(*k)
         return "—" if v is None else str(v)
+    def ident(r):
+        if r.identity is None:
+            return "— (no manifest.json: unchecked)"
+        i = r.identity
+        return (f"{i.get('id')}, {i.get('end')}, {i.get('ticks')} of {i.get('planned_ticks')} "
+                f"ticks, {i.get('version')}; files match manifest.json")
     rows = [
         ["directory"] + [f"`{r.dir}`" for r, _ in runs],
+        ["run (manifest.json)"] + [ident(r) for r, _ in runs],
         ["scenario (metrics.json)"] + [mv(r, "scenario") for r, _ in runs],
         ["algorithm (metrics.json)"] + [mv(r, "algorithm") for r, _ in runs],
         ["agents (metrics.json / trace)"] + [f"{mv(r, 'agents')} / {len(r.agents)}"

@@ -7,10 +7,17 @@
 #include <iterator>
 #include <string>
 
+#include "cli_flags.hpp"
+#include "sim_flags.hpp"
 #include "sim_host/hosted_node.hpp"
 #include "sim_host/live_run.hpp"
 
 namespace swarm::sim {
+
+// --realtime: a tick takes step_ms / FACTOR of wall time; below 0.001 one 20 ms tick takes
+// over 20 s (a 120 s flight, 33 hours), above 1e6 the pacing means nothing.
+inline constexpr double kMinRealtime = 0.001;
+inline constexpr double kMaxRealtime = 1e6;
 
 struct LiveCli {
   std::string can, plant = "vcan1", spawn, filter = "all";
@@ -26,6 +33,7 @@ inline void add_live_options(CLI::App& app, LiveCli& c) {
   auto* can = app.add_option("--can", c.can,
                              "swarm bus interface: every frame of the simulated bus is also "
                              "written there, frames others send there join the bus")
+                  ->check(interface_name())
                   ->group(group);
   auto* hosted = app.add_flag("--hosted", c.hosted,
                               "hosted-nodes mode: every agent's firmware runs in its own "
@@ -33,12 +41,14 @@ inline void add_live_options(CLI::App& app, LiveCli& c) {
                      ->needs(can)
                      ->group(group);
   app.add_option("--plant", c.plant, "plant link interface of --hosted (CAN FD, MTU 72)")
+      ->check(interface_name())
       ->needs(hosted)
       ->capture_default_str()
       ->group(group);
   app.add_option("--spawn", c.spawn,
                  "start this swarm_node once per agent (without it, start them yourself: "
                  "swarm_node --scenario FILE --id N)")
+      ->check(cli::non_empty())
       ->needs(hosted)
       ->group(group);
   app.add_option("--node-timeout-ms", c.node_timeout_ms,
@@ -59,8 +69,9 @@ inline void add_live_options(CLI::App& app, LiveCli& c) {
       ->needs(hosted)
       ->group(group);
   app.add_option("--realtime", c.realtime,
-                 "pace the run at FACTOR x real time (1 = live; default: as fast as possible)")
-      ->check(CLI::PositiveNumber)
+                 "pace the run at FACTOR x real time (1 = live; 0.001 to 1e6; default: as fast "
+                 "as possible)")
+      ->check(cli::number_in(kMinRealtime, kMaxRealtime))
       ->needs(can)
       ->group(group);
   app.add_option("--can-filter", c.filter,

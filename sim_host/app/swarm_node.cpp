@@ -15,11 +15,14 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "can_protocol/message_set.hpp"
+#include "cli_flags.hpp"
 #include "firmware/capacities.hpp"
 #include "hal/linux/clocks.hpp"
 #include "hal/linux/linux_can_port.hpp"
+#include "sim_flags.hpp"
 #include "sim_host/agent_setup.hpp"
 #include "sim_host/hosted_node.hpp"
 #include "sim_host/plant_link.hpp"
@@ -127,16 +130,22 @@ int main(int argc, char** argv) {
   int timeout_ms = 10000, start_timeout_ms = 60000;
   bool quiet = false;
   app.add_option("-s,--scenario", scenario_path, "scenario file (TOML), as given to swarm_sim")
-      ->required();
+      ->required()
+      ->check(swarm::cli::non_empty());
   app.add_option("--id", id, "node ID = agent ID (1 is the leader)")
       ->required()
       ->check(CLI::Range(1u, static_cast<unsigned>(swarm::fw::kMaxAgents)));
-  app.add_option("--can", can_iface, "swarm bus interface (SYNC frames)")->capture_default_str();
-  app.add_option("--plant", plant_iface, "plant link interface (CAN FD, MTU 72)")
+  app.add_option("--can", can_iface, "swarm bus interface (SYNC frames)")
+      ->check(swarm::sim::interface_name())
       ->capture_default_str();
-  app.add_option("--algorithm", algorithm, "override the scenario's algorithm, as swarm_sim")
-      ->check(CLI::IsMember({"dfrpsr", "sense_avoid"}));
-  app.add_option("--diagnostics", diagnostics, "write the node's diagnostics (JSON) here at exit");
+  app.add_option("--plant", plant_iface, "plant link interface (CAN FD, MTU 72)")
+      ->check(swarm::sim::interface_name())
+      ->capture_default_str();
+  auto* alg_opt = app.add_option("--algorithm", algorithm,
+                                 "override the scenario's run.algorithm (dfrpsr or sense_avoid), "
+                                 "as swarm_sim");
+  app.add_option("--diagnostics", diagnostics, "write the node's diagnostics (JSON) here at exit")
+      ->check(swarm::cli::non_empty());
   app.add_option("--timeout-ms", timeout_ms, "give up when the next tick takes longer than this")
       ->check(CLI::Range(1, 3600000))
       ->capture_default_str();
@@ -156,12 +165,10 @@ int main(int argc, char** argv) {
   swarm::fw::AgentConfig config;
   std::string bytes;
   try {
-    scenario =
-        swarm::sim::load_scenario(scenario_path, static_cast<std::uint32_t>(swarm::fw::kMaxAgents));
-    if (!algorithm.empty()) {
-      scenario.algorithm = algorithm == "sense_avoid" ? swarm::sim::Algorithm::SenseAvoid
-                                                      : swarm::sim::Algorithm::Dfrpsr;
-    }
+    std::vector<swarm::sim::ScenarioOverride> overrides;
+    if (alg_opt->count() > 0) overrides.push_back({"--algorithm", "run.algorithm", algorithm});
+    scenario = swarm::sim::load_scenario(
+        scenario_path, static_cast<std::uint32_t>(swarm::fw::kMaxAgents), overrides);
     if (id > scenario.agents) {
       std::fprintf(stderr, "swarm_node: --id %u: the scenario has %u agents\n", id,
                    scenario.agents);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_flags.hpp"
 #include "sim_host/pil.hpp"
 
 namespace {
@@ -197,27 +198,48 @@ int main(int argc, char** argv) {
   const char* modes_help =
       "fail unless the agent broadcast these modes in this order (comma-separated DBC names: "
       "formation, reshape, queue, turn_back, ...)";
+  namespace cli = swarm::cli;
   auto* cmp = app.add_subcommand("compare", "image outputs against the trace's, bit for bit");
-  cmp->add_option("trace", trace_path, "trace (swarm_pil_record)")->required();
-  cmp->add_option("result", result_path, "result (swarm_fw_pil.elf)")->required();
+  cmp->add_option("trace", trace_path, "trace (swarm_pil_record)")
+      ->required()
+      ->check(cli::non_empty());
+  cmp->add_option("result", result_path, "result (swarm_fw_pil.elf)")
+      ->required()
+      ->check(cli::non_empty());
   cmp->add_option("--require-modes", modes, modes_help)->delimiter(',');
 
   auto* rep = app.add_subcommand("replay", "replay a trace on the host and compare");
-  rep->add_option("trace", trace_path, "trace (swarm_pil_record)")->required();
+  rep->add_option("trace", trace_path, "trace (swarm_pil_record)")
+      ->required()
+      ->check(cli::non_empty());
   rep->add_option("--require-modes", modes, modes_help)->delimiter(',');
 
   BudgetOptions bo;
   std::vector<std::string> results;
   auto* bud = app.add_subcommand("budget", "instructions per step against the control period");
-  bud->add_option("results", results, "result files (swarm_fw_pil.elf)")->required();
-  bud->add_option("--core-hz", bo.core_hz, "clock of the target core")->capture_default_str();
-  bud->add_option("--cpi", bo.cpi, "assumed cycles per instruction")->capture_default_str();
-  bud->add_option("--fraction", bo.fraction, "share of the control period a step may use")
+  bud->add_option("results", results, "result files (swarm_fw_pil.elf)")
+      ->required()
+      ->check(cli::non_empty());
+  // Wider than any Cortex-M, narrow enough that NaN, zero and absurd values are refused.
+  bud->add_option("--core-hz", bo.core_hz, "clock of the target core, Hz (1e3 to 1e10)")
+      ->check(cli::number_in(1e3, 1e10))
       ->capture_default_str();
-  bud->add_option("--icount-shift", bo.icount_shift, "QEMU -icount shift of the runs")
+  bud->add_option("--cpi", bo.cpi, "assumed cycles per instruction (> 0 and <= 100)")
+      ->check(cli::number_in(0.0, 100.0, true))
       ->capture_default_str();
-  bud->add_option("--report", bo.report, "also write the report (Markdown) here");
-  bud->add_option("--title", bo.title, "report heading")->capture_default_str();
+  bud->add_option("--fraction", bo.fraction,
+                  "share of the control period a step may use (> 0 and <= 1)")
+      ->check(cli::number_in(0.0, 1.0, true))
+      ->capture_default_str();
+  // QEMU accepts -icount shift=0..10 (MAX_ICOUNT_SHIFT).
+  bud->add_option("--icount-shift", bo.icount_shift, "QEMU -icount shift of the runs (0 to 10)")
+      ->check(CLI::Range(0u, 10u))
+      ->capture_default_str();
+  bud->add_option("--report", bo.report, "also write the report (Markdown) here")
+      ->check(cli::non_empty());
+  bud->add_option("--title", bo.title, "report heading")
+      ->check(cli::non_empty())
+      ->capture_default_str();
 
   try {
     app.parse(argc, argv);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_flags.hpp"
 #include "firmware/capacities.hpp"
 #include "sim_host/pil.hpp"
 #include "sim_host/scenario.hpp"
@@ -34,22 +35,27 @@ int main(int argc, char** argv) {
       "received frames) and outputs (motion setpoint, sent frames) of chosen agents, tick by "
       "tick, from a lockstep run of a scenario."};
   app.footer("Exit status: 0 recorded, 2 usage or scenario error, 3 output error.");
-  std::string scenario_path, out;
+  std::string scenario_path, out, duration, swarm_size;
   std::vector<unsigned> agents;
-  double duration = 0;
-  unsigned swarm_size = 0;
   bool quiet = false;
-  app.add_option("-s,--scenario", scenario_path, "scenario file (TOML)")->required();
+  app.add_option("-s,--scenario", scenario_path, "scenario file (TOML)")
+      ->required()
+      ->check(swarm::cli::non_empty());
   app.add_option("-a,--agent", agents, "agent ID to record (repeatable)")->required();
   app.add_option("-o,--out", out,
                  "trace file; {agent} is replaced by the agent ID (required with several agents)")
-      ->required();
-  auto* dur_opt = app.add_option("--duration", duration, "override the simulated duration, seconds")
-                      ->check(CLI::PositiveNumber);
+      ->required()
+      ->check(swarm::cli::non_empty());
+  // Scenario keys: checked by the scenario reader, with the file's limits.
+  auto* dur_opt = app.add_option("--duration", duration,
+                                 "override the scenario's run.duration_s, seconds (> 0 and <= "
+                                 "100000)")
+                      ->option_text("S");
   auto* size_opt =
       app.add_option("--agents", swarm_size,
-                     "override the swarm size (the V grows along its legs; for step budgets at the "
-                     "firmware's capacity)");
+                     "override the scenario's swarm.agents (1 to SWARM_MAX_AGENTS; the V grows "
+                     "along its legs; for step budgets at the firmware's capacity)")
+          ->option_text("N");
   app.add_flag("-q,--quiet", quiet, "no summary lines");
   try {
     app.parse(argc, argv);
@@ -62,21 +68,16 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
+  std::vector<ScenarioOverride> overrides;
+  if (dur_opt->count() > 0) overrides.push_back({"--duration", "run.duration_s", duration});
+  if (size_opt->count() > 0) overrides.push_back({"--agents", "swarm.agents", swarm_size});
   Scenario scenario;
   try {
-    scenario = load_scenario(scenario_path, static_cast<std::uint32_t>(swarm::fw::kMaxAgents));
+    scenario =
+        load_scenario(scenario_path, static_cast<std::uint32_t>(swarm::fw::kMaxAgents), overrides);
   } catch (const ScenarioError& e) {
     std::fprintf(stderr, "swarm_pil_record: %s\n", e.what());
     return kExitUsage;
-  }
-  if (dur_opt->count() > 0) scenario.duration_s = duration;
-  if (size_opt->count() > 0) {
-    if (swarm_size < 1 || swarm_size > swarm::fw::kMaxAgents) {
-      std::fprintf(stderr, "swarm_pil_record: --agents %u: must be 1..%zu (SWARM_MAX_AGENTS)\n",
-                   swarm_size, swarm::fw::kMaxAgents);
-      return kExitUsage;
-    }
-    scenario.agents = swarm_size;
   }
   std::vector<std::uint8_t> ids;
   for (unsigned a : agents) {

@@ -1,53 +1,26 @@
 #include "sim_host/live_run.hpp"
 
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
+#include "sim_host/interrupt.hpp"
+#include "sim_host/run_outputs.hpp"
 #include "sim_host/socketcan_link.hpp"
 
 namespace swarm::sim {
 namespace {
 
-volatile std::sig_atomic_t g_interrupted = 0;
-
-extern "C" void on_interrupt(int) {
-  g_interrupted = 1;
-}
-
-// SIGINT/SIGTERM end the run between two ticks, so the logs end cleanly and the nodes are told.
-class InterruptGuard {
- public:
-  InterruptGuard() {
-    g_interrupted = 0;
-    old_int_ = std::signal(SIGINT, on_interrupt);
-    old_term_ = std::signal(SIGTERM, on_interrupt);
-  }
-  ~InterruptGuard() {
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-  InterruptGuard(const InterruptGuard&) = delete;
-  InterruptGuard& operator=(const InterruptGuard&) = delete;
-
- private:
-  void (*old_int_)(int) = nullptr;
-  void (*old_term_)(int) = nullptr;
-};
-
 void write_json(const std::string& dir, const char* name, const nlohmann::json& j) {
-  const std::string path = (std::filesystem::path(dir) / name).string();
-  std::ofstream out(path, std::ios::out | std::ios::trunc);
-  out << j.dump(2) << '\n';
-  if (!out) throw std::runtime_error(path + ": write failed");
+  write_file_atomically((std::filesystem::path(dir) / name).string(), j.dump(2) + "\n");
 }
 
-TickObserver interruptible(const TickObserver& observer) {
-  return [observer](const Simulation& sim) {
-    if (g_interrupted != 0) return false;
-    return !observer || observer(sim);
-  };
+// Clears what an earlier run left, once the interfaces are open (a run that cannot start
+// leaves the folder as it was).
+void clear_folder(const std::string& dir, LiveOutcome& out) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create: " + ec.message());
+  out.removed = remove_earlier_outputs(dir, true);
 }
 
 LiveOutcome run_mirror(const Scenario& scenario, const SimulationOptions& options,
@@ -59,19 +32,24 @@ LiveOutcome run_mirror(const Scenario& scenario, const SimulationOptions& option
     out.status = kExitInterface;
     return out;
   }
+  clear_folder(outputs.out_dir, out);
   MirrorHooks hooks(gateway, live.lockstep.realtime, scenario.step_ms);
-  InterruptGuard guard;
-  out.metrics = run_scenario(scenario, options, outputs, interruptible(observer), hooks);
-  nlohmann::json j = {{"mode", "mirror"},
+  out.metrics = run_scenario(scenario, options, outputs, observer, hooks);
+  const bool interrupted = out.metrics["run"]["end"] == to_string(RunEnd::Interrupted);
+  nlohmann::json j = {{"run_id", out.metrics["run"]["id"]},
+                      {"mode", "mirror"},
                       {"interface", live.can},
-                      {"completed", hooks.error().empty() && g_interrupted == 0},
+                      {"completed", hooks.error().empty() && !interrupted},
                       {"error", hooks.error()},
                       {"swarm_bus", hooks.stats().json()}};
   write_json(outputs.out_dir, "live.json", j);
+  std::vector<std::string> files = recorder_outputs(outputs);
+  files.push_back("live.json");
+  write_manifest(outputs.out_dir, out.metrics["run"], files);
   if (!hooks.error().empty()) {
     out.status = kExitInterface;
     out.error = hooks.error();
-  } else if (g_interrupted != 0) {
+  } else if (interrupted) {
     out.status = kExitInterrupted;
     out.error = "interrupted; outputs cover the ticks run";
   }
@@ -87,8 +65,6 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
     out.status = kExitInterface;
     return out;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(outputs.out_dir, ec);
   NodeProcesses processes;
   SocketCanNodeLink link;
   if (!link.open(live.plant, scenario.agents, live.spawn.empty() ? nullptr : &processes,
@@ -96,6 +72,7 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
     out.status = kExitInterface;
     return out;
   }
+  clear_folder(outputs.out_dir, out);
   if (!live.spawn.empty() &&
       !processes.spawn(live.spawn, live.node_args, scenario.agents, outputs.out_dir, out.error)) {
     out.status = kExitInterface;
@@ -106,42 +83,56 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
     lockstep.log = [](const std::string& s) { std::fprintf(stderr, "swarm_sim: %s\n", s.c_str()); };
   }
   LockstepMaster master(scenario, live.config_digest, link, &gateway, lockstep);
-  InterruptGuard guard;
-  const auto report = [&](bool completed) {
+  // hosted.json, then the manifest over every output, the node processes' files included.
+  const auto report = [&](bool completed, const nlohmann::json& run, bool recorded) {
     nlohmann::json j = master.json();
+    j["run_id"] = run["id"];
     j["interface"] = live.can;
     j["plant_interface"] = live.plant;
     j["completed"] = completed;
+    std::vector<std::string> files;
+    if (recorded) files = recorder_outputs(outputs);
+    files.push_back("hosted.json");
     if (processes.count() > 0) {
       nlohmann::json outcomes = nlohmann::json::array();
       for (const std::string& s : processes.outcomes()) outcomes.push_back(s);
       j["node_processes"] = outcomes;
+      for (std::size_t i = 1; i <= scenario.agents; ++i) {
+        files.push_back("node_" + std::to_string(i) + ".log");
+        files.push_back("node_" + std::to_string(i) + ".json");
+      }
     }
     write_json(outputs.out_dir, "hosted.json", j);
+    write_manifest(outputs.out_dir, run, files);
   };
   if (!master.handshake()) {
     master.finish(plant::EndReason::Aborted);
     processes.stop(1000);
-    out.status = kExitInterface;
+    const bool interrupted = interrupt_requested();
+    out.status = interrupted ? kExitInterrupted : kExitInterface;
     out.error = "hosted nodes: " + master.error();
-    report(false);
+    report(false,
+           run_record(scenario, interrupted ? RunEnd::Interrupted : RunEnd::NotStarted, 0,
+                      planned_ticks(scenario), master.error()),
+           false);
     return out;
   }
   try {
-    out.metrics = run_scenario(scenario, options, outputs, interruptible(observer), master);
+    out.metrics = run_scenario(scenario, options, outputs, observer, master);
   } catch (...) {
     master.finish(plant::EndReason::Aborted);
     throw;
   }
-  const bool ok = !master.failed() && g_interrupted == 0;
+  const bool interrupted = out.metrics["run"]["end"] == to_string(RunEnd::Interrupted);
+  const bool ok = !master.failed() && !interrupted;
   master.finish(ok ? plant::EndReason::Complete : plant::EndReason::Aborted);
   processes.stop(5000);
-  report(ok);
+  report(ok, out.metrics["run"], true);
   if (master.failed()) {
     out.status = kExitNode;
     out.error = master.error();
     if (processes.count() > 0) out.error += " (node logs: " + outputs.out_dir + "/node_*.log)";
-  } else if (g_interrupted != 0) {
+  } else if (interrupted) {
     out.status = kExitInterrupted;
     out.error = "interrupted; outputs cover the ticks run";
   }

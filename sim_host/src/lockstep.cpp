@@ -5,6 +5,7 @@
 
 #include "can_protocol/messages.hpp"
 #include "sim_host/agent_setup.hpp"
+#include "sim_host/interrupt.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -128,6 +129,7 @@ bool LockstepMaster::handshake() {
   std::size_t seen = 0;
   std::vector<plant::PlantFrame> in;
   while (seen < nodes_.size()) {
+    if (interrupt_requested()) return fail("interrupted while waiting for the nodes' Hello");
     const double left = options_.start_timeout_ms - ms_since(start);
     if (left <= 0) {
       std::string missing;

@@ -2,6 +2,9 @@
 
 #include <vector>
 
+#include "sim_host/interrupt.hpp"
+#include "sim_host/run_outputs.hpp"
+
 namespace swarm::sim {
 
 nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& options,
@@ -16,17 +19,30 @@ nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& o
   Simulation sim(scenario, options);
   RunRecorder recorder(sim, outputs);
   std::vector<DeliveredFrame> delivered;
+  std::string error;
   while (!sim.finished()) {
     delivered.clear();
     sim.prepare_tick();
-    if (!hooks.step_controllers(sim)) break;
+    if (!hooks.step_controllers(sim)) {
+      error = hooks.stop_reason();
+      break;
+    }
     recorder.sample(sim);
     sim.finish_tick(delivered);
     recorder.frames(delivered);
-    if (!hooks.after_tick(sim, delivered)) break;
+    if (!hooks.after_tick(sim, delivered)) {
+      error = hooks.stop_reason();
+      break;
+    }
     if (observer && !observer(sim)) break;
+    if (interrupt_requested()) break;  // at a tick boundary: every output ends with tick k
   }
-  return recorder.finish(sim);
+  const RunEnd end = sim.finished()          ? RunEnd::Complete
+                     : interrupt_requested() ? RunEnd::Interrupted
+                                             : RunEnd::Stopped;
+  nlohmann::json m = recorder.finish(sim, end, error);
+  write_manifest(outputs.out_dir, m["run"], recorder.outputs());
+  return m;
 }
 
 }  // namespace swarm::sim

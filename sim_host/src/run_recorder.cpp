@@ -55,16 +55,17 @@ RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
   std::error_code ec;
   std::filesystem::create_directories(options_.out_dir, ec);
   if (ec) throw std::runtime_error(options_.out_dir + ": cannot create: " + ec.message());
+  remove_earlier_outputs(options_.out_dir, false);
   log_path_ = join(options_.out_dir, "frames.log");
   trace_path_ = join(options_.out_dir, "trace.csv");
   metrics_path_ = join(options_.out_dir, "metrics.json");
-  log_ = std::make_unique<CandumpLogWriter>(log_path_, sim.scenario().interface);
+  log_ = std::make_unique<CandumpLogWriter>(log_path_ + kPartialSuffix, sim.scenario().interface);
   if (options_.trace) {
     trace_buffer_.resize(1 << 16);
     trace_.rdbuf()->pubsetbuf(trace_buffer_.data(),
                               static_cast<std::streamsize>(trace_buffer_.size()));
-    trace_.open(trace_path_, std::ios::out | std::ios::trunc);
-    if (!trace_) throw std::runtime_error(trace_path_ + ": cannot create");
+    trace_.open(trace_path_ + kPartialSuffix, std::ios::out | std::ios::trunc);
+    if (!trace_) throw std::runtime_error(trace_path_ + kPartialSuffix + ": cannot create");
     trace_ << "tick,t_s,agent,x_m,y_m,vx_mps,vy_mps,heading_deg,mode,role,leader,slot,"
               "setpoint_vx_mps,setpoint_vy_mps,slot_error_m,rx_rejected,tx_refused\n";
   }
@@ -129,14 +130,38 @@ void RunRecorder::frames(const std::vector<DeliveredFrame>& delivered) {
   log_->write(delivered);
 }
 
-nlohmann::json RunRecorder::finish(const Simulation& sim) {
+std::vector<std::string> recorder_outputs(const RecorderOptions& options) {
+  std::vector<std::string> names = {"frames.log"};
+  if (options.trace) names.push_back("trace.csv");
+  names.push_back("metrics.json");
+  return names;
+}
+
+namespace {
+
+void rename_partial(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(path + kPartialSuffix, path, ec);
+  if (ec)
+    throw std::runtime_error(path + ": cannot rename " + kPartialSuffix + ": " + ec.message());
+}
+
+}  // namespace
+
+nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std::string& error) {
   log_->flush();
+  log_.reset();
+  rename_partial(log_path_);
   if (options_.trace) {
     trace_.flush();
     if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
+    trace_.close();
+    if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
+    rename_partial(trace_path_);
   }
   const Scenario& s = sim.scenario();
   nlohmann::json m;
+  m["run"] = run_record(s, end, sim.tick(), sim.total_ticks(), error);
   m["scenario"] = s.name;
   m["file"] = s.path;
   m["algorithm"] = to_string(s.algorithm);
@@ -174,6 +199,8 @@ nlohmann::json RunRecorder::finish(const Simulation& sim) {
   }
   safety["clearance_bound_m"] = s.clearance_m;
   safety["clearance_violation_ticks"] = clearance_violation_ticks_;
+  // swarm_sim's exit status 7 and its summary line say the same (README, "Exit status").
+  safety["bounds_kept"] = separation_violation_ticks_ == 0 && clearance_violation_ticks_ == 0;
   m["safety"] = safety;
   m["mission"] = mission_.json(sim);
 
@@ -225,9 +252,7 @@ nlohmann::json RunRecorder::finish(const Simulation& sim) {
   }
   m["agent_diagnostics"] = agents;
 
-  std::ofstream out(metrics_path_, std::ios::out | std::ios::trunc);
-  out << m.dump(2) << '\n';
-  if (!out) throw std::runtime_error(metrics_path_ + ": write failed");
+  write_file_atomically(metrics_path_, m.dump(2) + "\n");
   return m;
 }
 

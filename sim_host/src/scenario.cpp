@@ -13,7 +13,9 @@
 #include <utility>
 #include <vector>
 
+#include "sim_host/sha256.hpp"
 #include "sim_host/world.hpp"
+#include "text_escape.hpp"
 
 namespace swarm::sim {
 
@@ -98,11 +100,7 @@ std::string format_measure(double v) {
 
 // A value as the user wrote it, for "(got ...)".
 std::string show(const toml::node& n) {
-  if (const auto* s = n.as_string()) {
-    std::string text = s->get();
-    if (text.size() > 40) text = text.substr(0, 37) + "...";
-    return "\"" + text + "\"";
-  }
+  if (const auto* s = n.as_string()) return "\"" + text::escaped(s->get(), 40) + "\"";
   if (const auto* i = n.as_integer()) return std::to_string(i->get());
   if (const auto* f = n.as_floating_point()) return format_double(f->get());
   if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
@@ -154,13 +152,26 @@ std::string suggestion(std::string_view unknown, const std::vector<std::string_v
 }
 
 // --- errors ---------------------------------------------------------------------------------
+// A flag's value standing in for a key, as inserted into the document.
+struct Inserted {
+  const ScenarioOverride* from;
+  bool overflow;  // an integer literal beyond 64 bits (inserted as a float)
+};
+
 class Reporter {
  public:
   explicit Reporter(const std::string& path) : path_(path) {}
 
-  // "path:line: key: what", or "path: key: what" when there is no line to point at.
+  // "path:line: key: what", or "path: key: what" when there is no line to point at; for a key
+  // a flag gave, "--flag TEXT: key what".
   [[noreturn]] void fail(std::uint32_t line, std::string_view key, std::string_view what) const {
-    std::string m = path_;
+    std::string m;
+    if (const Inserted* o = inserted(key)) {
+      m = o->from->flag + " " + text::quoted(o->from->text) + ": " + std::string(key) + " " +
+          std::string(what);
+      throw ScenarioError(m);
+    }
+    m = path_;
     if (line > 0) m += ":" + std::to_string(line);
     m += ": ";
     m += key;
@@ -169,8 +180,17 @@ class Reporter {
     throw ScenarioError(m);
   }
 
+  void add(const ScenarioOverride& o, bool overflow) { inserted_.push_back({&o, overflow}); }
+  const Inserted* inserted(std::string_view key) const {
+    for (auto it = inserted_.rbegin(); it != inserted_.rend(); ++it) {
+      if (it->from->key == key) return &*it;
+    }
+    return nullptr;
+  }
+
  private:
   const std::string& path_;
+  std::vector<Inserted> inserted_;
 };
 
 struct Bound {
@@ -237,12 +257,15 @@ class Section {
                        std::int64_t hi) const {
     const toml::node* n = find(k);
     if (!n) return def;
+    const std::string range =
+        "must be between " + std::to_string(lo) + " and " + std::to_string(hi);
+    if (const Inserted* o = r_.inserted(key(k)); o != nullptr && o->overflow) {
+      fail(k, range + " (got " + text::quoted(o->from->text) + ")");
+    }
     const auto* i = n->as_integer();
     if (!i) fail(k, "must be an integer" + got(*n));
     const std::int64_t v = i->get();
-    if (v < lo || v > hi) {
-      fail(k, "must be between " + std::to_string(lo) + " and " + std::to_string(hi) + got(*n));
-    }
+    if (v < lo || v > hi) fail(k, range + got(*n));
     return v;
   }
 
@@ -425,7 +448,69 @@ Obstacle read_obstacle(const Reporter& r, const toml::table& t, std::size_t inde
   return ob;
 }
 
+// An integer literal: optional sign, decimal digits.
+bool integer_literal(std::string_view t) {
+  std::size_t i = (!t.empty() && (t[0] == '+' || t[0] == '-')) ? 1 : 0;
+  if (i == t.size()) return false;
+  for (; i < t.size(); ++i) {
+    if (t[i] < '0' || t[i] > '9') return false;
+  }
+  return true;
+}
+
+// Puts each flag's value into the document in place of its key, typed as its text reads.
+void insert_overrides(Reporter& r, toml::table& root, const std::vector<ScenarioOverride>& list) {
+  for (const ScenarioOverride& o : list) {
+    const std::size_t dot = o.key.find('.');
+    const std::string table = o.key.substr(0, dot);
+    const std::string key = o.key.substr(dot + 1);
+    toml::node* t = root.get(table);
+    if (t == nullptr) {
+      root.insert_or_assign(table, toml::table{});
+      t = root.get(table);
+    }
+    if (!t->is_table()) continue;  // check_structure() reports the file's mistake
+    toml::table& tbl = *t->as_table();
+    const std::string_view text = o.text;
+    bool overflow = false;
+    if (integer_literal(text)) {
+      std::int64_t v = 0;
+      const char* begin = text.data() + (text[0] == '+' ? 1 : 0);
+      const auto res = std::from_chars(begin, text.data() + text.size(), v);
+      if (res.ec == std::errc{}) {
+        tbl.insert_or_assign(key, v);
+        r.add(o, false);
+        continue;
+      }
+      overflow = true;
+    }
+    double d = 0.0;
+    const char* begin = text.data() + (!text.empty() && text[0] == '+' ? 1 : 0);
+    const auto res = std::from_chars(begin, text.data() + text.size(), d);
+    if (!text.empty() && res.ec == std::errc{} && res.ptr == text.data() + text.size()) {
+      tbl.insert_or_assign(key, d);
+    } else if (overflow) {
+      tbl.insert_or_assign(key, std::numeric_limits<double>::infinity());
+    } else {
+      tbl.insert_or_assign(key, o.text);
+    }
+    r.add(o, overflow);
+  }
+}
+
 }  // namespace
+
+std::string interface_name_problem(std::string_view name) {
+  if (name.empty() || name.size() > kMaxInterfaceChars) {
+    return "must be 1 to 15 characters (Linux IFNAMSIZ)";
+  }
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return "may hold only letters, digits, '_', '-' and '.'";
+  }
+  return {};
+}
 
 const char* to_string(Algorithm a) {
   switch (a) {
@@ -438,8 +523,8 @@ const char* to_string(Algorithm a) {
 }
 
 Scenario parse_scenario(const std::string& toml_text, const std::string& path_for_errors,
-                        std::uint32_t max_agents) {
-  const Reporter r(path_for_errors);
+                        std::uint32_t max_agents, const std::vector<ScenarioOverride>& overrides) {
+  Reporter r(path_for_errors);
   toml::table root;
   try {
     root = toml::parse(toml_text, path_for_errors);
@@ -449,10 +534,12 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
                         std::to_string(at.column) + ": " + std::string(e.description()));
   }
 
+  insert_overrides(r, root, overrides);
   check_structure(r, root);
 
   Scenario sc;
   sc.path = path_for_errors;
+  sc.source_sha256 = sha256_hex(toml_text);
 
   // [scenario]
   const Section scen = section(r, root, "scenario");
@@ -535,17 +622,8 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   sc.bitrate_bps = static_cast<std::uint32_t>(
       bus.integer("bitrate_bps", sc.bitrate_bps, kMinBitrate, kMaxBitrate));
   sc.interface = bus.string("interface", sc.interface);
-  if (sc.interface.empty() || sc.interface.size() > kMaxInterfaceChars) {
-    bus.fail("interface",
-             "must be 1 to 15 characters (Linux IFNAMSIZ)" + got(*bus.find("interface")));
-  }
-  for (const char c : sc.interface) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
-    if (!ok) {
-      bus.fail("interface",
-               "may hold only letters, digits, '_', '-' and '.'" + got(*bus.find("interface")));
-    }
+  if (const std::string problem = interface_name_problem(sc.interface); !problem.empty()) {
+    bus.fail("interface", problem + got(*bus.find("interface")));
   }
 
   // [dfrpsr]
@@ -626,7 +704,8 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   return sc;
 }
 
-Scenario load_scenario(const std::string& path, std::uint32_t max_agents) {
+Scenario load_scenario(const std::string& path, std::uint32_t max_agents,
+                       const std::vector<ScenarioOverride>& overrides) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw ScenarioError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::string text;
@@ -637,7 +716,7 @@ Scenario load_scenario(const std::string& path, std::uint32_t max_agents) {
   const int err = errno;
   std::fclose(f);
   if (failed) throw ScenarioError(path + ": cannot read (" + std::strerror(err) + ")");
-  return parse_scenario(text, path, max_agents);
+  return parse_scenario(text, path, max_agents, overrides);
 }
 
 }  // namespace swarm::sim

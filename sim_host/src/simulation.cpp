@@ -26,6 +26,11 @@ struct Simulation::Node final : AgentView {
   }
 };
 
+std::uint64_t planned_ticks(const Scenario& s) {
+  return static_cast<std::uint64_t>(
+      std::llround(s.duration_s / (static_cast<double>(s.step_ms) * 1e-3)));
+}
+
 Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
     : scenario_(scenario),
       options_(options),
@@ -34,7 +39,7 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
       order_rng_(scenario.seed, 0x0de5u) {
   tick_ns_ = static_cast<std::uint64_t>(scenario_.step_ms) * 1'000'000u;
   dt_s_ = static_cast<double>(scenario_.step_ms) * 1e-3;
-  total_ticks_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s / dt_s_));
+  total_ticks_ = planned_ticks(scenario_);
   if (options_.threads == 0) options_.threads = 1;
   for (std::size_t i = 0; i < scenario_.agents; ++i) {
     nodes_.push_back(std::make_unique<Node>(agent_config(scenario_, i), scenario_.step_ms * 1000u));

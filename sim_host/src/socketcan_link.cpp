@@ -104,6 +104,9 @@ bool NodeProcesses::spawn(const std::string& program, const std::vector<std::str
       // The node must not outlive the simulator.
       prctl(PR_SET_PDEATHSIG, SIGKILL);
       if (getppid() != parent) _exit(126);
+      // Its own process group: a Ctrl-C at the terminal reaches the simulator only, which
+      // ends the run at a tick boundary and then tells the nodes to stop.
+      setpgid(0, 0);
       const int null_fd = ::open("/dev/null", O_RDONLY);
       if (null_fd >= 0) dup2(null_fd, 0);
       dup2(log_fd, 1);

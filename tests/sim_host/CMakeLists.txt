@@ -14,3 +14,13 @@ target_link_libraries(scenario_test PRIVATE sim_host)
 target_compile_definitions(scenario_test PRIVATE SWARM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 swarm_gtest(world_test unit world_test.cpp)
 target_link_libraries(world_test PRIVATE sim_host)
+
+# Command-line overrides of scenario keys, checked as the file's values
+swarm_gtest(scenario_override_test unit scenario_override_test.cpp)
+target_link_libraries(scenario_override_test PRIVATE sim_host)
+
+# Run outputs: SHA-256, run identity, manifest, stale files, interrupted runs
+swarm_gtest(run_outputs_test unit run_outputs_test.cpp)
+target_link_libraries(run_outputs_test PRIVATE sim_host)
+target_compile_definitions(run_outputs_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")

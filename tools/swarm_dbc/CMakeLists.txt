@@ -1,6 +1,6 @@
 # swarm_dbc: the DBC file and the PROTOCOL.md tables, generated from message_set.hpp.
 add_executable(swarm_dbc main.cpp generate.cpp)
-target_link_libraries(swarm_dbc PRIVATE can_protocol CLI11::CLI11)
+target_link_libraries(swarm_dbc PRIVATE can_protocol cli_text CLI11::CLI11)
 target_compile_definitions(swarm_dbc PRIVATE SWARM_PROJECT_VERSION="${PROJECT_VERSION}")
 swarm_host(swarm_dbc)
 

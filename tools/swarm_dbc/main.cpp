@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "cli_flags.hpp"
 #include "generate.hpp"
 
 int main(int argc, char** argv) {
@@ -12,7 +13,9 @@ int main(int argc, char** argv) {
       "with --markdown the generated tables of docs/PROTOCOL.md."};
   std::string output;
   bool markdown = false;
-  app.add_option("-o,--output", output, "Write to FILE instead of stdout")->option_text("FILE");
+  app.add_option("-o,--output", output, "Write to FILE instead of stdout ('-': stdout)")
+      ->option_text("FILE")
+      ->check(swarm::cli::non_empty());
   app.add_flag("--markdown", markdown, "Print the PROTOCOL.md message and bus-load tables");
   try {
     app.parse(argc, argv);

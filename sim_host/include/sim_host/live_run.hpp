@@ -35,10 +35,13 @@ inline constexpr int kExitInterrupted = 130;
 struct LiveOutcome {
   int status = 0;
   std::string error;
-  nlohmann::json metrics;  // of the ticks run (also when the run stopped early)
+  nlohmann::json metrics;            // of the ticks run (also when the run stopped early)
+  std::vector<std::string> removed;  // files of an earlier run removed from the folder
 };
 
-// Output errors throw std::runtime_error, as run_scenario() does.
+// Output errors throw std::runtime_error, as run_scenario() does. SIGINT/SIGTERM (with the
+// caller's InterruptGuard, sim_host/interrupt.hpp) end the run at a tick boundary in both
+// modes, as in-process; the outputs are whole and manifest.json is written last.
 LiveOutcome run_live(const Scenario& scenario, const SimulationOptions& options,
                      const RecorderOptions& outputs, const TickObserver& observer,
                      const LiveOptions& live);

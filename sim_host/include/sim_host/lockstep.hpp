@@ -105,6 +105,7 @@ class MirrorHooks final : public TickHooks {
   MirrorHooks(BusGateway& gateway, double realtime, std::uint32_t step_ms)
       : pump_(gateway), pacer_(realtime, step_ms) {}
   bool after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) override;
+  std::string stop_reason() const override { return error_; }
   const std::string& error() const { return error_; }
   const GatewayStats& stats() const { return pump_.stats(); }
 
@@ -139,6 +140,7 @@ class LockstepMaster final : public TickHooks {
   bool handshake();
   bool step_controllers(Simulation& sim) override;
   bool after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) override;
+  std::string stop_reason() const override { return error_; }
   // Tells every node to stop (End). Call once, after the run.
   void finish(plant::EndReason reason);
 

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "sim_host/run_recorder.hpp"
@@ -11,10 +12,13 @@
 
 namespace swarm::sim {
 
-// Called after each tick; return false to stop the run early (the outputs written so far are
-// kept and the metrics cover the ticks run).
+// Called after each tick; return false to stop the run early (the outputs cover the ticks
+// run, metrics.json and manifest.json say "stopped").
 using TickObserver = std::function<bool(const Simulation&)>;
 
+// Runs every tick of the scenario, or until an observer or hook stops it or a signal asks
+// (sim_host/interrupt.hpp; then the run ends after the tick it is in). Writes the recorder's
+// outputs and manifest.json (sim_host/run_outputs.hpp) and returns the metrics.
 nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& options,
                             const RecorderOptions& outputs, const TickObserver& observer = {});
 
@@ -35,6 +39,8 @@ class TickHooks {
     (void)delivered;
     return true;
   }
+  // Why a hook stopped the run (metrics.json "run"."error").
+  virtual std::string stop_reason() const { return {}; }
 };
 
 nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& options,

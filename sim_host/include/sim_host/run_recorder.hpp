@@ -1,7 +1,8 @@
 #pragma once
-// Everything a run leaves behind, written as the run goes (so an interrupted run keeps what
-// it wrote): the candump -L log of every frame on the bus, the CSV trace of every agent's
-// state per tick, and at the end a JSON summary of the metrics.
+// Everything a run leaves behind: the candump -L log of every frame on the bus and the CSV
+// trace of every agent's state per tick, written as the run goes under temporary names
+// (sim_host/run_outputs.hpp) and renamed when it ends, and at the end a JSON summary of the
+// metrics with the run's identity and how it ended.
 #include <cstdint>
 #include <fstream>
 #include <memory>
@@ -11,6 +12,7 @@
 
 #include "sim_host/candump_log.hpp"
 #include "sim_host/mission_metrics.hpp"
+#include "sim_host/run_outputs.hpp"
 #include "sim_host/simulation.hpp"
 
 namespace swarm::sim {
@@ -21,13 +23,18 @@ struct RecorderOptions {
   double settle_s = 20.0;  // slot errors count from here on ("steady state")
 };
 
+// The names (in the output folder) of the files a recorder with these options writes:
+// frames.log, trace.csv unless options.trace is off, metrics.json.
+std::vector<std::string> recorder_outputs(const RecorderOptions& options);
+
 // Ground-truth slot error of agent i: distance from the V slot it holds (its controller's slot
 // table) around the true leader pose.
 double slot_error_m(const Simulation& sim, std::size_t i);
 
 class RunRecorder {
  public:
-  // Throws std::runtime_error when an output file cannot be created.
+  // Removes what an earlier run left of the recorder's files in the folder; throws
+  // std::runtime_error when an output file cannot be created.
   RunRecorder(const Simulation& sim, RecorderOptions options);
   ~RunRecorder();
 
@@ -35,12 +42,17 @@ class RunRecorder {
   void sample(const Simulation& sim);
   // After finish_tick(): the frames the bus completed in that tick.
   void frames(const std::vector<DeliveredFrame>& delivered);
-  // Flushes the log and trace, writes metrics.json, returns the metrics.
-  nlohmann::json finish(const Simulation& sim);
+  // Flushes the log and trace and gives them their names, writes metrics.json (its "run":
+  // run_record() with `end` and `error`), returns the metrics.
+  nlohmann::json finish(const Simulation& sim, RunEnd end = RunEnd::Complete,
+                        const std::string& error = {});
 
+  // Final paths (the files have them once finish() returned).
   const std::string& log_path() const { return log_path_; }
   const std::string& trace_path() const { return trace_path_; }
   const std::string& metrics_path() const { return metrics_path_; }
+  // The names (in the output folder) of the files this recorder writes.
+  std::vector<std::string> outputs() const { return recorder_outputs(options_); }
 
  private:
   struct Stat {

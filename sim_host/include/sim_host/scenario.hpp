@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sim_host/geometry.hpp"
@@ -18,7 +19,8 @@ struct Obstacle {
 };
 
 struct Scenario {
-  std::string path;  // file it was read from
+  std::string path;           // file it was read from
+  std::string source_sha256;  // SHA-256 of the file's bytes (the run identity names it)
   std::string name;
   std::string description;
 
@@ -74,11 +76,28 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A value a command-line flag gives in place of a key of the file (swarm_sim --duration 20):
+// it is checked exactly as the file's own value would be, so the file's limits are the
+// flag's. The text is typed as the flag's value: an integer literal, else a number, else a
+// string; an error names the flag and the key: "--duration nan: run.duration_s must be a
+// finite number (got nan)".
+struct ScenarioOverride {
+  std::string flag;  // "--duration"
+  std::string key;   // "run.duration_s"
+  std::string text;  // as typed
+};
+
 // Reads and validates a file; throws ScenarioError. Unknown tables and keys are errors
 // (a typo must not silently fall back to a default). max_agents is the firmware's capacity.
-Scenario load_scenario(const std::string& path, std::uint32_t max_agents);
+Scenario load_scenario(const std::string& path, std::uint32_t max_agents,
+                       const std::vector<ScenarioOverride>& overrides = {});
 Scenario parse_scenario(const std::string& toml_text, const std::string& path_for_errors,
-                        std::uint32_t max_agents);
+                        std::uint32_t max_agents,
+                        const std::vector<ScenarioOverride>& overrides = {});
+
+// What is wrong with a SocketCAN interface name by the rule of [bus] interface (1 to 15
+// letters, digits, '_', '-', '.'), or "" when it is fine; for flags that name interfaces.
+std::string interface_name_problem(std::string_view name);
 
 const char* to_string(Algorithm a);
 

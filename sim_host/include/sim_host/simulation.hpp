@@ -25,6 +25,9 @@ namespace swarm::sim {
 
 enum class StepOrder { InOrder, Shuffled };
 
+// The ticks a run of the scenario has: its duration in steps, rounded.
+std::uint64_t planned_ticks(const Scenario& s);
+
 // What the recorder and the metrics read of agent i's controller: the controller stepped in
 // this process, or, in hosted-nodes mode (docs/HOSTED_NODES.md), what the node's own process
 // reported for the tick.
