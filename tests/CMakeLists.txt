@@ -18,3 +18,4 @@ add_subdirectory(registration_quality)  # after no_heap: uses swarm_no_heap_test
 add_subdirectory(lint)
 add_subdirectory(mcu)
 add_subdirectory(vcan)
+add_subdirectory(fuzz)

@@ -4,10 +4,44 @@
 #include <cstdio>
 #include <vector>
 
+#include "text_escape.hpp"
+
 namespace swarm::tools {
 namespace {
 
 constexpr char kHex[] = "0123456789ABCDEF";
+
+// Text of the line quoted back in an error message: at most this much of a token.
+constexpr std::size_t kEchoBytes = 32;
+
+// Length of the UTF-8 sequence starting at s[i] (1..4), or 0 if it is not well-formed
+// (RFC 3629: no overlong forms, no surrogates, nothing above U+10FFFF).
+std::size_t utf8_sequence(std::string_view s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;  // bounds of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size()) return 0;
+  if (b(i + 1) < lo || b(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k) {
+    if (b(i + k) < 0x80 || b(i + k) > 0xBF) return 0;
+  }
+  return n;
+}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -44,6 +78,9 @@ bool parse_timestamp(const std::string& tok, std::uint64_t& t_us, std::string& e
     error = "timestamp must have seconds, '.', and decimals";
     return false;
   }
+  // Every timestamp the writer can print (any 64-bit microsecond count) reads back, and no
+  // larger one.
+  constexpr std::uint64_t kMaxSec = UINT64_MAX / 1000000u;
   std::uint64_t sec = 0;
   for (std::size_t i = 0; i < dot; ++i) {
     const char c = body[i];
@@ -51,11 +88,12 @@ bool parse_timestamp(const std::string& tok, std::uint64_t& t_us, std::string& e
       error = "timestamp seconds must be decimal digits";
       return false;
     }
-    if (sec > (UINT64_MAX / 1000000u - 9u) / 10u) {
+    const auto d = static_cast<std::uint64_t>(c - '0');
+    if (sec > (kMaxSec - d) / 10u) {
       error = "timestamp too large";
       return false;
     }
-    sec = sec * 10u + static_cast<std::uint64_t>(c - '0');
+    sec = sec * 10u + d;
   }
   const std::string frac = body.substr(dot + 1);
   if (frac.size() > 6) {
@@ -74,6 +112,10 @@ bool parse_timestamp(const std::string& tok, std::uint64_t& t_us, std::string& e
       d = static_cast<std::uint64_t>(c - '0');
     }
     us = us * 10u + d;
+  }
+  if (sec == kMaxSec && us > UINT64_MAX % 1000000u) {
+    error = "timestamp too large";
+    return false;
   }
   t_us = sec * 1000000u + us;
   return true;
@@ -100,7 +142,7 @@ bool parse_data(const std::string& s, std::size_t max, std::uint8_t* out, std::s
     const int hi = hex_value(s[i]);
     const int lo = hex_value(s[i + 1]);
     if (hi < 0 || lo < 0) {
-      error = "data is not hex: '" + s + "'";
+      error = "data is not hex: " + text::quoted(s, kEchoBytes);
       return false;
     }
     if (n == max) {
@@ -125,14 +167,14 @@ bool parse_frame(const std::string& tok, CandumpRecord& r, std::string& error) {
   }
   const std::string id_str = tok.substr(0, hash);
   if (id_str.size() != 3 && id_str.size() != 8) {
-    error = "identifier must be 3 or 8 hex digits: '" + id_str + "'";
+    error = "identifier must be 3 or 8 hex digits: " + text::quoted(id_str, kEchoBytes);
     return false;
   }
   std::uint32_t id = 0;
   for (char c : id_str) {
     const int v = hex_value(c);
     if (v < 0) {
-      error = "identifier is not hex: '" + id_str + "'";
+      error = "identifier is not hex: " + text::quoted(id_str, kEchoBytes);
       return false;
     }
     id = (id << 4) | static_cast<std::uint32_t>(v);
@@ -247,36 +289,79 @@ std::string hex_bytes(const std::uint8_t* bytes, std::size_t n) {
   return s;
 }
 
-std::string format_candump_frame(const swarm::can::Frame& f) {
-  char id[16];
+namespace {
+
+// The simulator writes a line per frame: no printf on this path.
+void append_hex(std::string& out, std::uint32_t v, int digits) {
+  for (int i = digits - 1; i >= 0; --i) out.push_back(kHex[(v >> (4 * i)) & 0xFu]);
+}
+
+void append_decimal(std::string& out, std::uint64_t v, int width) {
+  char digits[20];
+  int n = 0;
+  do {
+    digits[n++] = static_cast<char>('0' + v % 10);
+    v /= 10;
+  } while (v != 0);
+  for (int i = n; i < width; ++i) out.push_back('0');
+  while (n > 0) out.push_back(digits[--n]);
+}
+
+void append_frame(std::string& s, const swarm::can::Frame& f) {
   if (f.extended) {
-    std::snprintf(id, sizeof id, "%08X", static_cast<unsigned>(f.id & 0x1FFFFFFFu));
+    append_hex(s, f.id & 0x1FFFFFFFu, 8);
   } else {
-    std::snprintf(id, sizeof id, "%03X", static_cast<unsigned>(f.id & 0x7FFu));
+    append_hex(s, f.id & 0x7FFu, 3);
   }
-  const std::size_t n = f.dlc < swarm::can::kMaxDlc ? f.dlc : swarm::can::kMaxDlc;
-  std::string s = id;
   s += '#';
-  s += hex_bytes(f.data.data(), n);
+  const std::size_t n = f.dlc < swarm::can::kMaxDlc ? f.dlc : swarm::can::kMaxDlc;
+  for (std::size_t i = 0; i < n; ++i) append_hex(s, f.data[i], 2);
   if (f.dlc > swarm::can::kMaxDlc) {
     s += '_';
     s += kHex[f.dlc > 15 ? 15 : f.dlc];
   }
+}
+
+}  // namespace
+
+std::string format_candump_frame(const swarm::can::Frame& f) {
+  std::string s;
+  s.reserve(32);
+  append_frame(s, f);
   return s;
 }
 
 std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
                                 const swarm::can::Frame& f) {
-  char ts[48];
-  std::snprintf(ts, sizeof ts, "(%010llu.%06llu) ",
-                static_cast<unsigned long long>(t_us / 1000000u),
-                static_cast<unsigned long long>(t_us % 1000000u));
-  return ts + iface + " " + format_candump_frame(f);
+  std::string s;
+  s.reserve(48 + iface.size());
+  s += '(';
+  append_decimal(s, t_us / 1000000u, 10);
+  s += '.';
+  append_decimal(s, t_us % 1000000u, 6);
+  s += ") ";
+  s += iface;
+  s += ' ';
+  append_frame(s, f);
+  return s;
 }
 
 std::uint64_t candump_us_from_seconds(double t_s) {
   if (!(t_s > 0.0)) return 0;
   return static_cast<std::uint64_t>(std::llround(t_s * 1e6));
+}
+
+const char* iface_problem(std::string_view name) {
+  if (name.empty()) return "is empty";
+  if (name.size() > kMaxIfaceBytes) return "is longer than 64 bytes";
+  for (std::size_t i = 0; i < name.size();) {
+    const auto c = static_cast<unsigned char>(name[i]);
+    if (c <= 0x20 || c == 0x7F || c == '#') return "holds a blank, a control character or '#'";
+    const std::size_t n = utf8_sequence(name, i);
+    if (n == 0) return "is not UTF-8";
+    i += n;
+  }
+  return nullptr;
 }
 
 bool is_blank_line(const std::string& line) {
@@ -308,6 +393,10 @@ bool parse_candump_line(const std::string& line, CandumpRecord& out, std::string
     error = "missing interface name";
     return false;
   }
+  if (const char* problem = iface_problem(out.iface)) {
+    error = std::string("interface name ") + problem + ": " + text::quoted(out.iface, kEchoBytes);
+    return false;
+  }
   if (!parse_frame(tok[i + 1], out, error)) return false;
   i += 2;
   if (i < tok.size()) {
@@ -315,7 +404,7 @@ bool parse_candump_line(const std::string& line, CandumpRecord& out, std::string
     if (tok.size() == i + 1 && (d == "R" || d == "T" || d == "r" || d == "t")) {
       out.direction = static_cast<char>(d[0] & ~0x20);
     } else {
-      error = "unexpected text after the frame: '" + d + "'";
+      error = "unexpected text after the frame: " + text::quoted(d, kEchoBytes);
       return false;
     }
   }

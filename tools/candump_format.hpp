@@ -15,12 +15,16 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "can_protocol/frame.hpp"
 
 namespace swarm::tools {
 
 inline constexpr std::size_t kCanFdMaxData = 64;
+// Longest interface name a reader takes (Linux names have at most 15 bytes; logs of other
+// tools may name channels more freely).
+inline constexpr std::size_t kMaxIfaceBytes = 64;
 inline constexpr std::uint32_t kCanErrFlag = 0x20000000u;
 
 enum class CandumpKind : std::uint8_t { Classic, Remote, Fd, Error };
@@ -58,11 +62,17 @@ std::uint64_t candump_us_from_seconds(double t_s);
 // Upper-case hex of `n` bytes, no separators.
 std::string hex_bytes(const std::uint8_t* bytes, std::size_t n);
 
+// Why `name` cannot be the interface of a log line (nullptr when it can): empty, longer than
+// kMaxIfaceBytes, a control character or '#', or not UTF-8. A name that passes prints as it
+// is on a terminal and in JSON.
+const char* iface_problem(std::string_view name);
+
 // True for a line holding only whitespace (skipped by readers, not an error).
 bool is_blank_line(const std::string& line);
 
 // Parses one line (a trailing "\r" or "\n" is allowed). On failure returns false and puts
-// a human-readable reason into `error`; `out` is then unspecified.
+// a human-readable reason into `error` (printable ASCII: what it quotes of the line is
+// escaped and cut, tools/text_escape.hpp); `out` is then unspecified.
 bool parse_candump_line(const std::string& line, CandumpRecord& out, std::string& error);
 
 }  // namespace swarm::tools

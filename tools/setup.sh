@@ -19,6 +19,8 @@ PACKAGES=(
   python3 python3-can python3-canmatrix python3-matplotlib python3-numpy
   # formatting (lint.clang_format)
   clang-format
+  # fuzz tests (tests/fuzz): clang with libFuzzer and the sanitizer runtimes
+  clang libclang-rt-14-dev
   # Cortex-M4F cross build and emulator
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # SocketCAN inside user-mode Linux
@@ -84,7 +86,7 @@ mapfile -t still < <(missing_packages)
 [ "${#still[@]}" -eq 0 ] || die "still not installed after apt-get install: ${still[*]}"
 
 # The tools the build actually calls.
-for tool in cmake ninja g++ git clang-format arm-none-eabi-g++ arm-none-eabi-nm arm-none-eabi-size \
+for tool in cmake ninja g++ git clang-format clang++ arm-none-eabi-g++ arm-none-eabi-nm arm-none-eabi-size \
   qemu-system-arm linux.uml candump; do
   command -v "$tool" >/dev/null 2>&1 || die "$tool not on PATH after installation"
 done

@@ -1,5 +1,8 @@
 #include "sim_host/candump_log.hpp"
 
+#include "candump_format.hpp"
+#include "text_escape.hpp"
+
 #include <algorithm>
 #include <stdexcept>
 #include <utility>
@@ -8,53 +11,19 @@ namespace swarm::sim {
 
 namespace {
 
-constexpr char kHex[] = "0123456789ABCDEF";
-
 void validate_iface(const std::string& iface) {
-  const bool bad = iface.empty() || std::any_of(iface.begin(), iface.end(), [](char c) {
-                     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '#';
-                   });
-  if (bad) throw std::invalid_argument("candump log: bad interface name '" + iface + "'");
-}
-
-void append_decimal(std::string& out, std::uint64_t v, int width) {
-  char digits[20];
-  int n = 0;
-  do {
-    digits[n++] = static_cast<char>('0' + v % 10);
-    v /= 10;
-  } while (v != 0);
-  for (int i = n; i < width; ++i) out.push_back('0');
-  while (n > 0) out.push_back(digits[--n]);
-}
-
-void append_hex(std::string& out, std::uint32_t v, int digits) {
-  for (int i = digits - 1; i >= 0; --i) out.push_back(kHex[(v >> (4 * i)) & 0xFu]);
+  if (const char* problem = tools::iface_problem(iface)) {
+    throw std::invalid_argument("candump log: interface name " + std::string(problem) + ": '" +
+                                text::escaped(iface) + "'");
+  }
 }
 
 }  // namespace
 
+// One format for every candump line the project writes or reads (tools/candump_format.hpp).
 std::string format_candump_line(const can::Frame& frame, std::uint64_t t_ns,
                                 std::string_view iface) {
-  const std::uint64_t us = t_ns / 1000;
-  std::string line;
-  line.reserve(64);
-  line.push_back('(');
-  append_decimal(line, us / 1'000'000, 10);
-  line.push_back('.');
-  append_decimal(line, us % 1'000'000, 6);
-  line += ") ";
-  line += iface;
-  line.push_back(' ');
-  if (frame.extended) {
-    append_hex(line, frame.id & ((1u << 29) - 1u), 8);
-  } else {
-    append_hex(line, frame.id & ((1u << 11) - 1u), 3);
-  }
-  line.push_back('#');
-  const std::size_t n = std::min<std::size_t>(frame.dlc, can::kMaxDlc);
-  for (std::size_t i = 0; i < n; ++i) append_hex(line, frame.data[i], 2);
-  return line;
+  return tools::format_candump_line(t_ns / 1000, std::string(iface), frame);
 }
 
 CandumpLogWriter::CandumpLogWriter(const std::string& path, std::string iface)

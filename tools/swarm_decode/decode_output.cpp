@@ -79,7 +79,9 @@ std::string record_frame_text(const CandumpRecord& rec) {
     case CandumpKind::Classic:
       return format_candump_frame(rec.frame());
     case CandumpKind::Error:
-      return s + "#" + hex_bytes(rec.data.data(), rec.len);
+      s += "#" + hex_bytes(rec.data.data(), rec.len);
+      if (rec.dlc > 8) s += std::string("_") + "0123456789ABCDEF"[rec.dlc & 0x0F];
+      return s;
     case CandumpKind::Fd: {
       const char flags[] = "0123456789ABCDEF";
       return s + "##" + flags[rec.fd_flags & 0x0F] + hex_bytes(rec.data.data(), rec.len);

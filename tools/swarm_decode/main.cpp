@@ -4,25 +4,46 @@
 //   swarm_decode --json run.log > run.jsonl    one JSON object per frame
 //
 // Exit status: 0 when every line parsed (frames the protocol rejects still count as parsed),
-// 1 when some line was not candump syntax, 2 for usage errors.
+// 1 when some line was not candump syntax (or longer than any candump line), 2 for usage
+// errors and for input that cannot be opened or read (a directory, a missing file, a read
+// error; the message says why).
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 #include <iostream>
-#include <map>
 #include <string>
 
-#include "candump_format.hpp"
-#include "decode_output.hpp"
+#include "cli_flags.hpp"
+#include "line_splitter.hpp"
+#include "log_decoder.hpp"
+#include "text_escape.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitMalformed = 1;
+constexpr int kExitInput = 2;
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
       "Decode a candump -L log of the swarm CAN bus (file, or stdin for '-' / no argument). "
       "Frames the protocol rejects are printed as REJECTED <status>; malformed lines are "
-      "reported on stderr."};
+      "reported on stderr (escaped, cut; the first 100)."};
+  app.footer(
+      "Exit status: 0 every line parsed, 1 some line was malformed, 2 usage error or input "
+      "that cannot be opened or read.");
   std::string path = "-";
   bool json = false;
   bool summary = false;
-  app.add_option("log", path, "candump -L log file, '-' for stdin")->option_text("FILE");
+  app.add_option("log", path, "candump -L log file, '-' for stdin")
+      ->option_text("FILE")
+      ->check(swarm::cli::non_empty());
   app.add_flag("--json", json,
                "One JSON object per frame (raw and physical value of every signal)");
   app.add_flag("--summary", summary, "Print counts per message and status to stderr at the end");
@@ -33,52 +54,74 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
 
-  std::ifstream file;
-  std::istream* in = &std::cin;
+  const std::string name = path == "-" ? "<stdin>" : swarm::text::escaped(path, 256);
+  int fd = 0;
   if (path != "-") {
-    file.open(path);
-    if (!file) {
-      std::cerr << "swarm_decode: cannot open " << path << "\n";
-      return 2;
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      std::cerr << "swarm_decode: cannot open " << name << ": " << std::strerror(errno) << "\n";
+      return kExitInput;
     }
-    in = &file;
+  }
+  struct stat st {};
+  if (fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    std::cerr << "swarm_decode: " << name << ": is a directory, not a candump log\n";
+    return kExitInput;
   }
 
-  std::map<std::string, std::size_t> per_message;
-  std::map<std::string, std::size_t> per_status;
-  std::size_t frames = 0;
-  std::size_t malformed = 0;
-  std::size_t line_no = 0;
-  std::string line;
-  swarm::tools::CandumpRecord rec;
-  std::string error;
-  while (std::getline(*in, line)) {
-    ++line_no;
-    if (swarm::tools::is_blank_line(line)) continue;
-    if (!swarm::tools::parse_candump_line(line, rec, error)) {
-      ++malformed;
-      std::cerr << (path == "-" ? "<stdin>" : path) << ":" << line_no
-                << ": malformed line: " << error << "\n";
-      continue;
+  swarm::tools::LineSplitter splitter;
+  swarm::tools::LogDecoder decoder(json, name);
+  std::string out, err;
+  const auto on_line = [&](std::string_view line, std::uint64_t length) {
+    decoder.line(line, length, out, err);
+  };
+  const auto emit = [&] {
+    if (!out.empty()) {
+      std::cout << out;
+      std::cout.flush();  // live: candump -L vcan0 | swarm_decode
+      out.clear();
     }
-    ++frames;
-    const swarm::tools::DecodeResult r = swarm::tools::decode_record(rec);
-    ++per_status[r.status];
-    if (r.spec != nullptr) ++per_message[r.spec->name];
-    if (json) {
-      std::cout << swarm::tools::json_record(rec, r, line_no).dump() << "\n";
-    } else {
-      std::cout << swarm::tools::human_line(rec, r) << "\n";
+    if (!err.empty()) {
+      std::cerr << err;
+      err.clear();
     }
-    std::cout.flush();
+  };
+  static char buf[1 << 16];
+  int read_errno = 0;
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      read_errno = errno;
+      break;
+    }
+    if (n == 0) break;
+    splitter.push(std::string_view(buf, static_cast<std::size_t>(n)), on_line);
+    emit();
   }
+  splitter.finish(on_line);
+  emit();
+  if (fd != 0) ::close(fd);
 
+  const std::size_t malformed = decoder.malformed();
   if (summary) {
-    std::cerr << "lines: " << line_no << ", frames: " << frames
+    std::cerr << "lines: " << decoder.lines() << ", frames: " << decoder.frames()
               << ", malformed lines: " << malformed << "\n";
-    for (const auto& [name, n] : per_message)
-      std::cerr << "  message " << name << ": " << n << "\n";
-    for (const auto& [name, n] : per_status) std::cerr << "  status " << name << ": " << n << "\n";
+    for (const auto& [msg, n] : decoder.per_message())
+      std::cerr << "  message " << msg << ": " << n << "\n";
+    for (const auto& [st_name, n] : decoder.per_status())
+      std::cerr << "  status " << st_name << ": " << n << "\n";
+  } else if (malformed > swarm::tools::LogDecoder::kMaxReported) {
+    std::cerr << "swarm_decode: " << malformed << " malformed lines in all\n";
   }
-  return malformed == 0 ? 0 : 1;
+  if (read_errno != 0) {
+    std::cerr << "swarm_decode: " << name << ": read error after line " << decoder.lines() << ": "
+              << std::strerror(read_errno) << "\n";
+    return kExitInput;
+  }
+  if (!std::cout) {
+    std::cerr << "swarm_decode: cannot write the output\n";
+    return kExitInput;
+  }
+  return malformed == 0 ? kExitOk : kExitMalformed;
 }

@@ -6,7 +6,9 @@
 //
 // The timestamp is the simulated end of the frame, t_end_ns, truncated to whole microseconds:
 // 10-digit zero-padded seconds, 6-digit microseconds. Identifiers are 8 uppercase hex digits
-// when extended, 3 when standard; data bytes are uppercase hex, DLC 0 gives "ID#".
+// when extended, 3 when standard; data bytes are uppercase hex, DLC 0 gives "ID#", a DLC of
+// 9..15 prints 8 bytes and "_X". The line is tools/candump_format.hpp's, the format the
+// project's readers parse.
 #include <cstdint>
 #include <fstream>
 #include <memory>
@@ -28,8 +30,8 @@ std::string format_candump_line(const can::Frame& frame, std::uint64_t t_ns,
 class CandumpLogWriter {
  public:
   // Creates (truncates) the file, written through a 64 KiB buffer. Throws std::runtime_error
-  // when it cannot be opened, std::invalid_argument for an empty interface name or one with
-  // whitespace or '#'.
+  // when it cannot be opened, std::invalid_argument for an interface name a candump log cannot
+  // hold (tools::iface_problem: empty, blanks, control characters, '#', not UTF-8).
   CandumpLogWriter(const std::string& path, std::string iface);
   // Writes to a stream the caller keeps alive.
   CandumpLogWriter(std::ostream& out, std::string iface);

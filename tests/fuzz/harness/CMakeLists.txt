@@ -1,0 +1,23 @@
+# The fuzz harnesses, a project of its own: libFuzzer needs clang, the main build uses g++.
+# tests/fuzz/CMakeLists.txt builds it (ExternalProject) with SWARM_ROOT = the source tree.
+cmake_minimum_required(VERSION 3.25)
+project(swarm_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+find_package(nlohmann_json REQUIRED)
+
+set(flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+          -g -O1 -Wall -Wextra -Werror)
+add_executable(candump_fuzz
+  candump_fuzz.cpp
+  ${SWARM_ROOT}/tools/candump_format.cpp
+  ${SWARM_ROOT}/tools/swarm_decode/decode_output.cpp
+  ${SWARM_ROOT}/tools/swarm_decode/log_decoder.cpp
+  ${SWARM_ROOT}/can_protocol/src/messages.cpp
+  ${SWARM_ROOT}/can_protocol/src/signal_codec.cpp)
+target_include_directories(candump_fuzz PRIVATE ${SWARM_ROOT}/tools ${SWARM_ROOT}/tools/swarm_decode
+                                                ${SWARM_ROOT}/can_protocol/include)
+target_compile_options(candump_fuzz PRIVATE ${flags})
+target_link_options(candump_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(candump_fuzz PRIVATE nlohmann_json::nlohmann_json)
