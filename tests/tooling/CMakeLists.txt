@@ -2,7 +2,7 @@
 # independent python-can + canmatrix cross-check of the decoder.
 include(${CMAKE_CURRENT_SOURCE_DIR}/SwarmPythonDecodeTest.cmake)
 
-swarm_gtest(tooling_tests unit candump_format_test.cpp decode_output_test.cpp)
+swarm_gtest(tooling_tests unit candump_format_test.cpp decode_output_test.cpp decode_input_test.cpp)
 target_link_libraries(tooling_tests PRIVATE candump_format swarm_decode_output can_protocol)
 
 # A sample log written through our encoder and format_candump_line, then cross-checked.
@@ -42,3 +42,20 @@ add_test(NAME tooling.swarm_report
          COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/tooling/report_test.py
                  --tool ${CMAKE_SOURCE_DIR}/tools/swarm_report.py)
 set_tests_properties(tooling.swarm_report PROPERTIES LABELS unit)
+
+# Every user-facing program refuses every bad flag value: exit 2, a message, nothing written.
+add_test(NAME tooling.cli_flags
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli_flags_test.py
+                 --bin-dir ${PROJECT_BINARY_DIR} --scenario ${PROJECT_SOURCE_DIR}/scenarios/v_flight_5.toml)
+set_tests_properties(tooling.cli_flags PROPERTIES LABELS integration)
+
+# swarm_sim's outputs: signals end a run at a tick boundary with whole files (exit 130), no
+# earlier run survives, the manifest (checked with hashlib), exit 7 on a broken safety bound,
+# and swarm_report.py refusing folders that mix runs.
+add_test(NAME tooling.run_outputs
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_outputs_test.py
+                 --sim $<TARGET_FILE:swarm_sim> --report ${PROJECT_SOURCE_DIR}/tools/swarm_report.py
+                 --scenario ${PROJECT_SOURCE_DIR}/scenarios/paper.toml
+                 --bound-broken ${CMAKE_CURRENT_SOURCE_DIR}/data/bound_broken.toml
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/run_outputs)
+set_tests_properties(tooling.run_outputs PROPERTIES LABELS integration TIMEOUT 600)
