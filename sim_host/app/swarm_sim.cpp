@@ -168,12 +168,13 @@ int main(int argc, char** argv) {
                    out_dir.c_str(), names.c_str());
     };
     nlohmann::json m;
-    std::string error;
+    std::string error, link;
     if (live.active()) {
       LiveOutcome r = run_live_cli(live, scenario, scenario_path, options, ro, observer);
       removed_note(r.removed);
       status = r.status;
       error = r.error;
+      link = r.link_summary;
       m = std::move(r.metrics);
     } else {
       removed_note(remove_earlier_outputs(out_dir, true));
@@ -196,6 +197,7 @@ int main(int argc, char** argv) {
                    ro.settle_s);
     }
     if (m.contains("run")) std::fprintf(stderr, "%s\n", summary_line(m).c_str());
+    if (!link.empty()) std::fprintf(stderr, "swarm_sim: %s\n", link.c_str());
     if (!error.empty()) std::fprintf(stderr, "swarm_sim: %s\n", error.c_str());
     if (status == kExitOk && m.contains("safety") && !m["safety"].value("bounds_kept", true)) {
       status = kExitBoundBroken;

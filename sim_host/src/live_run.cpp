@@ -10,6 +10,9 @@
 namespace swarm::sim {
 namespace {
 
+// After the last tick, the kernel's echoes of its frames are awaited this long.
+constexpr int kSettleMs = 200;
+
 void write_json(const std::string& dir, const char* name, const nlohmann::json& j) {
   write_file_atomically((std::filesystem::path(dir) / name).string(), j.dump(2) + "\n");
 }
@@ -35,13 +38,16 @@ LiveOutcome run_mirror(const Scenario& scenario, const SimulationOptions& option
   clear_folder(outputs.out_dir, out);
   MirrorHooks hooks(gateway, live.lockstep.realtime, scenario.step_ms);
   out.metrics = run_scenario(scenario, options, outputs, observer, hooks);
+  hooks.settle(kSettleMs);
+  out.link_summary = hooks.stats().summary(live.can);
   const bool interrupted = out.metrics["run"]["end"] == to_string(RunEnd::Interrupted);
   nlohmann::json j = {{"run_id", out.metrics["run"]["id"]},
                       {"mode", "mirror"},
                       {"interface", live.can},
                       {"completed", hooks.error().empty() && !interrupted},
                       {"error", hooks.error()},
-                      {"swarm_bus", hooks.stats().json()}};
+                      {"swarm_bus", hooks.stats().json()},
+                      {"kernel", gateway.kernel_json()}};
   write_json(outputs.out_dir, "live.json", j);
   std::vector<std::string> files = recorder_outputs(outputs);
   files.push_back("live.json");
@@ -90,6 +96,7 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
     j["interface"] = live.can;
     j["plant_interface"] = live.plant;
     j["completed"] = completed;
+    j["kernel"] = gateway.kernel_json();
     std::vector<std::string> files;
     if (recorded) files = recorder_outputs(outputs);
     files.push_back("hosted.json");
@@ -125,6 +132,9 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
   }
   const bool interrupted = out.metrics["run"]["end"] == to_string(RunEnd::Interrupted);
   const bool ok = !master.failed() && !interrupted;
+  if (const GatewayStats* g = master.settle_gateway(kSettleMs)) {
+    out.link_summary = g->summary(live.can);
+  }
   master.finish(ok ? plant::EndReason::Complete : plant::EndReason::Aborted);
   processes.stop(5000);
   report(ok, out.metrics["run"], true);

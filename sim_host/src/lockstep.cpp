@@ -33,9 +33,32 @@ void Pacer::wait_for_tick(std::uint64_t tick) {
 // --- gateway ---------------------------------------------------------------------------------
 
 nlohmann::json GatewayStats::json() const {
-  return {{"mirrored_frames", mirrored},        {"sync_frames", sync_frames},
-          {"external_frames", external_frames}, {"external_refused", external_refused},
-          {"error_frames", error_frames},       {"kernel_drops", kernel_drops}};
+  return {{"mirrored_frames", mirrored},
+          {"sync_frames", sync_frames},
+          {"external_frames", external_frames},
+          {"external_refused", external_refused},
+          {"error_frames", error_frames},
+          {"kernel_drops", kernel_drops},
+          {"echoed_frames", echoed},
+          {"write_retries", write_retries}};
+}
+
+std::string GatewayStats::summary(const std::string& iface) const {
+  std::string s = iface + ": " + std::to_string(written()) + " frames written (" +
+                  std::to_string(write_retries) + " waits for buffer space, none dropped), " +
+                  std::to_string(echoed) + " looped back by the kernel";
+  if (echoed >= written()) {
+    return s +
+           ": every frame reached the interface's readers (a reader that misses some "
+           "drops them in its receive buffer: candump -d counts them; docs/HOSTED_NODES.md)";
+  }
+  const std::uint64_t missing = written() - echoed;
+  if (kernel_drops > 0) {
+    return s + "; " + std::to_string(missing) + " not heard back, " + std::to_string(kernel_drops) +
+           " of the simulator's own received frames dropped by its receive buffer";
+  }
+  return s + "; " + std::to_string(missing) +
+         " frames LOST IN THE KERNEL before reaching any reader (see OUT/live.json \"kernel\")";
 }
 
 bool GatewayPump::pump(Simulation& sim, const std::vector<DeliveredFrame>& delivered,
@@ -65,7 +88,16 @@ bool GatewayPump::pump(Simulation& sim, const std::vector<DeliveredFrame>& deliv
     ++stats_.error_frames;
   }
   stats_.kernel_drops = c.rx_dropped;
+  stats_.echoed = gateway_.echoed();
+  stats_.write_retries = gateway_.write_retries();
   return true;
+}
+
+void GatewayPump::settle(int timeout_ms) {
+  gateway_.settle(timeout_ms);
+  stats_.kernel_drops = gateway_.counters().rx_dropped;
+  stats_.echoed = gateway_.echoed();
+  stats_.write_retries = gateway_.write_retries();
 }
 
 bool GatewayPump::sync(const can::Frame& frame, std::string& error) {
@@ -74,6 +106,7 @@ bool GatewayPump::sync(const can::Frame& frame, std::string& error) {
     return false;
   }
   ++stats_.sync_frames;
+  stats_.write_retries = gateway_.write_retries();
   return true;
 }
 
@@ -374,6 +407,12 @@ bool LockstepMaster::after_tick(Simulation& sim, const std::vector<DeliveredFram
   }
   pacer_.wait_for_tick(sim.tick());
   return true;
+}
+
+const GatewayStats* LockstepMaster::settle_gateway(int timeout_ms) {
+  if (!pump_) return nullptr;
+  pump_->settle(timeout_ms);
+  return &pump_->stats();
 }
 
 void LockstepMaster::finish(plant::EndReason reason) {

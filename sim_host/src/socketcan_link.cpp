@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 namespace swarm::sim {
@@ -42,7 +43,59 @@ bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, std::st
   o.error_frames = true;
   o.rcvbuf_bytes = 4 << 20;  // a flood from outside is counted, not lost, as far as possible
   o.sndbuf_bytes = 1 << 20;
-  return port_.open(iface, o, error);
+  o.count_own_echoes = true;  // did every frame written reach the interface's readers?
+  if (!port_.open(iface, o, error)) return false;
+  at_open_ = read_kernel();
+  return true;
+}
+
+void SocketCanGateway::settle(int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  can::Frame f;
+  for (;;) {
+    while (port_.receive(f)) {
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0 || !port_.wait_readable(static_cast<int>(left))) return;
+  }
+}
+
+namespace {
+
+std::uint64_t read_counter(const std::string& path) {
+  std::ifstream in(path);
+  std::uint64_t v = 0;
+  in >> v;
+  return in ? v : 0;
+}
+
+}  // namespace
+
+SocketCanGateway::KernelCounters SocketCanGateway::read_kernel() const {
+  KernelCounters k;
+  const std::string dir = "/sys/class/net/" + port_.name() + "/statistics/";
+  k.tx_packets = read_counter(dir + "tx_packets");
+  k.tx_dropped = read_counter(dir + "tx_dropped");
+  k.rx_packets = read_counter(dir + "rx_packets");
+  k.rx_dropped = read_counter(dir + "rx_dropped");
+  // One line per CPU, hexadecimal: processed, dropped (the backlog was full), ...
+  std::ifstream softnet("/proc/net/softnet_stat");
+  std::string processed, dropped, rest;
+  while (softnet >> processed >> dropped && std::getline(softnet, rest)) {
+    k.backlog_drops += std::stoull(dropped, nullptr, 16);
+  }
+  return k;
+}
+
+nlohmann::json SocketCanGateway::kernel_json() const {
+  const KernelCounters now = read_kernel();
+  return {{"interface_tx_packets", now.tx_packets - at_open_.tx_packets},
+          {"interface_tx_dropped", now.tx_dropped - at_open_.tx_dropped},
+          {"interface_rx_packets", now.rx_packets - at_open_.rx_packets},
+          {"interface_rx_dropped", now.rx_dropped - at_open_.rx_dropped},
+          {"backlog_drops_all_interfaces", now.backlog_drops - at_open_.backlog_drops}};
 }
 
 bool SocketCanGateway::send(std::span<const can::Frame> frames) {

@@ -130,6 +130,7 @@ check_mirror() {
     fail "capture ($(wc -l <"$d/capture.frames") frames) differs from frames.log ($n): $(diff "$d/capture.frames" "$d/log.frames" | head -5)" || return 1
   awk '$3 !~ /^7FF#/ && $2 != "vcan0" { bad = 1 } END { exit bad }' "$d/capture.log" || fail "capture names another interface" || return 1
   echo "candump -L vcan0 captured the $n frames of frames.log, same identifiers and data in the same order"
+  verify mirror_echo "$d/run" || return 1
 
   # Frames others send on the interface join the simulated bus as an external node.
   local bad=0C800003#0011223344556677 sim_pid rc
@@ -241,7 +242,28 @@ check_node_loss_allowed() {
   verify node_loss "$d/run" 5
 }
 
-ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed)
+# SIGINT during a mirror run and during a hosted run: the run ends at a tick boundary with
+# whole outputs that say so, exit 130, in both modes as in-process; the hosted nodes are told
+# to stop and write their diagnostics.
+check_interrupt() {
+  local d=$OUT/interrupt sim_pid rc mode
+  mkdir -p "$d"
+  for mode in mirror hosted; do
+    local extra=()
+    [ "$mode" = hosted ] && extra=(--hosted --spawn "$NODE")
+    timeout 300 "$SIM" -s "$V5" --duration 60 --realtime 2 -o "$d/$mode" --can vcan0 \
+      "${extra[@]}" 2>"$d/$mode.err" &
+    sim_pid=$!
+    wait_for "$d/$mode.err" " 10%)" 120 || { kill "$sim_pid"; fail "$mode: the run did not get going"; return 1; }
+    kill -INT "$sim_pid"
+    wait "$sim_pid"
+    rc=$?
+    [ "$rc" -eq 130 ] || fail "$mode: swarm_sim exit $rc after SIGINT, expected 130: $(tail -3 "$d/$mode.err")" || return 1
+    verify interrupted "$d/$mode" "$mode" || return 1
+  done
+}
+
+ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed interrupt)
 [ $# -gt 0 ] && ALL=("$@")
 for c in "${ALL[@]}"; do
   rm -rf "${OUT:?}/$c" "$OUT/verdicts/$c" "$OUT/$c.log"

@@ -173,6 +173,33 @@ TEST(VcanPort, KernelDropsAreCounted) {
   EXPECT_GT(slow.counters().rx_dropped, 0u);
 }
 
+// The kernel loops a socket's own frames back when asked: counted, never handed on, and
+// counted alike however the frames were sent.
+TEST(VcanPort, OwnEchoesAreCountedNotHandedOn) {
+  PortOptions o{Filter::All};
+  o.count_own_echoes = true;
+  o.rcvbuf_bytes = 1 << 20;
+  LinuxCanPort a = open_port("vcan0", o);
+  PortOptions big{Filter::All};
+  big.rcvbuf_bytes = 1 << 20;  // the default (212992 bytes) holds about 278 frames
+  LinuxCanPort b = open_port("vcan0", big);
+  std::vector<can::Frame> frames(300);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    frames[i].id = static_cast<std::uint32_t>(0x100 + i % 0x500);
+    frames[i].dlc = 8;
+  }
+  ASSERT_EQ(a.send_batch(frames, 1000), frames.size());
+  ASSERT_TRUE(a.send(frames[0]));
+  RawSocket raw("vcan0");
+  ASSERT_TRUE(raw.send(0x321, {9}));  // someone else's frame: handed on as usual
+  const auto got = drain(a);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].id, 0x321u);
+  EXPECT_EQ(a.stats().own_echoes, frames.size() + 1);
+  EXPECT_EQ(drain(b).size(), frames.size() + 2);
+  EXPECT_EQ(b.stats().own_echoes, 0u);
+}
+
 TEST(VcanPort, BatchesKeepTheirOrder) {
   LinuxCanPort a = open_port("vcan0", {Filter::All});
   LinuxCanPort b = open_port("vcan0", {Filter::All});

@@ -7,6 +7,8 @@ start (process start-up is slow inside user-mode Linux).
     verify.py node_killed RUN_DIR KILLED_NODE
     verify.py node_loss RUN_DIR LOST_NODE
     verify.py mirror_inject RUN_DIR FRAME
+    verify.py mirror_echo RUN_DIR
+    verify.py interrupted RUN_DIR mirror|hosted
 
 Prints what it found; exits 1 with the reason on the first failed expectation.
 """
@@ -140,6 +142,55 @@ def mirror_inject(run, frame):
     print("the frame sent from outside is in frames.log once, every agent counted it as bad_crc")
 
 
+def mirror_echo(run):
+    """Every frame the simulator wrote came back to it from the kernel: the interface delivered
+    them all (a reader's losses are its own receive buffer's)."""
+    bus = load(run, "live.json")["swarm_bus"]
+    expect(bus["echoed_frames"] == bus["mirrored_frames"] > 0,
+           "%d frames written, %d looped back" % (bus["mirrored_frames"], bus["echoed_frames"]))
+    print("the kernel looped back all %d frames written (%d waits for buffer space)"
+          % (bus["echoed_frames"], bus["write_retries"]))
+
+
+def manifest_matches(run):
+    import hashlib
+    man = load(run, "manifest.json")
+    for name, want in man["files"].items():
+        with open(os.path.join(run, name), "rb") as f:
+            b = f.read()
+        expect(len(b) == want["bytes"] and hashlib.sha256(b).hexdigest() == want["sha256"],
+               "%s does not match manifest.json" % name)
+    return man
+
+
+def interrupted(run, mode):
+    m = load(run, "metrics.json")
+    r = m["run"]
+    expect(r["end"] == "interrupted" and 0 < r["ticks"] < r["planned_ticks"],
+           "%s: metrics.json run: %s" % (mode, r))
+    with open(os.path.join(run, "trace.csv"), "rb") as f:
+        trace = f.read()
+    expect(trace.endswith(b"\n"), "%s: trace.csv ends mid-line" % mode)
+    rows = trace.rstrip(b"\n").split(b"\n")[1:]
+    expect(len(rows) == r["ticks"] * m["agents"] and int(rows[-1].split(b",")[0]) == r["ticks"] - 1,
+           "%s: trace.csv has %d rows for %d ticks" % (mode, len(rows), r["ticks"]))
+    side = load(run, "live.json" if mode == "mirror" else "hosted.json")
+    expect(side["completed"] is False and side["run_id"] == r["id"],
+           "%s: %s" % (mode, {k: side.get(k) for k in ("completed", "run_id")}))
+    man = manifest_matches(run)
+    expect(man["run"] == r, "%s: manifest run differs from metrics.json run" % mode)
+    listed = set(man["files"])
+    expect({"frames.log", "trace.csv", "metrics.json"} <= listed, "%s: manifest lists %s" % (mode, listed))
+    if mode == "hosted":
+        for i, d in nodes(run, m["agents"]).items():
+            expect(d["exit"] == "end_aborted", "node %d ended with %s" % (i, d["exit"]))
+        expect("node_1.json" in listed and "hosted.json" in listed, "manifest lists %s" % listed)
+    leftovers = [f for f in os.listdir(run) if f.endswith((".partial", ".tmp"))]
+    expect(not leftovers, "%s: temporary files left: %s" % (mode, leftovers))
+    print("%s: SIGINT after %d of %d ticks: exit 130, whole outputs, manifest matches every file%s"
+          % (mode, r["ticks"], r["planned_ticks"], ", every node told to stop" if mode == "hosted" else ""))
+
+
 def main():
     what, run = sys.argv[1], sys.argv[2]
     if what == "hosted_equal":
@@ -152,6 +203,10 @@ def main():
         node_loss(run, int(sys.argv[3]))
     elif what == "mirror_inject":
         mirror_inject(run, sys.argv[3])
+    elif what == "mirror_echo":
+        mirror_echo(run)
+    elif what == "interrupted":
+        interrupted(run, sys.argv[3])
     else:
         print("verify.py: unknown check " + what)
         sys.exit(2)

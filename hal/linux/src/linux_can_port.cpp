@@ -197,6 +197,11 @@ bool LinuxCanPort::open(std::string_view iface, const PortOptions& options, std:
     close();
     return false;
   }
+  if (options.count_own_echoes && !set_opt(fd, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &on, sizeof on,
+                                           "CAN_RAW_RECV_OWN_MSGS", name_, error)) {
+    close();
+    return false;
+  }
   set_buffer(fd, SO_RCVBUFFORCE, SO_RCVBUF, options.rcvbuf_bytes);
   set_buffer(fd, SO_SNDBUFFORCE, SO_SNDBUF, options.sndbuf_bytes);
 
@@ -321,6 +326,10 @@ void LinuxCanPort::refill() {
         std::memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
         counters_.rx_dropped = dropped;  // the kernel's running count for this socket
       }
+    }
+    if ((msg.msg_flags & MSG_CONFIRM) != 0) {  // our own frame, looped back
+      ++stats_.own_echoes;
+      continue;
     }
     if ((f.can_id & CAN_ERR_FLAG) != 0) {
       ++counters_.bus_errors;

@@ -37,6 +37,7 @@ struct LiveOutcome {
   std::string error;
   nlohmann::json metrics;            // of the ticks run (also when the run stopped early)
   std::vector<std::string> removed;  // files of an earlier run removed from the folder
+  std::string link_summary;          // the swarm bus interface's one line (GatewayStats)
 };
 
 // Output errors throw std::runtime_error, as run_scenario() does. SIGINT/SIGTERM (with the

@@ -36,6 +36,16 @@ class BusGateway {
   // Error frames and kernel drops seen so far.
   virtual hal::CanCounters counters() const = 0;
   virtual std::string error() const = 0;
+  // The frames written that the kernel looped back to the gateway itself: it delivers a frame
+  // to every socket on the interface alike, so when this equals the frames written, every
+  // frame reached the interface's readers (a reader that misses some dropped them in its own
+  // receive buffer). 0 where the gateway cannot tell.
+  virtual std::uint64_t echoed() const { return 0; }
+  // Times a write found no buffer space and waited (it never drops a frame).
+  virtual std::uint64_t write_retries() const { return 0; }
+  // Takes in what arrives within timeout_ms (the last tick's echoes), discarding frames from
+  // others: the run has ended.
+  virtual void settle(int timeout_ms) { (void)timeout_ms; }
 };
 
 // The simulator's wiring to the node processes.
@@ -79,7 +89,12 @@ struct GatewayStats {
   std::uint64_t external_refused = 0;  // ... refused: the bus model's external queue was full
   std::uint64_t error_frames = 0;      // error frames seen (counted on every node's port)
   std::uint64_t kernel_drops = 0;      // frames the kernel dropped: socket buffer full
+  std::uint64_t echoed = 0;            // frames written and looped back (BusGateway::echoed)
+  std::uint64_t write_retries = 0;     // writes that waited for buffer space
+  std::uint64_t written() const { return mirrored + sync_frames; }
   nlohmann::json json() const;
+  // One line for the user: frames written, how many the kernel looped back, what that means.
+  std::string summary(const std::string& iface) const;
 };
 
 // Mirrors one tick's frames to the gateway and takes in what others sent.
@@ -90,6 +105,8 @@ class GatewayPump {
   // Frames injected from the interface are not written back (they are there already).
   bool pump(Simulation& sim, const std::vector<DeliveredFrame>& delivered, std::string& error);
   bool sync(const can::Frame& frame, std::string& error);
+  // After the last tick: waits up to timeout_ms for the kernel's last echoes.
+  void settle(int timeout_ms);
   const GatewayStats& stats() const { return stats_; }
 
  private:
@@ -107,6 +124,7 @@ class MirrorHooks final : public TickHooks {
   bool after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) override;
   std::string stop_reason() const override { return error_; }
   const std::string& error() const { return error_; }
+  void settle(int timeout_ms) { pump_.settle(timeout_ms); }
   const GatewayStats& stats() const { return pump_.stats(); }
 
  private:
@@ -143,6 +161,8 @@ class LockstepMaster final : public TickHooks {
   std::string stop_reason() const override { return error_; }
   // Tells every node to stop (End). Call once, after the run.
   void finish(plant::EndReason reason);
+  // The swarm bus gateway's statistics after its last echoes (null without a gateway).
+  const GatewayStats* settle_gateway(int timeout_ms);
 
   const std::string& error() const { return error_; }
   bool failed() const { return !error_.empty(); }

@@ -3,6 +3,7 @@
 // starts itself (--spawn).
 #include <sys/types.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -27,11 +28,26 @@ class SocketCanGateway final : public BusGateway {
   void receive(std::vector<can::Frame>& out, std::size_t max) override;
   hal::CanCounters counters() const override { return port_.counters(); }
   std::string error() const override { return error_; }
+  std::uint64_t echoed() const override { return port_.stats().own_echoes; }
+  std::uint64_t write_retries() const override { return port_.stats().tx_retries; }
+  void settle(int timeout_ms) override;
   hal::socketcan::LinuxCanPort& port() { return port_; }
 
+  // What the kernel counted since open(): the interface's packets and drops
+  // (/sys/class/net/IFACE/statistics) and the input backlog's drops of every CPU
+  // (/proc/net/softnet_stat, machine-wide: also other interfaces' traffic).
+  nlohmann::json kernel_json() const;
+
  private:
+  struct KernelCounters {
+    std::uint64_t tx_packets = 0, tx_dropped = 0, rx_packets = 0, rx_dropped = 0;
+    std::uint64_t backlog_drops = 0;
+  };
+  KernelCounters read_kernel() const;
+
   hal::socketcan::LinuxCanPort port_;
   std::string error_;
+  KernelCounters at_open_;
 };
 
 // Node processes started by swarm_sim: one per agent, output to LOG_DIR/node_<id>.log.

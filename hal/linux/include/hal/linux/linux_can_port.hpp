@@ -60,6 +60,11 @@ struct PortOptions {
   bool error_frames = true;  // receive error frames (counted as bus_errors)
   int rcvbuf_bytes = 0;      // SO_RCVBUF(FORCE) when > 0
   int sndbuf_bytes = 0;      // SO_SNDBUF(FORCE) when > 0
+  // Hear this socket's own frames back from the kernel (CAN_RAW_RECV_OWN_MSGS): they are
+  // counted as PortStats::own_echoes, never handed on. The kernel loops a frame back to its
+  // sender the way it delivers it to every other socket on the interface, so the count says
+  // how many of the frames sent reached the interface's readers (mirror mode, §8 of issue 9).
+  bool count_own_echoes = false;
   // Saves a system call per wake-up: after a read that found the socket drained, receive()
   // reports "nothing" without asking the kernel again until wait_readable() or readable()
   // (call it when your own poll() saw POLLIN). For event loops only; a port polled by
@@ -73,7 +78,9 @@ struct PortStats {
   std::uint64_t fd_tx = 0;          // FD frames sent
   std::uint64_t ignored_rx = 0;     // frames of a kind the reader did not ask for (FD frame in
                                     // receive(), classic frame in receive_fd(), remote frames)
-  std::uint64_t tx_retries = 0;     // send_wait(): times the kernel had no buffer space
+  std::uint64_t tx_retries = 0;     // send_wait() and the batches: times the kernel had no
+                                    // buffer space and the port waited
+  std::uint64_t own_echoes = 0;     // own frames heard back (PortOptions::count_own_echoes)
   std::uint64_t read_errors = 0;    // recvmsg() failures other than "nothing pending"
   std::uint64_t error_classes = 0;  // OR of the error classes seen (CAN_ERR_* bits)
   int last_errno = 0;
