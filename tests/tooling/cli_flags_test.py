@@ -22,16 +22,27 @@ def check(cond, what):
         failures.append(what)
 
 
-def run(cmd, cwd):
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=cwd,
+def run(cmd, cwd, timeout=120):
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd,
                           errors="replace")
+
+
+class Ran:
+    """A refusal is immediate: a program still running after 20 s took the value."""
+    returncode = "still running after 20 s"
+    stderr = ""
 
 
 def refused(prog, args, fragments, cwd, what=None):
     """prog args must exit 2, print every fragment on stderr, and leave cwd empty."""
     before = set(os.listdir(cwd))
-    r = run([prog] + args, cwd)
+    try:
+        r = run([prog] + args, cwd, timeout=20)
+    except subprocess.TimeoutExpired:
+        r = Ran()
     after = set(os.listdir(cwd))
+    for f in after - before:  # so that the next check starts from an empty folder
+        subprocess.run(["rm", "-rf", os.path.join(cwd, f)])
     name = os.path.basename(prog)
     label = what or f"{name} {' '.join(repr(a) if a == '' or ' ' in a else a for a in args)}"
     missing = [f for f in fragments if f not in r.stderr]

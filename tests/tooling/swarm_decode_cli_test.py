@@ -83,6 +83,51 @@ def main():
     p.stdin.close()
     p.wait(timeout=30)
 
+    # Hostile input (issue 9 section 7).
+    with tempfile.TemporaryDirectory() as d:
+        r = run([dec, d])
+        check(r.returncode == 2 and "is a directory" in r.stderr,
+              f"a directory is refused with the reason (exit {r.returncode}: {r.stderr!r})")
+    r = run([dec, "/nonexistent/x.log"])
+    check("No such file or directory" in r.stderr, f"a missing file's message says why ({r.stderr!r})")
+    bad_iface = b"(1.000000) vcan\xff0 0C800001#0011223344556677\n"
+    r = subprocess.run([dec, "--json", "-"], input=bad_iface, capture_output=True, timeout=60)
+    check(r.returncode == 1 and b"not UTF-8" in r.stderr and b"vcan\\xFF0" in r.stderr,
+          f"--json: an interface name that is not UTF-8 is a malformed line, no abort "
+          f"(exit {r.returncode}: {r.stderr[:200]!r})")
+    nasty = b"(1.0) vcan0 123#\x1b[2J\x1b]0;owned\x07" + b"Z" * 2000 + b"\x00\n"
+    r = subprocess.run([dec, "-"], input=nasty, capture_output=True, timeout=60)
+    err_lines = r.stderr.split(b"\n")
+    check(r.returncode == 1 and all(32 <= c < 127 for c in r.stderr.replace(b"\n", b""))
+          and max(len(x) for x in err_lines) < 200 and b"\\x1B[2J" in r.stderr,
+          f"a malformed line is echoed escaped and cut ({r.stderr[:200]!r})")
+    r = subprocess.run([dec, "-"], input=b"(1.000000) vcan0 20000080#0000000000000000_9\n",
+                       capture_output=True, timeout=60)
+    check(r.returncode == 0 and b"20000080#0000000000000000_9 REJECTED error_frame" in r.stdout,
+          f"an error frame keeps its _X DLC suffix ({r.stdout!r})")
+    many = b"junk\n" * 150 + log.splitlines()[0].encode() + b"\n"
+    r = subprocess.run([dec, "-"], input=many, capture_output=True, timeout=60)
+    check(r.returncode == 1 and r.stderr.count(b": malformed line: ") == 100
+          and b"150 malformed lines in all" in r.stderr and len(r.stdout.splitlines()) == 1,
+          f"the echo stops after 100 malformed lines, the count is given "
+          f"({r.stderr.count(b': malformed line: ')} echoed)")
+    # Peak memory of the decoder (the child's maxrss; this process stays small, so the fork
+    # before exec does not count): a 50 MB line took 150 MB before lines were cut.
+    import resource
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "big.log")
+        with open(path, "wb") as f:
+            f.write(b"(1.0) vcan0 123#")
+            for _ in range(50):
+                f.write(b"A" * 1_000_000)
+            f.write(b"\n" + log.splitlines()[0].encode() + b"\n")
+        r = subprocess.run([dec, path], capture_output=True, timeout=120)
+        rss_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    check(r.returncode == 1 and b"line of 50000016 bytes, longer than 4096" in r.stderr
+          and len(r.stdout.splitlines()) == 1 and rss_mb < 40,
+          f"a 50 MB line is cut and skipped in bounded memory (peak {rss_mb:.0f} MB; exit "
+          f"{r.returncode}: {r.stderr[:120]!r})")
+
     # swarm_dbc
     r = run([a.dbc_tool, "--help"])
     check(r.returncode == 0 and "--markdown" in r.stdout and "--output" in r.stdout, "swarm_dbc --help")
