@@ -552,6 +552,12 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   const Section run = section(r, root, "run");
   sc.duration_s = run.number("duration_s", sc.duration_s, excl(0), incl(kMaxDuration_s));
   sc.step_ms = static_cast<std::uint32_t>(run.integer("step_ms", sc.step_ms, 1, 255));
+  // A run has llround(duration / step) ticks (planned_ticks()): at least one.
+  if (sc.duration_s < 0.5e-3 * static_cast<double>(sc.step_ms)) {
+    run.fail("duration_s", "must be at least half a step (run.step_ms " +
+                               std::to_string(sc.step_ms) + "): the run would have no tick" +
+                               (run.has("duration_s") ? got(*run.find("duration_s")) : ""));
+  }
   sc.seed = static_cast<std::uint64_t>(run.integer("seed", static_cast<std::int64_t>(sc.seed), 0,
                                                    std::numeric_limits<std::int64_t>::max()));
   if (run.has("algorithm")) {

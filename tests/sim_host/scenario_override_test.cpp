@@ -61,6 +61,13 @@ TEST(ScenarioOverride, DurationHasTheFilesLimits) {
   expect_refused({"--duration", "run.duration_s", "5s"}, {"must be a number"});
   expect_refused({"--duration", "run.duration_s", "99999999999999999999999"}, {"<= 100000"});
   EXPECT_EQ(with({{"--duration", "run.duration_s", "100000"}}).duration_s, 100000.0);
+  // Not a single tick: refused, as in the file.
+  expect_refused({"--duration", "run.duration_s", "0.009"}, {"at least half a step"});
+  EXPECT_EQ(with({{"--duration", "run.duration_s", "0.01"}}).duration_s, 0.01);
+  EXPECT_THROW(parse_scenario("[scenario]\nname = \"t\"\n[run]\nduration_s = 0.001\n[swarm]\n"
+                              "agents = 5\n[mission]\nroute = [[100.0, 0.0]]\n",
+                              "t.toml", 64),
+               ScenarioError);
 }
 
 TEST(ScenarioOverride, SeedHasTheFilesLimits) {
