@@ -30,6 +30,21 @@ TEST(Crc8, CheckValueOf123456789) {
       "incremental CRC equals one-shot CRC");
 }
 
+// The table-driven register update equals the bitwise definition for every register value and
+// every input byte: the whole domain of one step, so the table cannot change any frame's CRC.
+TEST(Crc8, TableStepEqualsBitwiseStepOnEveryRegisterAndByte) {
+  for (unsigned reg = 0; reg < 256; ++reg) {
+    for (unsigned byte = 0; byte < 256; ++byte) {
+      unsigned bitwise = reg ^ byte;
+      for (int bit = 0; bit < 8; ++bit) {
+        bitwise = ((bitwise & 0x80u) != 0 ? (bitwise << 1u) ^ 0x1Du : bitwise << 1u) & 0xFFu;
+      }
+      const auto b = static_cast<std::uint8_t>(byte);
+      ASSERT_EQ(crc8_update(static_cast<std::uint8_t>(reg), &b, 1), bitwise) << reg << " " << byte;
+    }
+  }
+}
+
 TEST(Crc8, EmptyInputAndOtherKnownValues) {
   // Empty message: init XOR final = 0x00.
   EXPECT_EQ(crc8_sae_j1850(nullptr, 0), 0x00);

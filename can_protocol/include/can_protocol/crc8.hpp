@@ -1,6 +1,7 @@
 #pragma once
 // CRC-8 SAE J1850 (poly 0x1D, init 0xFF, final XOR 0xFF), as AUTOSAR Crc_CalculateCRC8,
 // the checksum of E2E profile 1. Check value of "123456789" is 0x4B.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
@@ -9,15 +10,26 @@ namespace swarm::can {
 inline constexpr std::uint8_t kCrc8Init = 0xFF;
 inline constexpr std::uint8_t kCrc8FinalXor = 0xFF;
 
+// One table lookup per byte instead of eight shift-and-XOR steps (the receive path checks the
+// CRC of every frame of every neighbour): entry b is the register after feeding byte b into a
+// zero register, built at compile time from the polynomial. Same values as the bitwise form,
+// which tests/can_protocol keeps as the reference.
+constexpr std::array<std::uint8_t, 256> make_crc8_table() {
+  std::array<std::uint8_t, 256> table{};
+  for (unsigned b = 0; b < 256; ++b) {
+    unsigned crc = b;
+    for (int bit = 0; bit < 8; ++bit)
+      crc = (crc & 0x80u) != 0 ? ((crc << 1u) ^ 0x1Du) : (crc << 1u);
+    table[b] = static_cast<std::uint8_t>(crc);
+  }
+  return table;
+}
+
+inline constexpr std::array<std::uint8_t, 256> kCrc8Table = make_crc8_table();
+
 // Feeds bytes into a running (un-finalised) CRC register.
 constexpr std::uint8_t crc8_update(std::uint8_t crc, const std::uint8_t* bytes, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    crc = static_cast<std::uint8_t>(crc ^ bytes[i]);
-    for (int bit = 0; bit < 8; ++bit) {
-      const unsigned shifted = static_cast<unsigned>(crc) << 1u;
-      crc = static_cast<std::uint8_t>((crc & 0x80u) != 0 ? (shifted ^ 0x1Du) : shifted);
-    }
-  }
+  for (std::size_t i = 0; i < n; ++i) crc = kCrc8Table[static_cast<std::uint8_t>(crc ^ bytes[i])];
   return crc;
 }
 
