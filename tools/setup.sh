@@ -15,6 +15,8 @@ PACKAGES=(
   # libraries (header-only or static) for host code and tests
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  # independent AES-128-CMAC for the MAC test (tests/can_protocol/cmac_test.cpp)
+  libssl-dev
   # independent CAN log / DBC readers and plots, for Debian's /usr/bin/python3
   python3 python3-can python3-canmatrix python3-matplotlib python3-numpy
   # formatting (lint.clang_format)
