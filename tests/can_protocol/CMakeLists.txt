@@ -11,7 +11,7 @@ target_link_libraries(can_protocol_tests PRIVATE can_protocol)
 
 # AES-128-CMAC against the standards' vectors and OpenSSL's libcrypto (independent oracle).
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
-swarm_gtest(cmac_test unit cmac_test.cpp)
+swarm_gtest(cmac_test unit cmac_test.cpp secured_frame_test.cpp)
 target_link_libraries(cmac_test PRIVATE can_protocol OpenSSL::Crypto)
 
 # message_set.hpp promises that target code never touches double: check the cross-compiled
