@@ -1,5 +1,6 @@
 #include "sim_host/run_recorder.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +20,37 @@ std::string join(const std::string& dir, const char* name) {
 double round_to(double v, double q) {
   return std::round(v / q) / std::round(1.0 / q);
 }
+
+// One trace.csv line assembled with std::to_chars, which formats a double with a fixed
+// precision exactly as printf("%.Nf") does (C locale) at a fraction of the cost: the trace was
+// the largest share of a whole run.
+class CsvLine {
+ public:
+  CsvLine& fixed(double v, int precision) {
+    // 309 integer digits (DBL_MAX), sign, point and the precision: every double fits.
+    char field[352];
+    const auto r =
+        std::to_chars(field, field + sizeof field, v, std::chars_format::fixed, precision);
+    return append(field, r.ptr);
+  }
+  CsvLine& integer(unsigned long long v) {
+    char field[24];
+    const auto r = std::to_chars(field, field + sizeof field, v);
+    return append(field, r.ptr);
+  }
+  const std::string& finish() {
+    text_.push_back('\n');
+    return text_;
+  }
+
+ private:
+  CsvLine& append(const char* first, const char* last) {
+    if (!text_.empty()) text_.push_back(',');
+    text_.append(first, last);
+    return *this;
+  }
+  std::string text_;
+};
 
 }  // namespace
 
@@ -110,16 +142,25 @@ void RunRecorder::sample(const Simulation& sim) {
     if (options_.trace) {
       const AgentView& c = sim.agent(i);
       const fw::ControllerStatus& s = c.status();
-      char line[320];
-      std::snprintf(line, sizeof line,
-                    "%llu,%.3f,%zu,%.4f,%.4f,%.4f,%.4f,%.3f,%u,%u,%u,%u,%.4f,%.4f,%.4f,%u,%u\n",
-                    static_cast<unsigned long long>(sim.tick()), t, i + 1, v.position.x,
-                    v.position.y, v.velocity.x, v.velocity.y, v.heading_rad * 180.0 / M_PI,
-                    static_cast<unsigned>(s.mode), static_cast<unsigned>(s.role),
-                    static_cast<unsigned>(s.leader), static_cast<unsigned>(s.slot),
-                    static_cast<double>(s.setpoint.vx_mps), static_cast<double>(s.setpoint.vy_mps),
-                    err, c.diagnostics().rejected_total(), c.diagnostics().tx_refused);
-      trace_ << line;
+      CsvLine line;
+      line.integer(sim.tick())
+          .fixed(t, 3)
+          .integer(i + 1)
+          .fixed(v.position.x, 4)
+          .fixed(v.position.y, 4)
+          .fixed(v.velocity.x, 4)
+          .fixed(v.velocity.y, 4)
+          .fixed(v.heading_rad * 180.0 / M_PI, 3)
+          .integer(static_cast<unsigned>(s.mode))
+          .integer(static_cast<unsigned>(s.role))
+          .integer(static_cast<unsigned>(s.leader))
+          .integer(static_cast<unsigned>(s.slot))
+          .fixed(static_cast<double>(s.setpoint.vx_mps), 4)
+          .fixed(static_cast<double>(s.setpoint.vy_mps), 4)
+          .fixed(err, 4)
+          .integer(c.diagnostics().rejected_total())
+          .integer(c.diagnostics().tx_refused);
+      trace_ << line.finish();
     }
   }
   mission_.sample(sim);
