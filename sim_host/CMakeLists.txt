@@ -29,8 +29,9 @@ add_dependencies(sim_host swarm_version)
 target_include_directories(sim_host PRIVATE ${SWARM_VERSION_DIR})
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(sim_host PUBLIC firmware hal_sim can_protocol nlohmann_json::nlohmann_json
-  PRIVATE candump_format cli_text tomlplusplus::tomlplusplus)
+  PRIVATE candump_format cli_text tomlplusplus::tomlplusplus OpenSSL::Crypto)
 swarm_host(sim_host)
 
 find_package(CLI11 REQUIRED)
