@@ -1,10 +1,13 @@
 // CRC-8 SAE J1850, the 29-bit identifier layout, frame lengths and status names.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cstring>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "can_protocol/bus_timing.hpp"
 #include "can_protocol/crc8.hpp"
@@ -43,6 +46,44 @@ TEST(Crc8, TableStepEqualsBitwiseStepOnEveryRegisterAndByte) {
       ASSERT_EQ(crc8_update(static_cast<std::uint8_t>(reg), &b, 1), bitwise) << reg << " " << byte;
     }
   }
+}
+
+// The CRC is affine in the identifier and the data, so two identifiers whose CRC agrees for
+// one payload agree for every payload: a frame moved to such an identifier keeps a valid CRC.
+// Measured over every valid identifier (each message type at its priority, senders 0..127),
+// these are the pairs docs/PROTOCOL.md states; only the MAC of a secured frame
+// (secured_frame.hpp) closes them.
+TEST(Crc8, IdentifierPairsThatShareTheCrcForEveryPayload) {
+  std::vector<std::uint32_t> ids;
+  for (const MessageSpec& m : kMessages) {
+    for (std::uint32_t node = 0; node <= kMaxNodeId; ++node) {
+      ids.push_back(m.id_for(static_cast<NodeId>(node)));
+    }
+  }
+  const std::array<std::uint8_t, kMaxDlc> zero{};
+  std::array<std::uint8_t, kMaxDlc> other{};
+  for (std::size_t i = 1; i < kMaxDlc; ++i) other[i] = static_cast<std::uint8_t>(0x5A + 37 * i);
+  int pairs = 0;
+  int agent_pairs = 0;  // both senders in 1..64
+  int min_distance = 29;
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    for (std::size_t b = a + 1; b < ids.size(); ++b) {
+      if (frame_crc(ids[a], zero) != frame_crc(ids[b], zero)) continue;
+      ASSERT_EQ(frame_crc(ids[a], other), frame_crc(ids[b], other)) << "affine: any payload";
+      ++pairs;
+      const auto sa = sender_of(ids[a]);
+      const auto sb = sender_of(ids[b]);
+      if (sa >= 1 && sa <= 64 && sb >= 1 && sb <= 64) ++agent_pairs;
+      min_distance = std::min(min_distance, std::popcount(ids[a] ^ ids[b]));
+    }
+  }
+  EXPECT_EQ(ids.size(), 1024u);
+  EXPECT_EQ(pairs, 1664);
+  EXPECT_EQ(agent_pairs, 326);
+  EXPECT_EQ(min_distance, 4);
+  // The example of issue 12: AgentPose from node 24 and AgentMotion from node 64.
+  EXPECT_EQ(frame_crc(find_spec(MessageType::AgentPose)->id_for(24), other),
+            frame_crc(find_spec(MessageType::AgentMotion)->id_for(64), other));
 }
 
 TEST(Crc8, EmptyInputAndOtherKnownValues) {
