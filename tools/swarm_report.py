@@ -46,6 +46,11 @@ PAPER_DIST_TEXT = {  # as printed in the paper
     "d31": ("7.81", "38", None),
     "d42": ("9", "22.82", "14.86"),
 }
+# Landmarks the reference scenario was built to reproduce (scenarios/paper.toml's header):
+# the report marks them as inputs, not results.
+PAPER_DIST_INPUTS = {("d42", "median")}   # the V spacing, 15 m, comes from it
+RESULT = "result"
+INPUT = "input (fitted)"
 PAPER_RESHAPE_START_S = 17.0  # "at around t = 17s, the drones started reshaping"
 PAPER_GAP_ENTRY_S = 31.0      # "From t = 31s to t = 56s ... navigating through the gap"
 PAPER_GAP_EXIT_S = 56.0
@@ -70,6 +75,7 @@ FIG_FILES = {
     "fig2b": "fig2b_distances_dfrpsr.png",
     "fig2c": "fig2c_distances_sense_avoid.png",
     "fig3": "fig3_distance_boxplot.png",
+    "fig2b_imm": "fig2b_immediate_leader_dfrpsr.png",
 }
 
 np = None   # imported in main() so that --help works without numpy/matplotlib
@@ -322,8 +328,10 @@ def load_trace(run, path):
     run.leader = grid(col["leader"].astype(np.int64), 0, dtype=np.int64)
     run.mode = grid(col["mode"].astype(np.int64), -1, dtype=np.int64) if "mode" in col else None
     run.slot_err = grid(col["slot_error_m"], np.nan) if "slot_error_m" in col else None
+    run.slot = grid(col["slot"].astype(np.int64), 0, dtype=np.int64) if "slot" in col else None
     run.n_rows = len(rows)
     compute_pairs(run)
+    compute_immediate(run)
 
 
 def compute_pairs(run):
@@ -346,6 +354,74 @@ def compute_pairs(run):
             d = np.where(active, d, np.nan)
             if np.any(np.isfinite(d)):
                 run.pairs[(a, b)] = d
+
+
+def immediate_leader_slot(slot):
+    """firmware/formation.hpp: the slot ahead on the same leg (1 for slots 2 and 3)."""
+    return np.where(slot <= 3, 1, slot - 2)
+
+
+def compute_immediate(run):
+    """The paper's Figure 2(b)/3 metric: for each follower A and every tick, the distance from
+    A to its immediate leader I(A, t), the agent A keeps its place behind: its V predecessor
+    in formation, its temporary leader in the queue (docs/REPORT.md, "Distance to the
+    immediate leader"). From trace.csv:
+
+        I(A, t) = leader(A, t), except where leader(A, t) = 1, slot(A, t) > 3 and mode(A, t) is
+                  neither reshape (3) nor queue (4): there the trace names UAV 1 as the
+                  reference of a Turn-Back slot (slots referenced to the swarm leader), and
+                  I(A, t) is the V predecessor, the agent whose slot at t is slot(A, t) - 2.
+        no sample where I(A, t) is 0 (standby, failsafe, the leader itself), A, or an agent
+        not in the trace.
+
+    Without a slot column, slot(A, t) = A (IDs are the initial slots). Sets run.imm
+    {A: distance array[T]} and run.imm_leader {A: int array[T] of I(A, t), 0 = none}."""
+    T = len(run.t)
+    run.imm, run.imm_leader, run.imm_temporary = {}, {}, {}
+    slot = run.slot if run.slot is not None else \
+        np.tile(np.asarray(run.agents, dtype=np.int64), (T, 1))
+    # agent_of[t, s]: the agent in slot s at tick t (0 = none)
+    smax = int(max(int(slot.max()), 1))
+    agent_of = np.zeros((T, smax + 1), dtype=np.int64)
+    rows = np.arange(T)
+    for a in run.agents:
+        j = run.col_of[a]
+        s_ = slot[:, j]
+        ok = (s_ >= 1) & (s_ <= smax)
+        agent_of[rows[ok], s_[ok]] = a
+    for a in run.agents:
+        j = run.col_of[a]
+        lead = run.leader[:, j].copy()
+        s_ = slot[:, j]
+        pred_slot = np.clip(immediate_leader_slot(s_), 0, smax)
+        vpred = agent_of[rows, pred_slot]
+        in_queue = np.isin(run.mode[:, j], (3, 4)) if run.mode is not None else \
+            np.zeros(T, dtype=bool)
+        turn_back_ref = (lead == 1) & (s_ > 3) & ~in_queue
+        lead = np.where(turn_back_ref, vpred, lead)
+        known = np.isin(lead, np.asarray(run.agents, dtype=np.int64)) & (lead != a)
+        lead = np.where(known, lead, 0)
+        if not known.any():
+            continue
+        jb = np.array([run.col_of.get(int(b), 0) for b in lead])
+        d = np.hypot(run.x[:, j] - run.x[rows, jb], run.y[:, j] - run.y[rows, jb])
+        run.imm[a] = np.where(known, d, np.nan)
+        run.imm_leader[a] = lead
+        run.imm_temporary[a] = known & (lead != vpred)
+
+
+def write_immediate_csv(run, path):
+    """immediate_leader.csv: one row per follower per tick with an immediate leader."""
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write("tick,t_s,agent,immediate_leader,kind,distance_m\n")
+        for i in range(len(run.t)):
+            for a in sorted(run.imm):
+                b = int(run.imm_leader[a][i])
+                if b == 0:
+                    continue
+                kind = "temporary" if run.imm_temporary[a][i] else "v"
+                f.write(f"{int(run.ticks[i])},{run.t[i]:.3f},{a},{b},{kind},"
+                        f"{run.imm[a][i]:.4f}\n")
 
 
 def load_metrics(run, path):
@@ -509,6 +585,20 @@ def analyse(run):
     t = run.t
     r["t_first"], r["t_last"] = float(t[0]), float(t[-1])
     r["stats"] = {p: pair_stats(d) for p, d in sorted(run.pairs.items())}
+    # the paper's metric: each follower to its immediate leader, every sample; and the V pair
+    # (A, its initial V leader) at every sample, whoever A follows
+    r["imm_stats"] = {a: pair_stats(d) for a, d in sorted(run.imm.items())}
+    r["imm_leaders"] = {a: sorted(set(int(b) for b in run.imm_leader[a]) - {0})
+                        for a in run.imm}
+    r["imm_temp_leaders"] = {a: sorted(set(int(b) for b in run.imm_leader[a][run.imm_temporary[a]]))
+                             for a in run.imm}
+    r["vpair_stats"] = {}
+    for a in run.agents:
+        b = v_leader(a)
+        if b in run.col_of and b != a:
+            ja, jb = run.col_of[a], run.col_of[b]
+            r["vpair_stats"][(a, b)] = pair_stats(
+                np.hypot(run.x[:, ja] - run.x[:, jb], run.y[:, ja] - run.y[:, jb]))
 
     # --- follow distances from metrics.json, for the cross-check ---
     fd = run.mission("follow_distance")
@@ -773,8 +863,44 @@ def plot_distances(run, an, path, title, tlim, ylim, dpi):
     save(fig, path, dpi)
 
 
+def plot_immediate(run, an, path, title, tlim, ylim, dpi):
+    """The paper's Figure 2(b) way: one series per follower, its distance to its immediate
+    leader at every sample; dashed while that is a temporary leader."""
+    fig, ax = plt.subplots(figsize=(11, 5.2))
+    if an["gap_entry"] is not None and an["gap_exit"] is not None:
+        ax.axvspan(an["gap_entry"], an["gap_exit"], color="0.85", zorder=0,
+                   label=f"in the gap ({an['gap_entry']:.1f}–{an['gap_exit']:.1f} s)")
+    reform = an["reform"]
+    if reform is not None and an["reform_trace_state"] != "never out of tolerance":
+        ax.axvline(reform, color="k", ls="--", lw=1.4, label=f"formation regained ({reform:.1f} s)")
+    for a, d in sorted(run.imm.items()):
+        temp = run.imm_temporary[a]
+        lab = pair_label(a, v_leader(a))
+        ax.plot(run.t, np.where(temp, np.nan, d), color=agent_color(a), lw=1.3, ls="-",
+                label=f"{lab}: UAV {a} to its immediate leader")
+        if temp.any():
+            # the dashed part joins the solid one: include the ticks either side
+            edge = temp | np.roll(temp, 1) | np.roll(temp, -1)
+            ax.plot(run.t, np.where(edge, d, np.nan), color=agent_color(a), lw=1.3, ls="--",
+                    label=f"{lab}: temporary leader "
+                          f"({', '.join(map(str, an['imm_temp_leaders'][a]))})")
+    ax.set_xlim(*tlim)
+    if ylim:
+        ax.set_ylim(*ylim)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("distance to the immediate leader (m)")
+    ax.set_title(title)
+    ax.grid(True, lw=0.4, alpha=0.6)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False,
+                  ncol=1 if len(run.imm) <= 8 else 2)
+    fig.tight_layout()
+    save(fig, path, dpi)
+
+
 def plot_boxplot(run, path, title, whiskers, dpi):
-    items = [(p, d[np.isfinite(d)]) for p, d in sorted(run.pairs.items())]
+    # the paper's Figure 3: each follower's distance to its immediate leader, every sample
+    items = [((a, v_leader(a)), d[np.isfinite(d)]) for a, d in sorted(run.imm.items())]
     items = [(p, v) for p, v in items if v.size]
     fig, ax = plt.subplots(figsize=(max(7.5, 0.6 * len(items) + 2.5), 5.2))
     if items:
@@ -795,7 +921,7 @@ def plot_boxplot(run, path, title, whiskers, dpi):
     else:
         ax.text(0.5, 0.5, "no follow distances in the trace", ha="center", va="center",
                 transform=ax.transAxes)
-    ax.set_xlabel("pair (dAB: UAV A to the UAV B it follows)")
+    ax.set_xlabel("dAB: UAV A (V leader B) to its immediate leader, every sample")
     ax.set_ylabel("distance (m)")
     rule = "whiskers = full range (min to max)" if whiskers == "range" else \
         "whiskers = 1.5 IQR, + = outliers"
@@ -886,8 +1012,10 @@ def table(header, rows):
     return lines
 
 
-def write_report(path, title, d, da, s, sa, figs, whiskers):
+def write_report(path, title, d, da, s, sa, figs, whiskers, variants=(), main_label="reference"):
     runs = [(d, da)] + ([(s, sa)] if s is not None else [])
+    for v in variants:
+        runs += [(v[1], v[2])] + ([(v[3], v[4])] if v[3] is not None else [])
     L = [f"# {title}", ""]
     L.append(f"Generated by `tools/swarm_report.py` from `{d.dir}` (DFRPSR)"
              + (f" and `{s.dir}` (sense & avoid)." if s is not None else
@@ -930,50 +1058,119 @@ def write_report(path, title, d, da, s, sa, figs, whiskers):
 
     # --- ours vs paper ---
     L += ["## Ours vs paper", ""]
+    cols = [("Ours", d, da, s, sa)] if not variants else \
+        [(f"Ours: {main_label}", d, da, s, sa)] + \
+        [(f"Ours: {v[0]}", v[1], v[2], v[3], v[4]) for v in variants]
     rows = []
 
-    def regained_row(r, a, key, label):
-        src = a["reform_src"] if a["reform"] is not None else (
+    def line(quantity, values, paper, kind, note):
+        rows.append([quantity] + values + [paper, kind, note])
+
+    def regained_src(a):
+        return a["reform_src"] if a["reform"] is not None else (
             "metrics.json: null (never)" if a["reform_metrics_present"] else
             f"trace.csv estimate: {a['reform_trace_state']}")
-        return [f"Formation regained at (s), {label}", fmt(a["reform"]),
-                fmt(PAPER_REGAINED_S[key], 0), src]
-    rows.append(regained_row(d, da, "dfrpsr", "DFRPSR"))
-    if s is not None:
-        rows.append(regained_row(s, sa, "sense_avoid", "sense & avoid"))
-        ratio = sa["reform"] / da["reform"] if (sa["reform"] is not None
-                                                and da["reform"] not in (None, 0.0)) else None
-        rows.append(["Ratio sense & avoid / DFRPSR", fmt(ratio), fmt(111 / 97),
-                     "paper: 111 / 97"])
+    line("Formation regained at (s), DFRPSR", [fmt(c[2]["reform"]) for c in cols],
+         fmt(PAPER_REGAINED_S["dfrpsr"], 0), RESULT, regained_src(da))
+    if any(c[3] is not None for c in cols):
+        line("Formation regained at (s), sense & avoid",
+             [fmt(c[4]["reform"]) if c[3] is not None else "—" for c in cols],
+             fmt(PAPER_REGAINED_S["sense_avoid"], 0), RESULT,
+             regained_src(sa) if s is not None else "no sense & avoid run given")
+
+        def ratio(c):
+            if c[3] is None or c[4]["reform"] is None or c[2]["reform"] in (None, 0.0):
+                return "—"
+            return fmt(c[4]["reform"] / c[2]["reform"])
+        line("Ratio sense & avoid / DFRPSR", [ratio(c) for c in cols], fmt(111 / 97), RESULT,
+             "paper: 111 / 97")
     else:
-        rows.append(["Formation regained at (s), sense & avoid", "—", "111", "no run given"])
-    rows.append(["Reformation after gap exit (s), DFRPSR", fmt(da["reform_after_exit"]),
-                 fmt(PAPER_REGAINED_S["dfrpsr"] - PAPER_GAP_EXIT_S, 0),
-                 "paper: derived, 97 − 56"])
-    if s is not None:
-        rows.append(["Reformation after gap exit (s), sense & avoid", fmt(sa["reform_after_exit"]),
-                     "—", "paper gives no gap times for sense & avoid"])
-    rows.append(["Time through the gap (s), DFRPSR", fmt(da["time_through_gap"]),
-                 fmt(PAPER_GAP_EXIT_S - PAPER_GAP_ENTRY_S, 0),
-                 "paper: derived, queue in the gap from 31 s to 56 s"])
-    tl = da["temp_leader_span"]
-    rows.append(["First temporary leader (reshaping starts) (s), DFRPSR",
-                 fmt(tl[0] if tl else None), fmt(PAPER_RESHAPE_START_S, 0),
-                 "ours: first tick an agent follows other than its V leader (trace)"])
+        line("Formation regained at (s), sense & avoid", ["—" for _ in cols], "111", RESULT,
+             "no run given")
+    line("Reformation after gap exit (s), DFRPSR", [fmt(c[2]["reform_after_exit"]) for c in cols],
+         fmt(PAPER_REGAINED_S["dfrpsr"] - PAPER_GAP_EXIT_S, 0), RESULT, "paper: derived, 97 − 56")
+    if any(c[3] is not None for c in cols):
+        line("Reformation after gap exit (s), sense & avoid",
+             [fmt(c[4]["reform_after_exit"]) if c[3] is not None else "—" for c in cols], "—",
+             RESULT, "paper gives no gap times for sense & avoid")
+    line("Gap entry (s), DFRPSR", [fmt(c[2]["gap_entry"]) for c in cols],
+         fmt(PAPER_GAP_ENTRY_S, 0), INPUT, "the obstacles' x and the start were placed for it")
+    line("Gap exit (s), DFRPSR", [fmt(c[2]["gap_exit"]) for c in cols], fmt(PAPER_GAP_EXIT_S, 0),
+         INPUT, "the queue spacing was chosen for it")
+    line("Time through the gap (s), DFRPSR", [fmt(c[2]["time_through_gap"]) for c in cols],
+         fmt(PAPER_GAP_EXIT_S - PAPER_GAP_ENTRY_S, 0), INPUT,
+         "paper: derived, queue in the gap from 31 s to 56 s")
+    tl = lambda a: a["temp_leader_span"][0] if a["temp_leader_span"] else None  # noqa: E731
+    line("First temporary leader (reshaping starts) (s), DFRPSR", [fmt(tl(c[2])) for c in cols],
+         fmt(PAPER_RESHAPE_START_S, 0), INPUT,
+         "start and sensor range were placed for detection at 17 s; ours: first tick an agent "
+         "follows other than its V leader (trace)")
     for lab in ("d21", "d31", "d42"):
-        a, b = int(lab[1]), int(lab[2])
-        st = da["stats"].get((a, b))
+        a_id, b_id = int(lab[1]), int(lab[2])
         pt = PAPER_DIST_TEXT[lab]
         for i, k in enumerate(("min", "max", "median")):
-            note = "" if st else f"UAV {a} never follows UAV {b} in the trace"
+            vals = []
+            for c in cols:
+                st = c[2]["imm_stats"].get(a_id)
+                vals.append(fmt(st[k]) if st and v_leader(a_id) == b_id else "—")
+            st = da["imm_stats"].get(a_id)
+            note = f"UAV {a_id} is not in the trace" if not st else ""
             if st and i == 0:
-                note = f"{st['samples']} samples"
-            rows.append([f"{lab} {k} (m)", fmt(st[k] if st else None),
-                         pt[i] if pt[i] is not None else "—", note])
-    L += table(["Quantity", "Ours", "Paper", "Notes"], rows) + [""]
-    L.append("Follow distances are from the DFRPSR run's trace.csv: dAB is the distance between "
-             "UAV A and the UAV B it follows, over the ticks where A follows B (its V leader or "
-             "its temporary leader in the queue). Percentiles: linear interpolation.")
+                note = (f"UAV {a_id} to its immediate leader, every sample ({st['samples']}); "
+                        f"leaders {', '.join(map(str, da['imm_leaders'][a_id]))}")
+                temp = da["imm_temp_leaders"].get(a_id)
+                note += (f", temporary {', '.join(map(str, temp))}" if temp else
+                         ", never a temporary one")
+            kind = INPUT if (lab, k) in PAPER_DIST_INPUTS else RESULT
+            line(f"{lab} {k} (m)", vals, pt[i] if pt[i] is not None else "—", kind, note)
+    hdr = ["Quantity"] + [c[0] for c in cols] + ["Paper", "Kind", "Notes"]
+    L += table(hdr, rows) + [""]
+    L.append(f"Kind: *{RESULT}* is what the simulation produced; *{INPUT}* is a landmark the "
+             "scenario file was built to reproduce (its header derives the start, the sensor "
+             "range, the obstacles' position, the queue spacing and the V spacing from them), "
+             "so agreement there holds by construction and confirms nothing.")
+    L.append("")
+    L.append("dAB here is the paper's metric (its Figures 2(b) and 3): the distance from UAV A "
+             "to its immediate leader at every sample, the V predecessor in formation and the "
+             "temporary leader in the queue, named after A's V leader B (docs/REPORT.md, "
+             "\"Distance to the immediate leader\"; every sample is in "
+             "`immediate_leader.csv`). The next section sets it beside the V pair only while A "
+             "follows B and the V pair at every sample. Percentiles: linear interpolation.")
+    L.append("")
+    if variants:
+        L.append(f"Columns: *{main_label}* is the run the rest of this report and its figures "
+                 "are of; the others are the variants given with --variant (DFRPSR and, where "
+                 "given, sense & avoid).")
+        for v in variants:
+            L.append(f"- {v[0]}: `{v[1].dir}`" + (f", sense & avoid `{v[3].dir}`" if v[3] is not None
+                                                   else "") + f" ({statement(v[1], v[2], v[3], v[4])})")
+        L.append("")
+
+    # --- the three distance metrics ---
+    L += ["## Distances three ways", ""]
+    for lab_run, r_, a_ in [(main_label, d, da)] + [(v[0], v[1], v[2]) for v in variants]:
+        L += [f"### {lab_run}" if variants else f"### {d.label}", ""]
+        rows = []
+        for a_id in sorted(a_["imm_stats"]):
+            b_id = v_leader(a_id)
+            lab = pair_label(a_id, b_id)
+            st_i = a_["imm_stats"].get(a_id)
+            st_f = a_["stats"].get((a_id, b_id))
+            st_v = a_["vpair_stats"].get((a_id, b_id))
+            pt = PAPER_DIST_TEXT.get(lab, (None, None, None))
+            for i, k in enumerate(("min", "median", "max")):
+                pi = {"min": 0, "max": 1, "median": 2}[k]
+                rows.append([lab, k, pt[pi] if pt[pi] is not None else "—",
+                             fmt(st_i[k]) if st_i else "—", fmt(st_f[k]) if st_f else "—",
+                             fmt(st_v[k]) if st_v else "—"])
+        L += table(["Pair", "Statistic", "Paper", "Immediate leader, every sample (paper's)",
+                    "V pair, only while A follows B", "V pair, every sample"], rows) + [""]
+    L.append("*Immediate leader, every sample*: UAV A to its immediate leader (the V "
+             "predecessor, the temporary leader in the queue), the paper's metric. *V pair, "
+             "only while A follows B*: UAV A to its V leader B over the ticks where the trace "
+             "says A follows B (the earlier metric of this report, and metrics.json's "
+             "`follow_distance`). *V pair, every sample*: UAV A to B at every tick, whoever A "
+             "follows.")
     L.append("")
 
     # --- mission timeline ---
@@ -1090,12 +1287,15 @@ def write_report(path, title, d, da, s, sa, figs, whiskers):
                  "temporary leader in the queue; grey band = in the gap; dashed black line = "
                  "formation regained).",
         "fig2c": "Figure 2(c): the same with sense & avoid.",
-        "fig3": "Figure 3: box plot of the follow distances, DFRPSR ("
+        "fig2b_imm": "Figure 2(b) the paper's way: each UAV's distance to its immediate leader "
+                     "at every sample (dashed = a temporary leader in the queue).",
+        "fig3": "Figure 3: box plot of each UAV's distance to its immediate leader (every "
+                "sample, the paper's metric), DFRPSR ("
                 + ("whiskers = full range, min to max" if whiskers == "range" else
                    "standard box plot: whiskers at the last sample within 1.5 IQR of the box, "
                    "red + = outliers; the table's min/max are the full range") + ").",
     }
-    for k in ("fig2a", "fig2a_sa", "fig2b", "fig2c", "fig3"):
+    for k in ("fig2a", "fig2a_sa", "fig2b_imm", "fig2b", "fig2c", "fig3"):
         if k in figs:
             L += [f"![{caps[k]}]({FIG_FILES[k]})", "", f"*{caps[k]}* [`{FIG_FILES[k]}`]"
                   f"({FIG_FILES[k]})", ""]
@@ -1151,7 +1351,21 @@ def parse_args(argv):
                     help="Figure 3 whiskers: iqr = standard 1.5 IQR with outliers (default, "
                          "like the paper's box plot, which shows outliers), range = min to max")
     ap.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
+    ap.add_argument("--label", default=None,
+                    help="name of the --dfrpsr/--sense-avoid runs in the comparison's columns "
+                         "(default: the scenario name in metrics.json)")
+    ap.add_argument("--variant", action="append", default=[], metavar="LABEL=DFRPSR_DIR[,SA_DIR]",
+                    help="another scenario's runs to set beside the main ones in 'Ours vs "
+                         "paper' and the tables (repeatable); its scenario file comes from its "
+                         "metrics.json")
     a = ap.parse_args(argv)
+    a.variants = []
+    for v in a.variant:
+        label, eq, dirs = v.rpartition("=")
+        parts = dirs.split(",") if eq else []
+        if not label.strip() or not parts or len(parts) > 2 or not all(parts):
+            ap.error(f"--variant {v!r}: expected LABEL=DFRPSR_DIR or LABEL=DFRPSR_DIR,SA_DIR")
+        a.variants.append((label.strip(), parts[0], parts[1] if len(parts) == 2 else None))
     if a.dpi < 30 or a.dpi > 600:
         ap.error("--dpi must be between 30 and 600")
     return a
@@ -1181,6 +1395,14 @@ def main(argv=None):
         for r in (d, s):
             if r is not None:
                 load_scenario(r, args.scenario)
+        vruns = []
+        for label, vd, vs in args.variants:
+            rd = load_run("dfrpsr", f"DFRPSR ({label})", vd)
+            rs = load_run("sense_avoid", f"sense & avoid ({label})", vs) if vs else None
+            for r in (rd, rs):
+                if r is not None:
+                    load_scenario(r, None)
+            vruns.append((label, rd, rs))
         if s is not None and d.dir.resolve() == s.dir.resolve():
             d.note("--dfrpsr and --sense-avoid name the same directory")
         out = Path(args.out)
@@ -1197,6 +1419,14 @@ def main(argv=None):
     da = analyse(d)
     sa = analyse(s) if s is not None else None
     runs = [(d, da)] + ([(s, sa)] if s is not None else [])
+    variants = [(label, rd, analyse(rd), rs, analyse(rs) if rs is not None else None)
+                for label, rd, rs in vruns]
+    main_label = args.label or (d.m("scenario") if isinstance(d.m("scenario"), str) else
+                                "reference")
+    if variants:   # name the main runs too where several scenarios share the tables
+        for r in (d, s):
+            if r is not None:
+                r.label = f"{r.label} ({main_label})"
 
     figs = {}
     limits = traj_limits([r for r, _ in runs])
@@ -1212,8 +1442,9 @@ def main(argv=None):
         tlim = (tlim[0] - 0.5, tlim[0] + 0.5)
     ymax = 0.0
     for r, _ in runs:
-        for dd in r.pairs.values():
-            ymax = max(ymax, float(np.nanmax(dd)))
+        for dd in list(r.pairs.values()) + list(r.imm.values()):
+            if np.any(np.isfinite(dd)):
+                ymax = max(ymax, float(np.nanmax(dd)))
     ylim = (0.0, ymax * 1.08 + 0.5)
     plot_distances(d, da, out / FIG_FILES["fig2b"],
                    "Distances to immediate / temporary leaders, DFRPSR", tlim, ylim, args.dpi)
@@ -1222,11 +1453,17 @@ def main(argv=None):
         plot_distances(s, sa, out / FIG_FILES["fig2c"],
                        "Distances to immediate leaders, sense & avoid", tlim, ylim, args.dpi)
         figs["fig2c"] = True
+    plot_immediate(d, da, out / FIG_FILES["fig2b_imm"],
+                   "Distance to the immediate leader, every sample (the paper's Fig. 2(b)), "
+                   "DFRPSR", tlim, ylim, args.dpi)
+    figs["fig2b_imm"] = True
     plot_boxplot(d, out / FIG_FILES["fig3"], "Distance relationship characteristics, DFRPSR",
                  args.whiskers, args.dpi)
     figs["fig3"] = True
+    write_immediate_csv(d, out / "immediate_leader.csv")
 
-    write_report(out / "report.md", args.title, d, da, s, sa, figs, args.whiskers)
+    write_report(out / "report.md", args.title, d, da, s, sa, figs, args.whiskers, variants,
+                 main_label)
     print(f"{PROG}: wrote {out / 'report.md'} and {len(figs)} figure(s) to {out}")
     print(statement(d, da, s, sa))
     return 0

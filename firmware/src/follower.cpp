@@ -83,13 +83,17 @@ void AgentController::follow(hal::Tick now) {
 // leader keeps a long leg string-stable: errors do not travel down the leg through 100 ms
 // broadcasts, as they do when each agent chases the one ahead. The agent reports as its leader
 // the one ahead of it on the leg (the paper's immediate leader: d21, d31, d42, ...). Without
-// the swarm leader's state it falls back to one spacing behind the agent ahead.
+// the swarm leader's state it falls back to one spacing behind the agent ahead. With the
+// chained reference (the paper's leader-follower V) that is the slot, whenever the agent
+// ahead is heard.
 bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
   const std::uint8_t slot = slots_.slot_of(cfg_.id);
   const can::NodeId ahead = slots_.agent_of(immediate_leader_slot(slot));
   NeighbourState ref;
   Offset offset = slot_offset(slot, cfg_.v);
-  if (!neighbour(1, now, ref)) {
+  if (chained_reference(slot, now, ref)) {
+    offset = offset_from_immediate_leader(slot, cfg_.v);
+  } else if (!neighbour(1, now, ref)) {
     offset = offset_from_immediate_leader(slot, cfg_.v);
     if (ahead == 1 || !neighbour(ahead, now, ref)) return false;
   }
@@ -131,12 +135,30 @@ bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
 
 // Turn-Back: straight to the slot the registration gave us, relative to the swarm leader
 // (the shortest path), with the leader's velocity as feed-forward.
+// With the chained reference, the assigned slot is one spacing behind the agent the
+// registration put in the slot ahead on the leg, and that agent is the one reported.
 bool AgentController::fly_turn_back_slot(hal::Tick now, Point& v, float& heading) {
+  const std::uint8_t slot = slots_.slot_of(cfg_.id);
   NeighbourState ref;
+  if (chained_reference(slot, now, ref)) {
+    status_.leader = slots_.agent_of(immediate_leader_slot(slot));
+    const Point o = rotate(offset_from_immediate_leader(slot, cfg_.v), ref.heading_rad);
+    return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
+  }
   if (!neighbour(1, now, ref)) return false;
   status_.leader = 1;
-  const Point o = rotate(slot_offset(slots_.slot_of(cfg_.id), cfg_.v), ref.heading_rad);
+  const Point o = rotate(slot_offset(slot, cfg_.v), ref.heading_rad);
   return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
+}
+
+// The chained V's reference: the state of the agent one slot ahead on the leg, when the
+// scenario asks for it, that agent is not the swarm leader (slots 2 and 3 are the same either
+// way) and its state is fresh. False: use the swarm leader.
+bool AgentController::chained_reference(std::uint8_t slot, hal::Tick now,
+                                        NeighbourState& ref) const {
+  if (cfg_.v.reference != SlotReference::Chained || slot <= 3) return false;
+  const can::NodeId ahead = slots_.agent_of(immediate_leader_slot(slot));
+  return ahead != 0 && ahead != cfg_.id && neighbour(ahead, now, ref);
 }
 
 }  // namespace swarm::fw

@@ -52,7 +52,9 @@ const std::vector<TableSchema>& schema() {
   static const std::vector<TableSchema> tables = {
       {"scenario", false, {"name", "description"}},
       {"run", false, {"duration_s", "step_ms", "seed", "algorithm"}},
-      {"swarm", false, {"agents", "spacing_m", "v_angle_deg", "start", "heading_deg"}},
+      {"swarm",
+       false,
+       {"agents", "spacing_m", "v_angle_deg", "start", "heading_deg", "slot_reference"}},
       {"vehicle", false, {"max_speed_mps", "max_accel_mps2", "max_turn_rate_dps"}},
       {"mission", false, {"cruise_speed_mps", "route"}},
       {"sensor", false, {"range_m", "range_noise_m"}},
@@ -581,6 +583,17 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   sc.v_angle_deg = swarm.number("v_angle_deg", sc.v_angle_deg, excl(0), incl(90));
   sc.start = swarm.point("start", sc.start);
   sc.heading_deg = swarm.number("heading_deg", sc.heading_deg, incl(-360), incl(360));
+  if (swarm.has("slot_reference")) {
+    const std::string ref = swarm.string("slot_reference", "");
+    if (ref == "leader") {
+      sc.slot_reference = SlotReference::Leader;
+    } else if (ref == "chained") {
+      sc.slot_reference = SlotReference::Chained;
+    } else {
+      swarm.fail("slot_reference",
+                 "must be \"leader\" or \"chained\"" + got(*swarm.find("slot_reference")));
+    }
+  }
 
   // [vehicle]
   const Section vehicle = section(r, root, "vehicle");

@@ -68,6 +68,8 @@ fw::VShape formation_shape(const Scenario& s) {
   v.spacing_m = static_cast<float>(s.spacing_m);
   // Converted in double, rounded to float once.
   v.v_angle_rad = static_cast<float>(s.v_angle_deg * kDegToRad);
+  v.reference = s.slot_reference == SlotReference::Chained ? fw::SlotReference::Chained
+                                                           : fw::SlotReference::Leader;
   return v;
 }
 

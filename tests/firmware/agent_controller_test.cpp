@@ -137,6 +137,79 @@ TEST(AgentController, FollowerFliesTowardsItsSlotBehindTheLeader) {
   EXPECT_EQ(n.hal.motion.commands(), 1u);
 }
 
+// [swarm] slot_reference: agent 4's V slot, with agent 2 (the agent ahead of it on the left
+// leg) 3 m off its own slot. The leader reference puts agent 4 at its offset from UAV 1; the
+// chained V one spacing back along the leg from agent 2, wherever agent 2 is; with agent 2
+// silent the chained V falls back to the leader. Either way agent 4 reports agent 2 as its
+// immediate leader.
+namespace {
+struct SlotTarget {
+  Point target;
+  can::NodeId leader;
+};
+SlotTarget v_slot_target(SlotReference reference, bool agent2_heard) {
+  AgentConfig c = follower_config(4, 5);
+  c.v.reference = reference;
+  Node n(c);
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  if (agent2_heard) {
+    const Offset o2 = slot_offset(2, c.v);
+    n.hal.can.deliver(frame_of(can::AgentPose{20.0f + o2.forward_m - 3.0f, o2.left_m, 0.0f}, 2, 0));
+    n.hal.can.deliver(frame_of(
+        can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Follower, 1, 2}, 2, 0));
+  }
+  n.step_at(0);
+  EXPECT_TRUE(n.controller.status().target_valid);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Formation);
+  return {n.controller.status().target, n.controller.status().leader};
+}
+}  // namespace
+
+TEST(AgentController, ChainedVReferencesTheSlotToTheAgentAheadOnTheLeg) {
+  const VShape v{10.0f, 0.6f};
+  const Offset o4 = slot_offset(4, v), o2 = slot_offset(2, v);
+  const Offset step = offset_from_immediate_leader(4, v);
+  const float ahead = 2.0f * 0.02f;  // both poses extrapolated one tick at 2 m/s
+  const float pose_lsb = 0.01f;      // AgentPose carries positions in 1 cm steps
+
+  const SlotTarget leader = v_slot_target(SlotReference::Leader, true);
+  EXPECT_EQ(leader.leader, 2);
+  EXPECT_NEAR(leader.target.x, 20.0f + ahead + o4.forward_m, 1e-4);
+  EXPECT_NEAR(leader.target.y, o4.left_m, 1e-4);
+
+  const SlotTarget chained = v_slot_target(SlotReference::Chained, true);
+  EXPECT_EQ(chained.leader, 2);
+  EXPECT_NEAR(chained.target.x, 20.0f + ahead + o2.forward_m - 3.0f + step.forward_m, pose_lsb);
+  EXPECT_NEAR(chained.target.y, o2.left_m + step.left_m, pose_lsb);
+  // agent 2's error, passed on down the leg
+  EXPECT_NEAR(chained.target.x - leader.target.x, -3.0f, pose_lsb);
+  EXPECT_NEAR(chained.target.y - leader.target.y, 0.0f, pose_lsb);
+
+  const SlotTarget fallback = v_slot_target(SlotReference::Chained, false);
+  EXPECT_EQ(fallback.leader, 2);
+  EXPECT_NEAR(fallback.target.x, leader.target.x, 1e-4);
+  EXPECT_NEAR(fallback.target.y, leader.target.y, 1e-4);
+}
+
+// Slots 2 and 3 have the leader ahead of them: the chained V is the leader's V there.
+TEST(AgentController, ChainedVIsTheLeadersVForTheFirstRank) {
+  for (const SlotReference r : {SlotReference::Leader, SlotReference::Chained}) {
+    AgentConfig c = follower_config(3, 5);
+    c.v.reference = r;
+    Node n(c);
+    n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+    n.hal.can.deliver(frame_of(
+        can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+    n.step_at(0);
+    const Offset o = slot_offset(3, c.v);
+    EXPECT_EQ(n.controller.status().leader, 1);
+    EXPECT_NEAR(n.controller.status().target.x, 20.0f + 0.04f + o.forward_m, 1e-4);
+    EXPECT_NEAR(n.controller.status().target.y, o.left_m, 1e-4);
+  }
+}
+
 TEST(AgentController, SpeedIsNeverCommandedBeyondTheLimit) {
   Node n(follower_config(2, 3));
   n.hal.can.deliver(frame_of(can::AgentPose{500.0f, 0.0f, 0.0f}, 1, 0));

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <tuple>
@@ -94,7 +96,8 @@ TEST(Variant, EveryShippedScenarioWithObstaclesIsFlown) {
   for (const char* expected :
        {"paper", "gap_left", "gap_right", "narrow_gap", "n15", "two_gaps", "crowd_n8_deep",
         "crowd_n12_wide", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32", "noise_fix",
-        "noise_fix_range", "noise_fix_velocity"}) {
+        "noise_fix_range", "noise_fix_velocity", "paper_obsang_pos", "paper_chained",
+        "paper_obsang_pos_chained"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   }
   EXPECT_EQ(std::find(names.begin(), names.end(), "v_flight_5"), names.end());
@@ -115,6 +118,106 @@ TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {
   for (const auto& p : d["mission"]["follow_distance"]) pairs[{p["agent"], p["followed"]}] = true;
   EXPECT_TRUE(pairs.count({3, 2}));
   EXPECT_TRUE(pairs.count({5, 4}));
+}
+
+// The paper's numbers point to the gap on the ObsAng > 0 side with four agents
+// (scenarios/paper_obsang_pos.toml): the right leg merges into the left one, UAV 2 follows
+// UAV 3, UAV 3 flies directly behind the leader, and UAV 2 remains the leader of UAV 4.
+TEST(Reference, ObsAngPositiveMergesTheRightLegAndKeepsUav2AheadOfUav4) {
+  const auto s = swarm::test::scenario("scenarios/paper_obsang_pos.toml");
+  const nlohmann::json d = run(s, "ref_obsang_pos");
+  expect_safe_and_reformed(d, s);
+  std::map<std::pair<int, int>, bool> pairs;
+  for (const auto& p : d["mission"]["follow_distance"]) pairs[{p["agent"], p["followed"]}] = true;
+  EXPECT_TRUE(pairs.count({2, 3}));   // 2 behind 3 in the queue 1, 3, 2, 4
+  EXPECT_TRUE(pairs.count({3, 1}));   // 3 directly behind the leader
+  EXPECT_FALSE(pairs.count({3, 2}));  // the left leg did not merge into the right one
+  EXPECT_TRUE(pairs.count({4, 2}));   // UAV 2 remained the leader for UAV 4
+}
+
+// The variants of the paper's run change only what their headers say: a chained file is its
+// base with [swarm] slot_reference = "chained", nothing else (comments, name and description
+// aside).
+static std::string settings_of(const std::string& relative, bool* has_chained) {
+  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/" + relative);
+  EXPECT_TRUE(in) << relative;
+  std::string line, out;
+  *has_chained = false;
+  while (std::getline(in, line)) {
+    const std::string code = line.substr(0, line.find('#'));
+    if (code.find_first_not_of(" \t") == std::string::npos) continue;
+    if (code.rfind("name =", 0) == 0 || code.rfind("description =", 0) == 0) continue;
+    if (code.rfind("slot_reference = \"chained\"", 0) == 0) {
+      *has_chained = true;
+      continue;
+    }
+    out += code + "\n";
+  }
+  return out;
+}
+
+TEST(Reference, ChainedVariantsDifferFromTheirBaseOnlyInTheSlotReference) {
+  for (const auto& [base, chained] :
+       {std::pair<const char*, const char*>{"scenarios/paper.toml", "scenarios/paper_chained.toml"},
+        {"scenarios/paper_obsang_pos.toml", "scenarios/paper_obsang_pos_chained.toml"}}) {
+    bool base_chained = true, variant_chained = false;
+    const std::string b = settings_of(base, &base_chained);
+    const std::string c = settings_of(chained, &variant_chained);
+    EXPECT_FALSE(base_chained) << base;
+    EXPECT_TRUE(variant_chained) << chained;
+    EXPECT_EQ(b, c) << chained << " differs from " << base;
+    EXPECT_EQ(swarm::test::scenario(chained).slot_reference, swarm::sim::SlotReference::Chained);
+  }
+}
+
+// The chained V on the paper's 5-agent run: wherever an agent of the second rank (slots 4, 5)
+// flies its V slot or its Turn-Back slot, its target is one spacing back along the leg from
+// the agent in the slot ahead, and that agent is the leader it reports. With the leader
+// reference the same point is missed by metres in Turn-Back: the choice is exercised.
+TEST(Reference, ChainedVTargetsTheSlotBehindTheAgentAhead) {
+  double worst_chained = 0.0, worst_leader = 0.0;
+  std::size_t samples = 0;
+  for (const char* file : {"scenarios/paper_chained.toml", "scenarios/paper.toml"}) {
+    const auto s = swarm::test::scenario(file);
+    const bool chained = s.slot_reference == swarm::sim::SlotReference::Chained;
+    const swarm::fw::VShape v = swarm::sim::formation_shape(s);
+    run(s, chained ? "ref_chained_target" : "ref_leader_target",
+        [&](const Simulation& sim) -> bool {
+          for (std::size_t i = 1; i < sim.agents(); ++i) {
+            const auto& st = sim.controller(i).status();
+            const auto& slots = sim.agent(i).slots();
+            const std::uint8_t slot = slots.slot_of(static_cast<swarm::can::NodeId>(i + 1));
+            if (slot < 4 || !st.target_valid || st.avoiding) continue;
+            if (st.mode != swarm::can::Mode::Formation && st.mode != swarm::can::Mode::TurnBack) {
+              continue;
+            }
+            const auto ahead = slots.agent_of(swarm::fw::immediate_leader_slot(slot));
+            if (ahead < 1) {
+              ADD_FAILURE() << "slot " << int(slot) << " has nobody ahead";
+              return false;
+            }
+            const auto& a = sim.world().vehicle(ahead - 1u);
+            const swarm::fw::Offset o = swarm::fw::offset_from_immediate_leader(slot, v);
+            const double c = std::cos(a.heading_rad), sn = std::sin(a.heading_rad);
+            const double ex = a.position.x + c * o.forward_m - sn * o.left_m - st.target.x;
+            const double ey = a.position.y + sn * o.forward_m + c * o.left_m - st.target.y;
+            const double err = std::hypot(ex, ey);
+            if (chained) {
+              EXPECT_EQ(st.leader, ahead) << "agent " << i + 1 << " tick " << sim.tick();
+              worst_chained = std::max(worst_chained, err);
+              ++samples;
+            } else {
+              worst_leader = std::max(worst_leader, err);
+            }
+          }
+          return true;
+        });
+  }
+  EXPECT_GT(samples, 1000u);
+  // The neighbour's pose is a 10 Hz broadcast extrapolated to the tick (0.44 m at worst
+  // measured on this run): within a metre; the leader reference misses it by 5.6 m.
+  EXPECT_LT(worst_chained, 1.0);
+  EXPECT_GT(worst_leader, 2.0);
 }
 
 // The reference geometry grown to the firmware's maximum swarm. It is laid out for 5 agents,

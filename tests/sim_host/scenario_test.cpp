@@ -6,6 +6,8 @@
 #include <initializer_list>
 #include <string>
 
+#include "sim_host/world.hpp"
+
 namespace swarm::sim {
 namespace {
 
@@ -144,6 +146,7 @@ TEST(Scenario, OmittedKeysTakeTheStructDefaults) {
   EXPECT_EQ(s.v_angle_deg, d.v_angle_deg);
   EXPECT_EQ(s.start, d.start);
   EXPECT_EQ(s.heading_deg, d.heading_deg);
+  EXPECT_EQ(s.slot_reference, SlotReference::Leader);
   EXPECT_EQ(s.max_speed_mps, d.max_speed_mps);
   EXPECT_EQ(s.max_accel_mps2, d.max_accel_mps2);
   EXPECT_EQ(s.max_turn_rate_dps, d.max_turn_rate_dps);
@@ -172,6 +175,27 @@ TEST(Scenario, AlgorithmNames) {
   EXPECT_STREQ(to_string(Algorithm::Dfrpsr), "dfrpsr");
   EXPECT_STREQ(to_string(Algorithm::SenseAvoid), "sense_avoid");
   EXPECT_EQ(parse(doc({REQUIRED, "[run]", "algorithm = \"dfrpsr\""})).algorithm, Algorithm::Dfrpsr);
+}
+
+// [swarm] slot_reference: the V slot's reference, leader (default) or chained, and it reaches
+// the agents' V shape.
+TEST(Scenario, SlotReference) {
+  const char* swarm[] = {"[scenario]",         "name = \"t\"", "[mission]",
+                         "route = [[100, 0]]", "[swarm]",      "agents = 5"};
+  auto with = [&](const char* line) {
+    return parse(doc({swarm[0], swarm[1], swarm[2], swarm[3], swarm[4], swarm[5], line}));
+  };
+  EXPECT_EQ(with("slot_reference = \"leader\"").slot_reference, SlotReference::Leader);
+  const Scenario c = with("slot_reference = \"chained\"");
+  EXPECT_EQ(c.slot_reference, SlotReference::Chained);
+  EXPECT_EQ(formation_shape(c).reference, swarm::fw::SlotReference::Chained);
+  EXPECT_EQ(formation_shape(with("")).reference, swarm::fw::SlotReference::Leader);
+  expect_error(doc({swarm[0], swarm[1], swarm[2], swarm[3], swarm[4], swarm[5],
+                    "slot_reference = \"chain\""}),
+               "t.toml:7: swarm.slot_reference:", {"\"leader\" or \"chained\"", "(got \"chain\")"});
+  expect_error(
+      doc({swarm[0], swarm[1], swarm[2], swarm[3], swarm[4], swarm[5], "slot_reference = 1"}),
+      "t.toml:7: swarm.slot_reference:", {"must be a string", "(got 1)"});
 }
 
 // --- missing required keys: the table's line -------------------------------------------------

@@ -24,7 +24,7 @@ failures = []
 PNG_SIG = b"\x89PNG\r\n\x1a\n"
 FIGS = ["fig2a_trajectories.png", "fig2a_trajectories_sense_avoid.png",
         "fig2b_distances_dfrpsr.png", "fig2c_distances_sense_avoid.png",
-        "fig3_distance_boxplot.png"]
+        "fig3_distance_boxplot.png", "fig2b_immediate_leader_dfrpsr.png"]
 HEADER = ("tick,t_s,agent,x_m,y_m,vx_mps,vy_mps,heading_deg,mode,role,leader,slot,"
           "setpoint_vx_mps,setpoint_vy_mps,slot_error_m,rx_rejected,tx_refused")
 DT = 0.5
@@ -150,6 +150,142 @@ def make_runs(root, with_mission=True, with_file=False):
     return a, b, scen
 
 
+# A 5-agent DFRPSR run for the distance to the immediate leader (0 to 20 s, 0.5 s ticks):
+#   t < 5   V, slots = IDs, leader column = the V leader (UAV 4 in standby at t = 0: leader 0)
+#   5..10   queue 1, 3, 2, 5, 4 (mode queue): 3 -> 1, 2 -> 3, 5 -> 2, 4 -> 5
+#   10..15  Turn-Back (mode turn_back) with slots reassigned 3:2, 2:3, 5:4, 4:5; the leader
+#           column names UAV 1 for everyone (slots referenced to the leader); at t = 12 UAV 5
+#           is avoiding (mode avoidance), still leader 1
+#   t >= 15 V again by the new slots, leader column = the V predecessor (5 -> 3, 4 -> 2)
+def five_state(k):
+    t = k * DT
+    x1 = 2.0 * t
+    out = {1: (x1, 0.0, 1, 0, 1)}      # agent -> (x, y, mode, leader, slot)
+
+    def v_pos(slot):
+        rank = slot // 2
+        side = 1.0 if slot % 2 == 0 else -1.0
+        return x1 - 8.0 * rank + 0.3 * k % 1.1, side * 6.0 * rank
+
+    if t < 5.0:
+        for a in (2, 3, 4, 5):
+            x, y = v_pos(a)
+            out[a] = (x, y, 1, 1 if a <= 3 else a - 2, a)
+        if k == 0:
+            x, y, _, _, sl = out[4]
+            out[4] = (x, y, 0, 0, sl)
+    elif t < 10.0:
+        order = [1, 3, 2, 5, 4]
+        for q, a in enumerate(order[1:], start=1):
+            out[a] = (x1 - 7.0 * q - 0.2 * (k % 3), 0.1 * q, 4, order[q - 1], a)
+    else:
+        slots = {3: 2, 2: 3, 5: 4, 4: 5}
+        turn_back = t < 15.0
+        for a, sl in slots.items():
+            x, y = v_pos(sl)
+            x -= 3.0 * (15.0 - t) / 5.0 if turn_back else 0.0
+            if turn_back:
+                mode = 2 if (a == 5 and abs(t - 12.0) < 1e-9) else 5
+                out[a] = (x, y, mode, 1, sl)
+            else:
+                ahead = {2: 1, 3: 1, 4: 3, 5: 2}[sl]
+                out[a] = (x, y, 1, ahead, sl)
+    return out
+
+
+FIVE_TICKS = 41
+
+
+def write_five(root):
+    d = os.path.join(root, "five")
+    os.makedirs(d)
+    with open(os.path.join(d, "trace.csv"), "w") as f:
+        f.write(HEADER + "\n")
+        for k in range(FIVE_TICKS):
+            for a, (x, y, mode, leader, slot) in sorted(five_state(k).items()):
+                f.write(f"{k},{k * DT:.3f},{a},{x:.4f},{y:.4f},2.0000,0.0000,0.000,{mode},"
+                        f"{1 if a == 1 else 0},{leader},{slot},2.0000,0.0000,0.0000,0,0\n")
+    m = {"scenario": "five", "algorithm": "dfrpsr", "agents": 5, "step_ms": 500}
+    with open(os.path.join(d, "metrics.json"), "w") as f:
+        json.dump(m, f)
+    return d
+
+
+def recompute_immediate(trace_path):
+    """docs/REPORT.md's definition, written again from the text, on the raw CSV rows:
+    {(tick, agent): (immediate leader, kind, distance)}."""
+    import csv
+    by_tick = {}
+    with open(trace_path, newline="") as f:
+        for r in csv.DictReader(f):
+            by_tick.setdefault(int(r["tick"]), {})[int(r["agent"])] = r
+    out = {}
+    for tick, rows in by_tick.items():
+        slot_holder = {int(r["slot"]): a for a, r in rows.items()}
+        for a, r in rows.items():
+            leader, slot, mode = int(r["leader"]), int(r["slot"]), int(r["mode"])
+            pred = slot_holder.get(1 if slot <= 3 else slot - 2, 0)
+            imm = leader
+            if leader == 1 and slot > 3 and mode not in (3, 4):
+                imm = pred
+            if imm == 0 or imm == a or imm not in rows:
+                continue
+            b = rows[imm]
+            dist = math.hypot(float(r["x_m"]) - float(b["x_m"]), float(r["y_m"]) - float(b["y_m"]))
+            out[(tick, a)] = (imm, "v" if imm == pred else "temporary", dist)
+    return out
+
+
+def percentile(values, q):
+    v = sorted(values)
+    pos = (len(v) - 1) * q / 100.0
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
+
+
+def immediate_leader_case(tool, tmp):
+    root = os.path.join(tmp, "immediate")
+    d = write_five(root)
+    out = os.path.join(root, "report")
+    r = run(tool + ["--dfrpsr", d, "--out", out])
+    check(r.returncode == 0, f"5-agent run: exit 0 (got {r.returncode}: {r.stderr[-600:]})")
+    want = recompute_immediate(os.path.join(d, "trace.csv"))
+    got = {}
+    csv_path = os.path.join(out, "immediate_leader.csv")
+    if os.path.isfile(csv_path):
+        with open(csv_path) as f:
+            head = f.readline().strip()
+            check(head == "tick,t_s,agent,immediate_leader,kind,distance_m",
+                  f"immediate_leader.csv header ({head})")
+            for line in f:
+                tick, _, a, b, kind, dist = line.strip().split(",")
+                got[(int(tick), int(a))] = (int(b), kind, float(dist))
+    check(set(got) == set(want), f"immediate_leader.csv has the recomputed samples "
+          f"({len(got)} vs {len(want)}; only in the tool: {sorted(set(got) - set(want))[:5]}, "
+          f"only recomputed: {sorted(set(want) - set(got))[:5]})")
+    bad = [k for k in want if k in got and (got[k][:2] != want[k][:2]
+                                            or abs(got[k][2] - want[k][2]) > 1e-3)]
+    check(not bad, f"immediate_leader.csv agrees with the recomputation ({bad[:5]})")
+    # the rules, on ticks picked by hand
+    check(want.get((14, 5), (None,))[:2] == (2, "temporary"), "t = 7: UAV 5 behind UAV 2 in the queue")
+    check(want.get((24, 5), (None,))[:2] == (3, "v"),
+          "t = 12: UAV 5 (slot 4) in Turn-Back, avoiding, leader column 1: its V predecessor 3")
+    check(want.get((22, 4), (None,))[:2] == (2, "v"),
+          "t = 11: UAV 4 (slot 5) in Turn-Back: its V predecessor, UAV 2 (slot 3)")
+    check((0, 4) not in want and (0, 4) not in got, "t = 0: UAV 4 in standby has no sample")
+    rep = read(os.path.join(out, "report.md")) if r.returncode == 0 else ""
+    for a, lab in ((2, "d21"), (3, "d31"), (4, "d42")):
+        vals = [v[2] for (tick, ag), v in want.items() if ag == a]
+        mn, mx, med = min(vals), max(vals), percentile(vals, 50)
+        for k, v in (("min", mn), ("max", mx), ("median", med)):
+            check(row(rep, f"{lab} {k} (m)", f"{v:.2f}"),
+                  f"5 agents: {lab} {k} = {v:.2f} as recomputed from trace.csv")
+    vals5 = [v[2] for (tick, ag), v in want.items() if ag == 5]
+    check(row(rep, "d53", "median", "—", f"{percentile(vals5, 50):.2f}"),
+          "5 agents: d53 median in the three-ways table as recomputed")
+
+
 def png_ok(path):
     try:
         with open(path, "rb") as f:
@@ -225,11 +361,29 @@ def cases(tool, tmp):
           "row: ratio 36/30 = 1.20 vs paper 111/97 = 1.14")
     check("DFRPSR regains the formation earlier than sense & avoid: 30.0 s vs 36.0 s "
           "(ratio 1.20" in rep, "statement: DFRPSR earlier, 30.0 s vs 36.0 s, ratio 1.20")
-    for lab, vals, paper in (("d21", ("8.00", "11.00", "10.00"), ("12.8", "40", "—")),
-                             ("d31", ("10.00", "12.00", "12.00"), ("7.81", "38", "—")),
-                             ("d42", ("—", "—", "—"), ("9", "22.82", "14.86"))):
-        for k, v, p in zip(("min", "max", "median"), vals, paper):
-            check(row(rep, f"{lab} {k} (m)", v, p), f"row: {lab} {k} ours {v} vs paper {p}")
+    # the paper's metric: UAV 3 to its immediate leader at every sample, UAV 1 in the V and
+    # UAV 2 in the queue: 20 x 10, 40 x 8, 41 x 12 (median 10); UAV 2 always follows UAV 1
+    for lab, vals, paper, kind in (
+            ("d21", ("8.00", "11.00", "10.00"), ("12.8", "40", "—"), ("result",) * 3),
+            ("d31", ("8.00", "12.00", "10.00"), ("7.81", "38", "—"), ("result",) * 3),
+            ("d42", ("—", "—", "—"), ("9", "22.82", "14.86"),
+             ("result", "result", "input (fitted)"))):
+        for k, v, p, kd in zip(("min", "max", "median"), vals, paper, kind):
+            check(row(rep, f"{lab} {k} (m)", v, p, kd),
+                  f"row: {lab} {k} ours {v} vs paper {p}, {kd}")
+    # beside it, the V pair only while following (d31: 20 x 10, 41 x 12) and at every sample
+    # (d31 in the queue: UAV 3 16 m behind UAV 1)
+    check(row(rep, "d31", "min", "7.81", "8.00", "10.00", "10.00"),
+          "three ways: d31 min, paper's 8.00, while following 10.00, V pair 10.00")
+    check(row(rep, "d31", "max", "38", "12.00", "12.00", "16.00"),
+          "three ways: d31 max, paper's 12.00, while following 12.00, V pair 16.00")
+    for q, kd in (("Formation regained at (s), DFRPSR", "result"),
+                  ("Gap entry (s), DFRPSR", "input (fitted)"),
+                  ("Gap exit (s), DFRPSR", "input (fitted)"),
+                  ("Time through the gap (s), DFRPSR", "input (fitted)"),
+                  ("First temporary leader (reshaping starts) (s), DFRPSR", "input (fitted)")):
+        check(any(line.startswith(f"| {q} |") and f"| {kd} |" in line
+                  for line in rep.splitlines()), f"row {q!r} is marked {kd}")
     check(row(rep, "d32", "temporary", "40", "8.00"),
           "all-pairs table: d32 (temporary leader, 40 samples, 8 m)")
     check(row(rep, "Time through the gap (s), DFRPSR", "14.00", "25"),
@@ -259,8 +413,11 @@ def cases(tool, tmp):
     same = r.returncode == 0 and all(
         os.path.isfile(os.path.join(out2, f))
         and open(os.path.join(out, f), "rb").read() == open(os.path.join(out2, f), "rb").read()
-        for f in FIGS + ["report.md"])
+        for f in FIGS + ["report.md", "immediate_leader.csv"])
     check(same, "a second run writes byte-identical PNGs and report.md")
+
+    # --- the paper's metric against an independent recomputation from trace.csv ---
+    immediate_leader_case(tool, tmp)
 
     # --- the directories swapped: the report warns ---
     r = run(tool + ["--dfrpsr", b, "--sense-avoid", a, "--out", os.path.join(full, "swapped")])
@@ -323,9 +480,10 @@ def cases(tool, tmp):
         check(png_ok(os.path.join(out, f)), f"no mission section: {f} is a PNG")
     rep = read(os.path.join(out, "report.md")) if r.returncode == 0 else ""
     check('metrics.json has no "mission"' in rep, "no mission section: the report says so")
-    check(row(rep, "Formation regained at (s), DFRPSR", "30.00", "97", "trace.csv estimate"),
+    check(row(rep, "Formation regained at (s), DFRPSR", "30.00", "97", "result",
+              "trace.csv estimate"),
           "no mission section: reformation estimated from slot_error_m (30.00, DFRPSR)")
-    check(row(rep, "Formation regained at (s), sense & avoid", "36.00", "111",
+    check(row(rep, "Formation regained at (s), sense & avoid", "36.00", "111", "result",
               "trace.csv estimate"),
           "no mission section: reformation estimated from slot_error_m (36.00, S&A)")
     check(row(rep, "d21 min (m)", "8.00", "12.8"), "no mission section: d21 from the trace")

@@ -121,6 +121,7 @@ class AgentController {
   bool fly_v_slot(hal::Tick now, Point& v, float& heading);
   bool fly_queue(hal::Tick now, Point& v, float& heading);
   bool fly_turn_back_slot(hal::Tick now, Point& v, float& heading);
+  bool chained_reference(std::uint8_t slot, hal::Tick now, NeighbourState& ref) const;
   bool track(Point target, const NeighbourState& ref, Point& v, float& heading);
 
   AgentConfig cfg_;

@@ -13,9 +13,17 @@ struct Offset {
   float left_m = 0.0f;
 };
 
+// What a follower's V slot is measured from (scenario key [swarm] slot_reference).
+enum class SlotReference : std::uint8_t {
+  Leader,   // the swarm leader: slot_offset() around UAV 1's pose (string-stable; default)
+  Chained,  // the immediate leader: offset_from_immediate_leader() around the agent ahead on
+            // the leg (the paper's leader-follower chain: errors travel down the leg)
+};
+
 struct VShape {
   float spacing_m = 10.0f;    // between neighbours along a leg
   float v_angle_rad = 0.61f;  // between each leg and the line behind the leader
+  SlotReference reference = SlotReference::Leader;
 };
 
 constexpr bool is_left_leg(std::uint8_t slot) {

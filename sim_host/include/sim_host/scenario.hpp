@@ -12,6 +12,9 @@
 namespace swarm::sim {
 
 enum class Algorithm { Dfrpsr, SenseAvoid };
+// What a follower's V slot is measured from: the swarm leader (ours) or the agent ahead on
+// its leg (the paper's chained leader-follower V). fw::SlotReference on the agents.
+enum class SlotReference { Leader, Chained };
 
 struct Obstacle {
   std::string name;
@@ -36,6 +39,7 @@ struct Scenario {
   double v_angle_deg = 35.0;  // angle between each leg and the line behind the leader
   Vec2 start{0.0, 0.0};       // leader's start position
   double heading_deg = 0.0;   // initial heading, counter-clockwise from +x
+  SlotReference slot_reference = SlotReference::Leader;
 
   // [vehicle]
   double max_speed_mps = 4.0;
