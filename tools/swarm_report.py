@@ -3,10 +3,13 @@
 
     swarm_report.py --dfrpsr OUT_A --sense-avoid OUT_B --out REPORT_DIR
                     [--scenario FILE.toml] [--title TEXT] [--whiskers iqr|range] [--dpi N]
+                    [--label TEXT] [--variant LABEL=DFRPSR_DIR[,SA_DIR]]...
 
 OUT_A and OUT_B are swarm_sim output directories (trace.csv, metrics.json). REPORT_DIR receives
 fig2a_trajectories.png (+ fig2a_trajectories_sense_avoid.png), fig2b_distances_dfrpsr.png,
-fig2c_distances_sense_avoid.png, fig3_distance_boxplot.png and report.md. docs/REPORT.md
+fig2c_distances_sense_avoid.png, fig2b_immediate_leader_dfrpsr.png, fig3_distance_boxplot.png,
+immediate_leader.csv (the paper's distance to the immediate leader, every sample) and report.md.
+--variant sets other scenarios' runs beside the main ones in the tables. docs/REPORT.md
 describes every figure and number.
 
 trace.csv is required; metrics.json is used where present, and whatever it lacks (the whole

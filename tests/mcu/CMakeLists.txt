@@ -54,6 +54,7 @@ add_executable(pil_replay_test pil_replay_test.cpp)
 target_link_libraries(pil_replay_test PRIVATE sim_host_pil GTest::gtest_main)
 target_compile_definitions(pil_replay_test PRIVATE
   SWARM_MCU_SCENARIO="${SWARM_MCU_SCENARIO}"
+  SWARM_MCU_CHAINED_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/paper_chained.toml"
   SWARM_MCU_LEADER=${SWARM_MCU_LEADER}
   SWARM_MCU_FOLLOWER=${SWARM_MCU_FOLLOWER})
 swarm_host(pil_replay_test)

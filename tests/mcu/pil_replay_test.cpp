@@ -86,6 +86,18 @@ TEST_F(PilReplay, FollowerReplaysBitForBit) {
   expect_identical_replay((*traces_)[1], SWARM_MCU_FOLLOWER);
 }
 
+// The chained V (scenarios/paper_chained.toml): agent 4 flies its slot relative to agent 2.
+// The trace carries the slot reference, so the replay flies the same; without it the replay
+// would fly the leader-referenced slot and differ from the first Turn-Back on.
+TEST(PilReplayChained, SecondRankFollowerReplaysBitForBit) {
+  const swarm::sim::Scenario s = swarm::sim::load_scenario(
+      SWARM_MCU_CHAINED_SCENARIO, static_cast<std::uint32_t>(swarm::fw::kMaxAgents));
+  ASSERT_EQ(s.slot_reference, swarm::sim::SlotReference::Chained);
+  const auto traces = record(s, {4});
+  EXPECT_EQ(parse_trace(traces[0]).config.v.reference, swarm::fw::SlotReference::Chained);
+  expect_identical_replay(traces[0], 4);
+}
+
 TEST_F(PilReplay, TraceCarriesTheSimulationsConfigAndPeriod) {
   const pil::TraceFile t = parse_trace((*traces_)[1]);
   EXPECT_EQ(t.header.tick_period_us, scenario_->step_ms * 1000u);
@@ -157,7 +169,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   c.id = 3;
   c.agent_count = 7;
   c.algorithm = swarm::fw::Algorithm::SenseAvoid;
-  c.v = {12.5f, 0.7f};
+  c.v = {12.5f, 0.7f, swarm::fw::SlotReference::Chained};  // not the default: it must travel
   c.cruise_speed_mps = 1.25f;
   c.max_speed_mps = 3.5f;
   c.max_accel_mps2 = 1.75f;
@@ -201,6 +213,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   EXPECT_EQ(d.algorithm, c.algorithm);
   EXPECT_EQ(d.v.spacing_m, c.v.spacing_m);
   EXPECT_EQ(d.v.v_angle_rad, c.v.v_angle_rad);
+  EXPECT_EQ(d.v.reference, c.v.reference);
   EXPECT_EQ(d.cruise_speed_mps, c.cruise_speed_mps);
   EXPECT_EQ(d.max_speed_mps, c.max_speed_mps);
   EXPECT_EQ(d.max_accel_mps2, c.max_accel_mps2);
@@ -240,7 +253,7 @@ TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
   // The trace serialises AgentConfig field by field (hal/replay/src/trace_format.cpp). A new
   // field changes the struct's size: add it to write_agent_config() and read_agent_config()
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
-  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 220u)
+  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 224u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
 }
 

@@ -67,6 +67,7 @@ void write_agent_config(Writer& w, const fw::AgentConfig& c) {
   w.u8(static_cast<std::uint8_t>(c.algorithm));
   w.f32(c.v.spacing_m);
   w.f32(c.v.v_angle_rad);
+  w.u8(static_cast<std::uint8_t>(c.v.reference));
   w.f32(c.cruise_speed_mps);
   w.f32(c.max_speed_mps);
   w.f32(c.max_accel_mps2);
@@ -125,6 +126,9 @@ bool read_agent_config(Reader& r, fw::AgentConfig& c) {
   c.algorithm = static_cast<fw::Algorithm>(algorithm);
   c.v.spacing_m = r.f32();
   c.v.v_angle_rad = r.f32();
+  const std::uint8_t reference = r.u8();
+  if (reference > static_cast<std::uint8_t>(fw::SlotReference::Chained)) return false;
+  c.v.reference = static_cast<fw::SlotReference>(reference);
   c.cruise_speed_mps = r.f32();
   c.max_speed_mps = r.f32();
   c.max_accel_mps2 = r.f32();

@@ -54,7 +54,8 @@ namespace swarm::hal::replay {
 inline constexpr std::array<std::uint8_t, 8> kTraceMagic = {'S', 'W', 'P', 'I', 'L', 'T', 'R', 'C'};
 inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
                                                              'L', 'R', 'E', 'S'};
-inline constexpr std::uint16_t kFormatVersion = 3;
+// 4: AgentConfig carries the V slot reference (VShape::reference).
+inline constexpr std::uint16_t kFormatVersion = 4;
 
 // Per-step bounds of the replay port: the simulator's mailbox capacities (hal/sim), which a
 // recorder must not exceed (it checks).
