@@ -67,7 +67,7 @@ log "report (figures like the paper's, numbers beside the paper's) -> $OUT/repor
   --dfrpsr "$OUT/obsang_pos/dfrpsr" --sense-avoid "$OUT/obsang_pos/sense_avoid" \
   --scenario "$REFERENCE" --label "ObsAng > 0, 4 agents" \
   --variant "ObsAng > 0, 4 agents, chained V=$OUT/obsang_pos_chained/dfrpsr,$OUT/obsang_pos_chained/sense_avoid" \
-  --variant "ObsAng < 0, 5 agents (paper.toml)=$OUT/dfrpsr,$OUT/sense_avoid" \
+  --variant "ObsAng < 0, 5 agents, paper.toml=$OUT/dfrpsr,$OUT/sense_avoid" \
   --variant "ObsAng < 0, 5 agents, chained V=$OUT/chained/dfrpsr,$OUT/chained/sense_avoid" \
   --out "$OUT/report"
 
