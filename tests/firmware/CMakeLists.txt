@@ -10,4 +10,4 @@ swarm_gtest(firmware_test unit
   avoidance_test.cpp
   registration_test.cpp
 )
-target_link_libraries(firmware_test PRIVATE firmware hal_sim)
+target_link_libraries(firmware_test PRIVATE firmware hal_sim sim_host)

@@ -2,9 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
 
+#include "firmware/avoidance.hpp"
 #include "firmware/navigation.hpp"
+#include "sim_host/world.hpp"
 
 using namespace swarm;
 using namespace swarm::fw;
@@ -132,4 +140,409 @@ TEST(ObstacleDetection, MoreSegmentsThanCapacityAreCountedAsTruncated) {
   const Detection d = detect(s);
   EXPECT_EQ(d.count, kMaxObstacles);
   EXPECT_TRUE(d.truncated);
+}
+
+// --- Gap width against an independent oracle ---------------------------------------------
+//
+// The scans are ray-cast by the simulator's world (sim_host: exact ray/segment intersection in
+// double precision) from obstacle polygons; the true gap is the exact distance between the two
+// polygons (every vertex against every edge), computed here from the polygons alone. The bound
+// checked is the one derived in docs/ALGORITHM.md ("Gap width"): the measured width is never
+// below the true one by more than twice the fit tolerance (1 cm on noise-free returns), and
+// above it by at most e(c_R) + e(c_L) (plus the same tolerance), where for each side's nearest
+// point c at range rho, on a face (or at the end of one) seen at incidence alpha (the angle
+// between the beam and the face's normal):
+//
+//     e(c) = rho * sin(dtheta) / cos(alpha + dtheta),   dtheta = the beam spacing (1 degree).
+//
+// The tests use only Detection::gap and the obstacles' edges, so they also run against the
+// detection before the width was measured this way (where they fail: errors of metres).
+
+namespace {
+
+using swarm::sim::Vec2;
+using Polygon = std::vector<Vec2>;
+
+constexpr double kDegToRad = M_PI / 180.0;
+const double kBeamStep = static_cast<double>(hal::kBeamStepDeg) * kDegToRad;
+constexpr double kFitSlack = 2.0 * 0.01 + 2e-3;  // twice the 1 cm fit tolerance, and rounding
+
+Polygon rect(double x0, double y0, double x1, double y1) {
+  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+
+// The polygon turned by `deg` about `c`.
+Polygon turned(const Polygon& p, Vec2 c, double deg) {
+  const double cs = std::cos(deg * kDegToRad), sn = std::sin(deg * kDegToRad);
+  Polygon out;
+  for (const Vec2& v : p) {
+    const Vec2 d = v - c;
+    out.push_back(Vec2{c.x + cs * d.x - sn * d.y, c.y + sn * d.x + cs * d.y});
+  }
+  return out;
+}
+
+swarm::sim::Scenario world_of(const std::vector<Polygon>& polys, double range_m) {
+  swarm::sim::Scenario s;
+  s.agents = 1;
+  s.sensor_range_m = range_m;
+  for (const Polygon& p : polys) s.obstacles.push_back({"", p});
+  return s;
+}
+
+struct SensedWorld {
+  swarm::sim::World world;
+  double range;
+  SensedWorld(const std::vector<Polygon>& polys, double range_m)
+      : world(world_of(polys, range_m)), range(range_m) {}
+  // What a sensor at `at` with this heading reads (the world's own beam directions).
+  hal::RangeScan scan(Vec2 at, double heading) const {
+    hal::RangeScan s;
+    for (std::size_t j = 0; j < hal::kRangeBeams; ++j) {
+      s.range_m[j] = static_cast<float>(
+          world.cast_ray(at, swarm::sim::World::beam_bearing_rad(heading, j), range));
+    }
+    s.max_range_m = static_cast<float>(range);
+    s.valid = true;
+    return s;
+  }
+};
+
+Vec2 nearest_on_segment(Vec2 p, Vec2 a, Vec2 b) {
+  const Vec2 e = b - a;
+  const double len2 = swarm::sim::dot(e, e);
+  const double t = len2 > 0.0 ? std::clamp(swarm::sim::dot(p - a, e) / len2, 0.0, 1.0) : 0.0;
+  return a + t * e;
+}
+
+double distance_to_polygon(Vec2 p, const Polygon& poly) {
+  double best = 1e300;
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    best = std::min(best, swarm::sim::distance_to_segment(p, poly[k], poly[(k + 1) % poly.size()]));
+  }
+  return swarm::sim::inside_polygon(p, poly) ? 0.0 : best;
+}
+
+// A nearest pair of two disjoint polygons: a vertex of one and its nearest point on an edge of
+// the other (the distance between two disjoint polygons is always attained so).
+struct NearPair {
+  Vec2 on_right, on_left;
+  double distance = 0.0;
+};
+
+// Every such pair within 1e-9 m of the distance between the polygons.
+std::vector<NearPair> nearest_pairs(const Polygon& r, const Polygon& l) {
+  std::vector<NearPair> all;
+  auto scan_pairs = [&](const Polygon& vs, const Polygon& es, bool vs_is_right) {
+    for (const Vec2& v : vs) {
+      for (std::size_t k = 0; k < es.size(); ++k) {
+        const Vec2 f = nearest_on_segment(v, es[k], es[(k + 1) % es.size()]);
+        const double d = swarm::sim::distance(v, f);
+        all.push_back(vs_is_right ? NearPair{v, f, d} : NearPair{f, v, d});
+      }
+    }
+  };
+  scan_pairs(r, l, true);
+  scan_pairs(l, r, false);
+  double best = 1e300;
+  for (const NearPair& p : all) best = std::min(best, p.distance);
+  std::vector<NearPair> out;
+  for (const NearPair& p : all) {
+    if (p.distance <= best + 1e-9) out.push_back(p);
+  }
+  return out;
+}
+
+// e(c) of the bound for the polygon point c seen from `o`, or a negative value where the
+// derivation does not apply: c hidden or out of range, or every face at c seen at more than
+// 75 degrees (grazing) or from behind.
+double edge_bound(const SensedWorld& w, const Polygon& poly, Vec2 c, Vec2 o) {
+  const Vec2 v = c - o;
+  const double rho = swarm::sim::norm(v);
+  if (rho >= 0.999 * w.range) return -1.0;
+  if (w.world.cast_ray(o, std::atan2(v.y, v.x), w.range) < rho - 1e-6) return -1.0;  // hidden
+  double best_alpha = 10.0;
+  const double area = swarm::sim::twice_signed_area(poly);
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const Vec2 a = poly[k], b = poly[(k + 1) % poly.size()];
+    if (swarm::sim::distance_to_segment(c, a, b) > 1e-9) continue;
+    const Vec2 e = b - a;
+    const Vec2 n = area > 0.0 ? Vec2{e.y, -e.x} : Vec2{-e.y, e.x};  // outward
+    const double facing = -swarm::sim::dot(n, v);                   // > 0: turned to the sensor
+    if (facing <= 0.0) continue;
+    best_alpha =
+        std::min(best_alpha, std::acos(std::min(1.0, facing / (swarm::sim::norm(n) * rho))));
+  }
+  if (best_alpha + kBeamStep >= 75.0 * kDegToRad) return -1.0;
+  return rho * std::sin(kBeamStep) / std::cos(best_alpha + kBeamStep);
+}
+
+// Two blocks `depth` deep and 30 m wide leaving a gap `w` wide at the origin, passage along
+// +x; the left block `stagger` farther on; both turned by `turn_deg` about their gap-side
+// front corner, opposite ways (a funnel for turn_deg > 0, a flare for < 0).
+struct GapPair {
+  Polygon right, left;
+};
+GapPair blocks(double w, double depth, double stagger, double turn_deg) {
+  return {turned(rect(0.0, -w / 2 - 30.0, depth, -w / 2), {0.0, -w / 2}, turn_deg),
+          turned(rect(stagger, w / 2, stagger + depth, w / 2 + 30.0), {stagger, w / 2}, -turn_deg)};
+}
+
+// The detected gap between the two polygons: its two points lie on or inside them (up to the
+// fit tolerance).
+const Gap* gap_between(const Detection& d, const GapPair& c, Vec2 o, double heading) {
+  if (!d.has_gap) return nullptr;
+  const double cs = std::cos(heading), sn = std::sin(heading);
+  auto world = [&](Point p) {
+    const double x = static_cast<double>(p.x), y = static_cast<double>(p.y);
+    return Vec2{o.x + cs * x - sn * y, o.y + sn * x + cs * y};
+  };
+  const bool on = distance_to_polygon(world(d.gap.right_point), c.right) < kFitSlack &&
+                  distance_to_polygon(world(d.gap.left_point), c.left) < kFitSlack;
+  return on ? &d.gap : nullptr;
+}
+
+struct RangeStats {
+  int covered = 0;
+  double max_error = 0.0, max_bound = 0.0, max_ratio = 0.0;
+  double max_error_near_axis = 0.0;  // approaching within 20 degrees of the gap's axis
+  std::string worst;
+};
+
+struct SweepStats {
+  std::map<int, RangeStats> by_distance;  // the same, per distance of the view
+  int covered = 0;                        // scans whose gap the bound covers
+  int lower_only = 0;      // nearest points hidden or grazing: "never narrower" checked only
+  int undetected = 0;      // no gap between the two (not see-through from there, or behind)
+  double max_error = 0.0;  // measured - true
+  double max_ratio = 0.0;  // (measured - true) / bound
+  double min_error = 0.0;  // most negative measured - true
+  double max_bound = 0.0;
+};
+
+struct View {
+  double distance, approach_deg, heading_offset_deg;
+};
+
+// One scan of `c` from `v` (distance from the gap's centre, angle of approach from its axis,
+// heading off the bearing to the centre), checked against the oracle; a view from inside an
+// obstacle is skipped.
+void check_view(const GapPair& c, const View& v, bool see_through_head_on, SweepStats& st,
+                const std::string& what) {
+  for (const Vec2& p : c.right) {
+    if (distance_to_polygon(p, c.left) == 0.0) return;  // a funnel closed at its far end
+  }
+  const SensedWorld w({c.right, c.left}, 40.0);
+  const double a = (180.0 + v.approach_deg) * kDegToRad;
+  const Vec2 o{v.distance * std::cos(a), v.distance * std::sin(a)};
+  if (w.world.clearance(o) < 0.5) return;
+  const double heading = std::atan2(-o.y, -o.x) + v.heading_offset_deg * kDegToRad;
+  const Detection d = detect(w.scan(o, heading));
+  const std::vector<NearPair> truth = nearest_pairs(c.right, c.left);
+  const double true_w = truth.front().distance;
+  const Gap* g = gap_between(d, c, o, heading);
+  if (g == nullptr) {
+    ++st.undetected;
+    // Straight at it from in front, where one sees through it, the gap must be seen.
+    EXPECT_FALSE(see_through_head_on && v.approach_deg == 0.0 && v.distance >= 8.0 &&
+                 v.distance <= 30.0)
+        << what << ": no gap seen";
+    return;
+  }
+  const double measured = static_cast<double>(g->width_m);
+  const double err = measured - true_w;
+  st.min_error = std::min(st.min_error, err);
+  EXPECT_GE(err, -kFitSlack) << what << ": measured " << measured << " below the true " << true_w;
+  // Never a gap refused that is at least Safe_dist wide (up to the fit tolerance).
+  EXPECT_EQ(reshape_and_avoidance(d, 0.0f, static_cast<float>(true_w - kFitSlack)).reshape_case,
+            can::ReshapeCase::Gap)
+      << what;
+  double bound = -1.0;
+  for (const NearPair& p : truth) {
+    const double er = edge_bound(w, c.right, p.on_right, o);
+    const double el = edge_bound(w, c.left, p.on_left, o);
+    if (er >= 0.0 && el >= 0.0) bound = bound < 0.0 ? er + el : std::min(bound, er + el);
+  }
+  if (bound < 0.0) {
+    ++st.lower_only;
+    return;
+  }
+  ++st.covered;
+  RangeStats& r = st.by_distance[static_cast<int>(v.distance)];
+  ++r.covered;
+  if (err > r.max_error) r.worst = what;
+  r.max_error = std::max(r.max_error, err);
+  r.max_bound = std::max(r.max_bound, bound);
+  r.max_ratio = std::max(r.max_ratio, err / bound);
+  if (std::abs(v.approach_deg) <= 20.0)
+    r.max_error_near_axis = std::max(r.max_error_near_axis, err);
+  st.max_error = std::max(st.max_error, err);
+  st.max_ratio = std::max(st.max_ratio, err / bound);
+  st.max_bound = std::max(st.max_bound, bound);
+  EXPECT_LE(err, bound + kFitSlack)
+      << what << ": measured " << measured << ", true " << true_w << ", bound " << bound;
+  // Case 2 whenever the gap is narrower than Safe_dist by more than the bound.
+  const auto safe = static_cast<float>(true_w + bound + kFitSlack + 1e-3);
+  EXPECT_NE(reshape_and_avoidance(d, 0.0f, safe).reshape_case, can::ReshapeCase::Gap) << what;
+}
+
+std::string describe(const char* shape, double w, const View& v) {
+  char b[160];
+  std::snprintf(b, sizeof b, "%s %.1f m wide, seen from %.0f m at %.0f deg (heading %+.2f deg)",
+                shape, w, v.distance, v.approach_deg, v.heading_offset_deg);
+  return b;
+}
+
+}  // namespace
+
+// Widths 2 to 20 m; blocks and walls, aligned, staggered, offset, narrowing and widening
+// passages; from 4 to 38 m; approaching at -60 to 50 degrees off the axis; the beams' phase
+// against the corners varied by a fraction of a beam.
+TEST(GapWidth, WithinTheStatedBoundOfTheTrueWidthOverASweep) {
+  SweepStats st;
+  const double widths[] = {2.0, 2.5, 3.0, 4.0,  5.0,  5.5,  5.9,  6.0,  6.5,
+                           7.0, 8.0, 9.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0};
+  struct Shape {
+    const char* name;
+    double depth, stagger, turn;
+  };
+  const Shape shapes[] = {{"blocks", 10.0, 0.0, 0.0},    {"walls", 1.0, 0.0, 0.0},
+                          {"staggered", 10.0, 5.0, 0.0}, {"offset", 4.0, 12.0, 0.0},
+                          {"funnel", 10.0, 0.0, 12.0},   {"flare", 10.0, 0.0, -12.0}};
+  for (const Shape& sh : shapes) {
+    for (double w : widths) {
+      const GapPair c = blocks(w, sh.depth, sh.stagger, sh.turn);
+      for (double dist : {4.0, 8.0, 12.0, 16.0, 22.0, 30.0, 38.0}) {
+        for (double ang : {-60.0, -40.0, -20.0, 0.0, 10.0, 30.0, 50.0}) {
+          for (double off : {0.0, 0.37, -0.71}) {
+            const View v{dist, ang, off};
+            check_view(c, v, sh.stagger == 0.0 && sh.turn <= 0.0, st, describe(sh.name, w, v));
+          }
+        }
+      }
+    }
+  }
+  std::printf(
+      "gap width sweep: %d scans within the bound (largest bound %.3f m), %d checked for "
+      "'never narrower' only, %d without the gap; max error %.3f m, max error/bound %.3f, "
+      "min error %.4f m\n",
+      st.covered, st.max_bound, st.lower_only, st.undetected, st.max_error, st.max_ratio,
+      st.min_error);
+  std::printf(
+      "  from | scans | max error | within 20 deg of the axis | max bound | max error/bound | "
+      "worst\n");
+  for (const auto& [dist, r] : st.by_distance) {
+    std::printf("  %2d m | %5d | %7.3f m | %7.3f m | %7.3f m | %5.3f | %s\n", dist, r.covered,
+                r.max_error, r.max_error_near_axis, r.max_bound, r.max_ratio, r.worst.c_str());
+  }
+  EXPECT_GT(st.covered, 5000);
+}
+
+namespace {
+
+// A wall across x = `x` (thickness 1 m, from y = -60 to 60) with an opening `w` wide at `yc`.
+std::vector<Polygon> wall_with_opening(double x, double yc, double w) {
+  return {rect(x, yc + w / 2, x + 1.0, 60.0), rect(x, -60.0, x + 1.0, yc - w / 2)};
+}
+
+Detection detect_from(const std::vector<Polygon>& polys, Vec2 at, double heading, float safe,
+                      hal::RangeScan* out = nullptr) {
+  const SensedWorld w(polys, 40.0);
+  const hal::RangeScan s = w.scan(at, heading);
+  if (out != nullptr) *out = s;
+  return detect(s, safe);
+}
+
+}  // namespace
+
+// Case 2 treats the two as one: after close_narrow_gaps no beam reaches into a gap narrower
+// than Safe_dist (every beam towards it ends at the front of the two blocks), and avoidance
+// no longer finds the straight way through; a gap wide enough is left as it is.
+TEST(GapWidth, ANarrowGapIsClosedForAvoidanceAWideOneIsNot) {
+  for (double w : {3.0, 5.0, 5.8}) {
+    const GapPair c = blocks(w, 10.0, 0.0, 0.0);
+    hal::RangeScan s;
+    const double dist = 5.0;  // avoidance looks 6 m ahead
+    const Detection d = detect_from({c.right, c.left}, {-dist, 0.0}, 0.0, 6.0f, &s);
+    ASSERT_TRUE(d.has_gap) << w;
+    EXPECT_NEAR(d.gap.width_m, w, 0.05) << w;
+    EXPECT_EQ(reshape_and_avoidance(d, 0.0f, 6.0f).reshape_case, can::ReshapeCase::NarrowGap);
+    AvoidState st;
+    const AvoidResult open = avoid_obstacles(s, 0.0f, {1.5f, 0.0f}, AvoidParams{}, st);
+    if (w >= 4.5) {
+      EXPECT_FALSE(open.active) << w << ": the corridor fits through the gap itself";
+    }
+    close_narrow_gaps(s, d, 6.0f);
+    for (std::size_t j = 0; j < hal::kRangeBeams; ++j) {
+      const double b = swarm::sim::World::beam_bearing_rad(0.0, j);
+      if (std::abs(b) > 60.0 * kDegToRad) continue;
+      const double to_front = dist / std::cos(b);  // the blocks' front, x = 0
+      if (std::abs(dist * std::tan(b)) < 30.0 + w / 2) {
+        EXPECT_LE(s.range_m[j], to_front + 1e-3) << w << " m gap, beam at " << b / kDegToRad;
+      }
+    }
+    AvoidState st2;
+    const AvoidResult closed = avoid_obstacles(s, 0.0f, {1.5f, 0.0f}, AvoidParams{}, st2);
+    EXPECT_TRUE(closed.active) << w << ": avoidance still goes straight into the gap";
+  }
+  const GapPair wide = blocks(8.0, 10.0, 0.0, 0.0);
+  hal::RangeScan s;
+  const Detection d = detect_from({wide.right, wide.left}, {-5.0, 0.0}, 0.0, 6.0f, &s);
+  const hal::RangeScan before = s;
+  close_narrow_gaps(s, d, 6.0f);
+  EXPECT_EQ(s.range_m, before.range_m);
+}
+
+// A farther wall seen through the opening of a nearer one does not hide the opening, and it
+// does not narrow it either; a pillar just behind an opening leaves two ways too narrow.
+TEST(GapWidth, WhatIsSeenThroughAGapBehindItsMouth) {
+  std::vector<Polygon> two = wall_with_opening(0.0, 5.0, 8.0);
+  for (const Polygon& p : wall_with_opening(30.0, -5.0, 8.0)) two.push_back(p);
+  for (double x : {-25.0, -15.0, -8.0}) {
+    const Detection d = detect_from(two, {x, 0.0}, 0.0, 6.0f);
+    ASSERT_TRUE(d.has_gap) << x;
+    EXPECT_NEAR(d.gap.width_m, 8.0, 0.5) << x;
+    EXPECT_NEAR(d.gap.centre.y, 5.0f, 1.0f) << x;
+    EXPECT_NEAR(d.gap.centre.x, static_cast<float>(-x), 2.0f) << x;
+    EXPECT_EQ(reshape_and_avoidance(d, 0.0f, 6.0f).reshape_case, can::ReshapeCase::Gap) << x;
+  }
+  std::vector<Polygon> pillar = wall_with_opening(0.0, 0.0, 8.0);
+  pillar.push_back(rect(3.0, -1.0, 5.0, 1.0));  // 3 m either side of it
+  for (double x : {-25.0, -15.0, -8.0}) {
+    const Detection d = detect_from(pillar, {x, 0.0}, 0.0, 6.0f);
+    EXPECT_NE(reshape_and_avoidance(d, 0.0f, 6.0f).reshape_case, can::ReshapeCase::Gap) << x;
+  }
+}
+
+// Range noise: the fit tolerance widens (doubling from 1 cm) so that a face stays a few runs,
+// and the width stays within the bound plus twice the tolerance used.
+TEST(GapWidth, NoisyReturnsWidenTheFitTolerance) {
+  const GapPair c = blocks(8.0, 10.0, 0.0, 0.0);
+  const SensedWorld w({c.right, c.left}, 40.0);
+  std::mt19937 rng(7);
+  for (double sigma : {0.0, 0.05, 0.1, 0.3}) {
+    std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma));
+    float worst = 0.0f, largest_tol = 0.0f;
+    for (int k = 0; k < 50; ++k) {
+      hal::RangeScan s = w.scan({-15.0, 2.0}, 0.0);
+      for (float& r : s.range_m) {
+        if (r < s.max_range_m) r = std::clamp(r + noise(rng), 0.0f, s.max_range_m);
+      }
+      const Detection d = detect(s);
+      ASSERT_TRUE(d.has_gap);
+      EXPECT_TRUE(d.gap.exact);
+      largest_tol = std::max(largest_tol, d.gap.fit_tolerance_m);
+      worst = std::max(worst, std::abs(d.gap.width_m - 8.0f) - 2.0f * d.gap.fit_tolerance_m);
+    }
+    // Within twice the tolerance used (and a little more: 50 noisy scans, not a proof).
+    EXPECT_LE(worst, 0.1f) << sigma;
+    if (sigma == 0.0) {
+      EXPECT_FLOAT_EQ(largest_tol, kGapFitTolerance);
+    }
+    if (sigma >= 0.1) {
+      EXPECT_GT(largest_tol, kGapFitTolerance);
+    }
+    std::printf("range noise %.2f m: fit tolerance up to %.2f m, width error beyond it %.3f m\n",
+                sigma, static_cast<double>(largest_tol), static_cast<double>(worst));
+  }
 }
