@@ -182,6 +182,12 @@ void AgentController::on_reshape_command(const can::ReshapeCommand& m) {
     phase_ = can::Phase::Formation;
     return;
   }
+  if (!new_episode && phase_ == can::Phase::TurnBack && m.phase == can::Phase::Reshape) {
+    // The episode goes on through another gap: back into the queue, and Turn-Back after it
+    // with the assignment that comes then.
+    assignment_applied_ = false;
+    emerged_ = false;
+  }
   nav_.adopt(ReshapeDecision{m.reshape_case, m.merge, m.heading_deg * fm::kRadPerDeg});
   phase_ = m.phase;
 }

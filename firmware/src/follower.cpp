@@ -73,6 +73,8 @@ void AgentController::follow(hal::Tick now) {
     return;
   }
   had_reference_ = true;
+  // Never through a gap narrower than Safe_dist, in any case: avoidance sees it closed.
+  if (dfrpsr) close_narrow_gaps(scan_, detection_, cfg_.safe_dist_m);
   finish_velocity(now, v, heading);
   if (status_.avoiding) mode = dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid;
   status_.mode = mode;
@@ -121,12 +123,53 @@ bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
   NeighbourState ref;
   if (tl == 0 || !neighbour(tl, now, ref)) return fly_v_slot(now, v, heading);
   status_.leader = tl;
+  if (trail_.of != tl || trail_.epoch != epoch_) {
+    trail_ = QueueTrail{};
+    trail_.of = tl;
+    trail_.epoch = epoch_;
+  }
   const float speed = fm::hypot(ref.velocity.x, ref.velocity.y);
+  Point aim, tangent;
+  if (trail_point(ref, aim, tangent)) {
+    // On its path one spacing back, moving along the path at its speed.
+    NeighbourState on_path = ref;
+    on_path.velocity = {tangent.x * speed, tangent.y * speed};
+    return track(aim, on_path, v, heading);
+  }
+  // Not yet a spacing of path (the episode has just begun): behind it along its velocity.
   const Point dir = speed > 0.3f ? Point{ref.velocity.x / speed, ref.velocity.y / speed}
                                  : Point{fm::cos(ref.heading_rad), fm::sin(ref.heading_rad)};
   return track({ref.position.x - dir.x * cfg_.queue_spacing_m,
                 ref.position.y - dir.y * cfg_.queue_spacing_m},
                ref, v, heading);
+}
+
+// Adds the temporary leader's position to its path when it has moved on by a sixteenth of
+// the spacing, then walks the path back from it by one spacing: the point there and the
+// path's direction at it. False while the path is shorter than that.
+bool AgentController::trail_point(const NeighbourState& tl, Point& aim, Point& tangent) {
+  constexpr std::size_t n = QueueTrail::kPoints;
+  const float step = cfg_.queue_spacing_m / 16.0f;
+  const Point last = trail_.p[trail_.head];
+  if (trail_.count == 0 || fm::hypot(tl.position.x - last.x, tl.position.y - last.y) >= step) {
+    trail_.head = static_cast<std::uint8_t>(trail_.count == 0 ? 0u : (trail_.head + 1u) % n);
+    trail_.p[trail_.head] = tl.position;
+    if (trail_.count < n) ++trail_.count;
+  }
+  float left = cfg_.queue_spacing_m;
+  Point from = tl.position;
+  for (std::size_t k = 0; k < trail_.count; ++k) {
+    const Point to = trail_.p[(trail_.head + n - k) % n];
+    const float d = fm::hypot(to.x - from.x, to.y - from.y);
+    if (d >= left && d > 1.0e-6f) {
+      tangent = {(from.x - to.x) / d, (from.y - to.y) / d};
+      aim = {from.x - tangent.x * left, from.y - tangent.y * left};
+      return true;
+    }
+    left -= d;
+    from = to;
+  }
+  return false;
 }
 
 // Turn-Back: straight to the slot the registration gave us, relative to the swarm leader

@@ -21,6 +21,32 @@ Point unit(Point v) {
   return n > 1.0e-6f ? Point{v.x / n, v.y / n} : Point{1.0f, 0.0f};
 }
 
+// A gap of the scan in world coordinates: its centre and the axis through it (perpendicular to
+// the line between its two nearest points, forward).
+struct WorldGap {
+  Point centre;
+  Point axis;
+};
+
+WorldGap to_world(const Gap& g, Point here, float heading) {
+  const Point c = to_world(g.centre, heading);
+  const Point edge =
+      to_world({g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y}, heading);
+  return {{here.x + c.x, here.y + c.y}, unit({edge.y, -edge.x})};
+}
+
+// The same passage as `t`: its centre beside t's axis by less than half its width (at least
+// 3 m), within 15 m along it (the far end of a passage comes into view from inside it and
+// moves the nearest points along the passage), and its axis within 45 degrees of t's (not
+// the space between two walls in a row, seen from the gap in the first).
+bool same_passage(const GapTrack& t, const WorldGap& g) {
+  const Point d{g.centre.x - t.centre.x, g.centre.y - t.centre.y};
+  const float lateral = fm::abs(d.x * t.axis.y - d.y * t.axis.x);
+  const float along = dot(d, t.axis);
+  return lateral < fm::max(3.0f, 0.5f * t.width_m) && along > -15.0f && along < 15.0f &&
+         dot(g.axis, t.axis) > 0.7071f;
+}
+
 }  // namespace
 
 void AgentController::lead(hal::Tick now) {
@@ -29,19 +55,41 @@ void AgentController::lead(hal::Tick now) {
   const bool dfrpsr = cfg_.algorithm == Algorithm::Dfrpsr;
   const SwarmPose me{{fix_.x_m, fix_.y_m}, fix_.heading_rad, true};
   const bool turn_back = phase_ == can::Phase::TurnBack && assignment_applied_;
+  if (dfrpsr) apply_gap_memory();
   nav_.step(detection_, fix_.heading_rad, me, current_shape(now), slots_, cfg_, dfrpsr, turn_back);
 
   if (dfrpsr) {
     if (phase_ == can::Phase::Formation && nav_.psr()) {
       start_episode(nav_.decision());
     } else if (phase_ == can::Phase::TurnBack && detection_.obs_flag) {
-      // Obstacles again while the V re-forms: another Reshape&Avoidance episode.
+      if (nav_.decision().reshape_case == can::ReshapeCase::Gap && gap_.latched &&
+          queue_in_passage(now)) {
+        // Obstacles again before the queue is out of the gap: the episode goes on (one
+        // episode spanning both): back to Reshape, the same queue, the next gap latched when
+        // in view, Turn-Back again after it. A new episode would reorder the queue (a new
+        // merge, the slots of this Turn-Back) around agents still in the passage.
+        phase_ = can::Phase::Reshape;
+        registering_ = false;
+        assignment_applied_ = false;
+        assignment_frames_left_ = 0;
+      } else {
+        // Obstacles again while the V re-forms: another Reshape&Avoidance episode.
+        nav_.finish();
+        nav_.adopt(reshape_and_avoidance(detection_, fix_.heading_rad, cfg_.safe_dist_m));
+        start_episode(nav_.decision());
+      }
+    }
+    if (phase_ == can::Phase::Reshape && nav_.decision().reshape_case == can::ReshapeCase::Gap &&
+        !track_gap()) {
+      // A closer look found the latched gap narrower than Safe_dist: decide again without it
+      // (another gap wide enough, else case 2, the obstacles as one), as a new episode so
+      // that every follower leaves the queue for the new decision.
+      apply_gap_memory();
       nav_.finish();
       nav_.adopt(reshape_and_avoidance(detection_, fix_.heading_rad, cfg_.safe_dist_m));
       start_episode(nav_.decision());
     }
     if (phase_ == can::Phase::Reshape) {
-      if (nav_.decision().reshape_case == can::ReshapeCase::Gap) track_gap();
       track_exit(now);
       // Turn-Back as soon as the leader is out: each follower turns back as it emerges.
       // (Only with every follower's position known: CShape must be complete.)
@@ -76,6 +124,8 @@ void AgentController::lead(hal::Tick now) {
 
   Point v = (phase_ == can::Phase::Reshape && gap_.latched && !gap_.passed) ? gap_velocity()
                                                                             : route_velocity();
+  // Never through a gap narrower than Safe_dist, in any case: avoidance sees it closed.
+  if (dfrpsr) close_narrow_gaps(scan_, detection_, cfg_.safe_dist_m);
   finish_velocity(now, v, fix_.heading_rad);
   if (status_.avoiding) {
     status_.mode = dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid;
@@ -99,40 +149,98 @@ void AgentController::start_episode(const ReshapeDecision& d) {
 }
 
 // Latches the gap of the current detection, follows it while it stays the same passage, and
-// moves on to the next one once the leader is through (two gaps in a row).
-void AgentController::track_gap() {
+// moves on to the next one once the leader is through (two gaps in a row). The latched width
+// is the narrowest any look at the passage has shown (each look is an upper bound of the true
+// width, docs/ALGORITHM.md "Gap width"). False when that has fallen below Safe_dist: the gap
+// is then forgotten as a passage and remembered as too narrow.
+bool AgentController::track_gap() {
   const Point here{fix_.x_m, fix_.y_m};
-  if (detection_.has_gap && detection_.gap.width_m >= cfg_.safe_dist_m) {
-    const Gap& g = detection_.gap;
-    const Point c = to_world(g.centre, fix_.heading_rad);
-    const Point centre{here.x + c.x, here.y + c.y};
-    const Point edge = to_world(
-        {g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y}, fix_.heading_rad);
-    const Point axis = unit({edge.y, -edge.x});  // perpendicular to the edges, forward
-    bool take = !gap_.latched;
-    if (gap_.latched) {
-      const Point d{centre.x - gap_.centre.x, centre.y - gap_.centre.y};
-      const float lateral = fm::abs(d.x * gap_.axis.y - d.y * gap_.axis.x);
-      const float along = dot(d, gap_.axis);
-      const bool same =
-          lateral < fm::max(3.0f, 0.5f * gap_.width_m) && along > -15.0f && along < 15.0f;
-      // The same passage (its far end comes into view from inside it), or the next one.
-      take = same ? !gap_.passed
-                  : (gap_.passed && dot({centre.x - here.x, centre.y - here.y}, axis) > 0.0f);
-      if (!same && take) exit_ = ExitLine{};
+  if (gap_.latched && !gap_.passed) {
+    // The passage as this scan sees it: the detected gap nearest the latched centre.
+    const Gap* seen = nullptr;
+    WorldGap seen_world{};
+    float seen_d = 0.0f;
+    for (std::uint8_t k = 0; k < detection_.gap_count; ++k) {
+      const WorldGap w = to_world(detection_.gaps[k], here, fix_.heading_rad);
+      if (!same_passage(gap_, w)) continue;
+      const float d = fm::hypot(w.centre.x - gap_.centre.x, w.centre.y - gap_.centre.y);
+      if (seen == nullptr || d < seen_d) {
+        seen = &detection_.gaps[k];
+        seen_world = w;
+        seen_d = d;
+      }
     }
+    if (seen != nullptr) {
+      gap_.centre = seen_world.centre;
+      gap_.axis = seen_world.axis;
+      if (seen->exact) gap_.width_m = fm::min(gap_.width_m, seen->width_m);
+      if (gap_.width_m < cfg_.safe_dist_m) {
+        remember_narrow_gap(gap_);
+        gap_ = GapTrack{};
+        return false;
+      }
+    }
+  }
+  if (detection_.has_gap && detection_.gap.width_m >= cfg_.safe_dist_m) {
+    const WorldGap w = to_world(detection_.gap, here, fix_.heading_rad);
+    // Nothing latched yet, or through it and this is the next one, ahead.
+    const bool take =
+        !gap_.latched || (gap_.passed && !same_passage(gap_, w) &&
+                          dot({w.centre.x - here.x, w.centre.y - here.y}, w.axis) > 0.0f);
     if (take) {
+      if (gap_.latched) exit_ = ExitLine{};
+      gap_ = GapTrack{};
       gap_.latched = true;
-      gap_.passed = false;
-      gap_.centre = centre;
-      gap_.axis = axis;
-      gap_.width_m = g.width_m;
+      gap_.centre = w.centre;
+      gap_.axis = w.axis;
+      gap_.width_m = detection_.gap.width_m;
     }
   }
   if (gap_.latched && !gap_.passed) {
     const float along = dot({here.x - gap_.centre.x, here.y - gap_.centre.y}, gap_.axis);
     if (along > 1.0f && !walls_beside(scan_, 0.5f * gap_.width_m + 3.0f)) gap_.passed = true;
   }
+  return true;
+}
+
+// Some follower is not yet out of the gap latched last (by the exit margin past its centre,
+// as the followers judge it), or not known: the queue is still in the passage.
+bool AgentController::queue_in_passage(hal::Tick now) const {
+  for (can::NodeId id = 2; id <= cfg_.agent_count; ++id) {
+    NeighbourState s;
+    if (!neighbour(id, now, s)) return true;
+    const Point d{s.position.x - gap_.centre.x, s.position.y - gap_.centre.y};
+    if (dot(d, gap_.axis) < cfg_.exit_margin_m) return true;
+  }
+  return false;
+}
+
+void AgentController::remember_narrow_gap(const GapTrack& g) {
+  GapTrack& slot = narrow_gaps_.gaps[narrow_gaps_.next];
+  if (slot.latched) ++narrow_gaps_.overwritten;
+  slot = g;
+  slot.latched = true;
+  narrow_gaps_.next =
+      static_cast<std::uint8_t>((narrow_gaps_.next + 1u) % NarrowGapMemory::kCapacity);
+}
+
+// What the leader knows of the gaps in view: one it found too narrow stays too narrow (a look
+// from farther or from another angle can only show it wider than it is). Then Detection::gap
+// is chosen again.
+void AgentController::apply_gap_memory() {
+  const Point here{fix_.x_m, fix_.y_m};
+  bool changed = false;
+  for (std::uint8_t k = 0; k < detection_.gap_count; ++k) {
+    Gap& g = detection_.gaps[k];
+    const WorldGap w = to_world(g, here, fix_.heading_rad);
+    for (const GapTrack& m : narrow_gaps_.gaps) {
+      if (m.latched && same_passage(m, w) && m.width_m < g.width_m) {
+        g.width_m = m.width_m;
+        changed = true;
+      }
+    }
+  }
+  if (changed) choose_gap(detection_, cfg_.safe_dist_m);
 }
 
 // The exit line: where the leader is once through the gap, or once no obstacle is ahead of

@@ -98,3 +98,24 @@ TEST(Navigation, AdoptedCommandStartsReshapeBeforeOwnDetection) {
   nav.adopt(ReshapeDecision{can::ReshapeCase::Gap, can::Merge::RightIntoLeft, 0.3f});
   EXPECT_EQ(nav.reshape_count(), 1u);  // a repeat of the same command is not a new reshape
 }
+
+// Within an episode a decision only moves up, as more of the obstacles comes into view: single
+// obstacle -> narrow gap (a second obstacle, too close) -> gap. The way down (the latched gap
+// is too narrow after all) is a new episode, decided by the leader (AgentController), never a
+// change of this one.
+TEST(Navigation, DecisionOnlyUpgradesWithinAnEpisode) {
+  using C = can::ReshapeCase;
+  Navigation nav;
+  nav.adopt(ReshapeDecision{C::SingleObstacle, can::Merge::None, 0.0f});
+  EXPECT_EQ(nav.decision().reshape_case, C::SingleObstacle);
+  nav.adopt(ReshapeDecision{C::NarrowGap, can::Merge::None, 0.0f});
+  EXPECT_EQ(nav.decision().reshape_case, C::NarrowGap);
+  nav.adopt(ReshapeDecision{C::Gap, can::Merge::RightIntoLeft, 0.2f});
+  EXPECT_EQ(nav.decision().reshape_case, C::Gap);
+  EXPECT_EQ(nav.decision().merge, can::Merge::RightIntoLeft);
+  nav.adopt(ReshapeDecision{C::NarrowGap, can::Merge::None, 0.0f});
+  nav.adopt(ReshapeDecision{C::SingleObstacle, can::Merge::None, 0.0f});
+  EXPECT_EQ(nav.decision().reshape_case, C::Gap);
+  EXPECT_EQ(nav.decision().merge, can::Merge::RightIntoLeft);
+  EXPECT_EQ(nav.reshape_count(), 3u);
+}

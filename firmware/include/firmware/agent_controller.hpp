@@ -58,6 +58,30 @@ struct GapTrack {
   bool passed = false;  // the leader is through
 };
 
+// Gaps the leader has found narrower than Safe_dist (world frame): a later, coarser look at
+// one of them (from farther, or another angle) never makes it wide enough again. The world
+// is static, so they are kept for the mission; when all slots are used the oldest goes.
+struct NarrowGapMemory {
+  static constexpr std::size_t kCapacity = 4;
+  std::array<GapTrack, kCapacity> gaps{};  // `latched`: the slot is in use
+  std::uint8_t next = 0;                   // the slot the next one takes
+  std::uint32_t overwritten = 0;           // gaps forgotten to make room (reported, not silent)
+};
+
+// The path a follower's temporary leader has flown in the queue (its broadcast positions, one
+// every 1/16 of the queue spacing), so that the follower flies the path one spacing behind it
+// rather than cut its turns: aiming one spacing behind it along its velocity puts the aim
+// point inside the turn, and down a queue of N the cuts add up (two gaps in a row, the second
+// on the other side: the fourth in the queue hit the first wall's edge).
+struct QueueTrail {
+  static constexpr std::size_t kPoints = 40;  // 2.5 spacings of path
+  std::array<Point, kPoints> p{};
+  std::uint8_t head = 0;   // index of the newest point
+  std::uint8_t count = 0;  // points stored
+  can::NodeId of = 0;      // the temporary leader it is the path of
+  std::uint8_t epoch = 0;
+};
+
 // Where the leader left the obstacles: Turn-Back starts there.
 struct ExitLine {
   bool known = false;
@@ -81,6 +105,7 @@ class AgentController {
   const Detection& detection() const { return detection_; }
   const SlotTable& slots() const { return slots_; }
   const GapTrack& gap() const { return gap_; }
+  const NarrowGapMemory& narrow_gaps() const { return narrow_gaps_; }
   const ExitLine& exit_line() const { return exit_; }
   const Registration& registration() const { return registration_; }
 
@@ -107,7 +132,10 @@ class AgentController {
   // leader.cpp: route, gap passage, the swarm's phases, Turn-Back registration
   void lead(hal::Tick now);
   void start_episode(const ReshapeDecision& d);
-  void track_gap();
+  bool track_gap();
+  void remember_narrow_gap(const GapTrack& g);
+  bool queue_in_passage(hal::Tick now) const;
+  void apply_gap_memory();
   void track_exit(hal::Tick now);
   void start_registration(hal::Tick now);
   Point route_velocity();
@@ -117,6 +145,7 @@ class AgentController {
   void follow(hal::Tick now);
   bool fly_v_slot(hal::Tick now, Point& v, float& heading);
   bool fly_queue(hal::Tick now, Point& v, float& heading);
+  bool trail_point(const NeighbourState& tl, Point& aim, Point& tangent);
   bool fly_turn_back_slot(hal::Tick now, Point& v, float& heading);
   bool track(Point target, const NeighbourState& ref, Point& v, float& heading);
 
@@ -139,6 +168,7 @@ class AgentController {
   bool had_reference_ = false;   // a leader state was ever available (followers)
   bool has_gap_centre_ = false;  // the leader's GapReport (followers)
   bool emerged_ = false;         // out of this episode's passage once, in Turn-Back (followers)
+  QueueTrail trail_;             // the temporary leader's path (followers, in the queue)
   Point gap_centre_;
 
   // Swarm phase as the leader commands it (followers) or decides it (leader).
@@ -148,6 +178,7 @@ class AgentController {
 
   // Leader only.
   GapTrack gap_;
+  NarrowGapMemory narrow_gaps_;
   ExitLine exit_;
   Registration registration_;
   bool registering_ = false;
