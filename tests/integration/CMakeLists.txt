@@ -3,6 +3,7 @@ swarm_gtest(integration_test integration
   v_flight_test.cpp
   determinism_test.cpp
   dfrpsr_test.cpp
+  gap_class_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host)
 target_compile_definitions(integration_test PRIVATE
