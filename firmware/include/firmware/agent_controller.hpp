@@ -23,6 +23,7 @@
 #include "firmware/agent_config.hpp"
 #include "firmware/avoidance.hpp"
 #include "firmware/diagnostics.hpp"
+#include "firmware/fix_filter.hpp"
 #include "firmware/navigation.hpp"
 #include "firmware/neighbour_table.hpp"
 #include "firmware/obstacle_detection.hpp"
@@ -127,7 +128,9 @@ class AgentController {
   Shape current_shape(hal::Tick now) const;
   float dt_s() const;
   bool neighbour(can::NodeId id, hal::Tick now, NeighbourState& out) const;
-  void finish_velocity(hal::Tick now, Point v, float heading_if_slow);
+  // heading_if_slow is the heading when hardly moving; with hold_heading, always (unless the
+  // avoidance layer turned the velocity).
+  void finish_velocity(hal::Tick now, Point v, float heading_if_slow, bool hold_heading = false);
 
   // leader.cpp: route, gap passage, the swarm's phases, Turn-Back registration
   void lead(hal::Tick now);
@@ -138,7 +141,7 @@ class AgentController {
   void apply_gap_memory();
   void track_exit(hal::Tick now);
   void start_registration(hal::Tick now);
-  Point route_velocity();
+  Point route_velocity(float& heading);
   Point gap_velocity();
 
   // follower.cpp: V slot, queue place, Turn-Back slot
@@ -162,7 +165,8 @@ class AgentController {
   SlotAssignmentCollector collector_;
   hal::RangeScan scan_{};
   Detection detection_{};
-  hal::LocalizationFix fix_{};
+  hal::LocalizationFix fix_{};  // filtered (FixFilter): what the controller flies by
+  FixFilter fix_filter_;
   Counters counters_;
   AvoidState avoid_state_;
   bool had_reference_ = false;   // a leader state was ever available (followers)
@@ -177,6 +181,8 @@ class AgentController {
   bool assignment_applied_ = false;  // Turn-Back slots of this epoch in force
 
   // Leader only.
+  Point leg_origin_;  // where the current route leg began: its bearing orients the V
+  bool leg_origin_known_ = false;
   GapTrack gap_;
   NarrowGapMemory narrow_gaps_;
   ExitLine exit_;
