@@ -84,9 +84,23 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     return true;
   };
   if (state.side == 0) {
-    // Starting a manoeuvre: the nearer free direction on either side (left first on a tie).
+    // Starting a manoeuvre: the nearer free direction on either side; on a tie (a face square
+    // to the way), the side on which the returns around the way end sooner (the obstacle's
+    // nearer visible end: the shorter way round what is seen), left when that ties too.
+    const float first = fm::wrap_pi(base - heading_rad) * fm::kDegPerRad - hal::kFirstBeamDeg;
+    const int j0 = static_cast<int>(first / hal::kBeamStepDeg + 0.5f);
+    const int n = static_cast<int>(hal::kRangeBeams);
+    auto returns_towards = [&](int dir) {
+      int k = 0;
+      while (k < n / 2 &&
+             scan.range_m[static_cast<std::size_t>(((j0 + dir * k) % n + n) % n)] < hit_limit) {
+        ++k;
+      }
+      return k;
+    };
+    const float first_side = returns_towards(-1) < returns_towards(1) ? -1.0f : 1.0f;
     for (int k = 1; k <= steps; ++k) {
-      if (try_direction(1.0f, k) || try_direction(-1.0f, k)) return out;
+      if (try_direction(first_side, k) || try_direction(-first_side, k)) return out;
     }
   } else {
     // Keep going round the way we started; the other way only if that side is closed.

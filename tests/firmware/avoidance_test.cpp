@@ -84,6 +84,33 @@ TEST(Avoidance, WallAheadTurnsToTheNearerFreeSideAndKeepsIt) {
   EXPECT_GT(bearing_deg(r2.velocity), 45.0f);
 }
 
+// A face square to the way, 5 m ahead, ending 70 degrees to the right (13.7 m off the way) and
+// reaching beyond the sensor's range to the left: both sides open at the same deviation, and
+// the manoeuvre starts towards the end in view (tools/safety_sweep.py --gap -18: "left first"
+// flew 70 m along the block, away from the gap beside its right end).
+TEST(Avoidance, TieGoesTowardsTheObstaclesNearerVisibleEnd) {
+  RangeScan s = empty_scan();
+  for (std::size_t i = 0; i < kRangeBeams; ++i) {
+    const float b = kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg;
+    const float r = 5.0f / std::cos(b * 0.0174532925f);
+    if (b >= -70.0f && b < 90.0f && r < kMaxRange) s.range_m[i] = r;
+  }
+  AvoidState st;
+  const AvoidResult r = avoid_obstacles(s, 0.0f, {3.0f, 0.0f}, AvoidParams{}, st);
+  EXPECT_TRUE(r.active);
+  EXPECT_FALSE(r.blocked);
+  EXPECT_EQ(st.side, -1);
+  EXPECT_LT(bearing_deg(r.velocity), -20.0f);
+  // Mirrored, the other way.
+  RangeScan m = empty_scan();
+  for (std::size_t i = 0; i < kRangeBeams; ++i)
+    m.range_m[i] = s.range_m[(kRangeBeams - i) % kRangeBeams];
+  AvoidState st2;
+  const AvoidResult r2 = avoid_obstacles(m, 0.0f, {3.0f, 0.0f}, AvoidParams{}, st2);
+  EXPECT_EQ(st2.side, 1);
+  EXPECT_GT(bearing_deg(r2.velocity), 20.0f);
+}
+
 TEST(Avoidance, NeighbourInTheWayIsAvoidedLikeAReturn) {
   AvoidState st;
   const Point other{4.0f, 0.0f};
