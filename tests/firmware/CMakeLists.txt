@@ -12,4 +12,4 @@ swarm_gtest(firmware_test unit
   fix_filter_test.cpp
   registration_test.cpp
 )
-target_link_libraries(firmware_test PRIVATE firmware hal_sim)
+target_link_libraries(firmware_test PRIVATE firmware hal_sim sim_host)
