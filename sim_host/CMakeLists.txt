@@ -2,6 +2,8 @@
 add_library(sim_host STATIC
   src/rng.cpp
   src/scenario.cpp
+  src/fault_scenario.cpp
+  src/fault_injector.cpp
   src/world.cpp
   src/can_bus.cpp
   src/candump_log.cpp

@@ -196,10 +196,90 @@ void CanBus::track_new_frames(std::span<hal::sim::SimCanPort* const> ports,
   }
 }
 
+bool CanBus::off_bus(std::size_t node, std::uint64_t t_ns) {
+  if (errors_.size() <= node) errors_.resize(node + 1);
+  NodeErrorState& e = errors_[node];
+  const bool forced = faults_->forced_bus_off(node, t_ns);
+  if (forced && !e.forced) {
+    if (e.bus_off && !bus_off_.empty()) {  // already off through errors: the fault takes over
+      for (BusOffEpisode& ep : bus_off_) {
+        if (ep.node == node && ep.until_ns == 0) ep.until_ns = t_ns;
+      }
+    }
+    e.forced = true;
+    e.bus_off = true;
+    e.bus_off_since_ns = t_ns;
+    ++e.bus_off_entries;
+    bus_off_.push_back(BusOffEpisode{node, t_ns, 0, true});
+  }
+  const bool restart = e.bus_off && !e.forced && e.recover_at_ns != 0 && t_ns >= e.recover_at_ns;
+  if ((e.forced && !forced) || restart) {
+    for (BusOffEpisode& ep : bus_off_) {
+      if (ep.node == node && ep.until_ns == 0) ep.until_ns = restart ? e.recover_at_ns : t_ns;
+    }
+    e.forced = false;
+    e.bus_off = false;
+    e.tec = 0;
+    e.rec = 0;
+    e.recover_at_ns = 0;
+  }
+  return e.bus_off;
+}
+
+void CanBus::count_error(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports) {
+  // ISO 11898-1 fault confinement: the transmitter's TEC rises by 8, every receiver's REC by
+  // 1; each node's controller sees the error frame.
+  ++stats_.error_frames;
+  stats_.error_bits += f.bits;
+  if (errors_.size() < ports.size()) errors_.resize(ports.size());
+  for (std::size_t i = 0; i < ports.size(); ++i) {
+    if (ports[i] == nullptr || errors_[i].bus_off) continue;
+    ports[i]->count_bus_error();
+    if (i != f.sender && errors_[i].rec < 255) ++errors_[i].rec;
+  }
+  NodeErrorState& e = errors_[f.sender];
+  ++e.error_frames;
+  e.tec += 8;
+  if (e.tec > 255 && !e.bus_off) {
+    e.bus_off = true;
+    e.bus_off_since_ns = f.end_ns;
+    ++e.bus_off_entries;
+    // The controller restarts after the driver's delay and 128 occurrences of 11 recessive
+    // bits (ISO 11898-1), here taken as the bus being idle that long.
+    const std::uint64_t delay = faults_->restart_ns(f.sender, f.end_ns);
+    e.recover_at_ns = delay == 0 ? 0 : f.end_ns + delay + bits_to_ns(128u * 11u, config_.bitrate_bps);
+    bus_off_.push_back(BusOffEpisode{f.sender, f.end_ns, 0, false});
+  }
+}
+
 void CanBus::complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports,
                       std::vector<DeliveredFrame>& delivered) {
-  for (std::size_t i = 0; i < ports.size(); ++i) {
-    if (i != f.sender && ports[i] != nullptr) ports[i]->deliver(f.frame);
+  if (faults_ != nullptr) {
+    if (f.corrupted) {
+      count_error(f, ports);
+      return;
+    }
+    if (errors_.size() < ports.size()) errors_.resize(ports.size());
+    if (f.sender < errors_.size() && errors_[f.sender].tec > 0) --errors_[f.sender].tec;
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+      if (i == f.sender || ports[i] == nullptr || off_bus(i, f.end_ns)) continue;
+      NodeErrorState& e = errors_[i];
+      if (e.rec > 127) {
+        e.rec = 119;
+      } else if (e.rec > 0) {
+        --e.rec;
+      }
+      if (faults_->lost(i, f.end_ns)) {
+        ++stats_.fault_lost;
+        continue;
+      }
+      ports[i]->deliver(f.frame);
+    }
+    if (f.babble) ++stats_.babble_frames;
+  } else {
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+      if (i != f.sender && ports[i] != nullptr) ports[i]->deliver(f.frame);
+    }
   }
   delivered.push_back(DeliveredFrame{f.frame, f.sender, f.end_ns});
   ++stats_.frames;
@@ -240,27 +320,68 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
     // Arbitration between the heads of all queues; index order breaks ties, external last.
     std::size_t winner = kNone;
     const can::Frame* best = nullptr;
+    bool babble = false;
+    if (faults_ != nullptr && babble_.size() < ports.size()) babble_.resize(ports.size());
     for (std::size_t i = 0; i < ports.size(); ++i) {
-      if (ports[i] == nullptr || !ports[i]->tx_pending()) continue;
+      if (ports[i] == nullptr) continue;
+      if (faults_ != nullptr) {
+        if (off_bus(i, t) || !faults_->may_transmit(i, t)) continue;
+        // A babbling node's flood frame is always ready first, ahead of its own queue.
+        if (faults_->babble(i, t, babble_[i]) &&
+            (!ports[i]->tx_pending() || !wins_arbitration(ports[i]->tx_head(), babble_[i]))) {
+          if (best == nullptr || wins_arbitration(babble_[i], *best)) {
+            best = &babble_[i];
+            winner = i;
+            babble = true;
+          }
+          continue;
+        }
+      }
+      if (!ports[i]->tx_pending()) continue;
       const can::Frame& head = ports[i]->tx_head();
       if (best == nullptr || wins_arbitration(head, *best)) {
         best = &head;
         winner = i;
+        babble = false;
       }
     }
     if (!external_.empty() &&
         (best == nullptr || wins_arbitration(external_.front().frame, *best))) {
       best = &external_.front().frame;
       winner = kExternalSender;
+      babble = false;
     }
-    if (best == nullptr) break;  // idle until the next window
+    if (best == nullptr) {
+      if (faults_ != nullptr) {  // a babble frame due later in the window starts then
+        std::uint64_t next = std::numeric_limits<std::uint64_t>::max();
+        for (std::size_t i = 0; i < ports.size(); ++i) {
+          if (ports[i] != nullptr) next = std::min(next, faults_->next_babble_ns(i, t));
+        }
+        if (next > t && next < window_end_ns) {
+          t = next;
+          continue;
+        }
+      }
+      break;  // idle until the next window
+    }
 
     InFlight f{*best, winner, t, 0, 0, 0};
     f.bits = frame_bits(f.frame, &f.stuff_bits);
+    if (faults_ != nullptr && winner != kExternalSender) {
+      f.babble = babble;
+      if (babble) faults_->babbled(winner, t);
+      f.corrupted = faults_->corrupted(winner, t);
+      // Detected at the end of the CRC field at the latest (a CRC or ACK error): the frame up
+      // to its ACK delimiter, a 6-bit error flag, the 8-bit error delimiter, the interframe
+      // space. The frame stays queued: the controller sends it again.
+      if (f.corrupted) f.bits = f.bits - 10u + 6u + 8u + 3u;
+    }
     f.end_ns = t + bits_to_ns(f.bits, config_.bitrate_bps);
 
     std::uint64_t pending_since = window_start_ns;
-    if (winner == kExternalSender) {
+    if (f.babble || f.corrupted) {
+      pending_since = t;  // nothing leaves the sender's queue
+    } else if (winner == kExternalSender) {
       pending_since = external_.front().seen_ns.value_or(window_start_ns);
       external_.pop_front();
     } else {

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "fault_scenario.hpp"
 #include "sim_host/sha256.hpp"
 #include "sim_host/world.hpp"
 #include "text_escape.hpp"
@@ -61,6 +62,7 @@ const std::vector<TableSchema>& schema() {
       {"dfrpsr", false, {"safe_dist_m", "queue_spacing_m", "slot_tolerance_m"}},
       {"safety", false, {"separation_m", "clearance_m"}},
       {"obstacle", true, {"name", "vertices"}},
+      {"fault", true, fault_keys()},
   };
   return tables;
 }
@@ -664,6 +666,16 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
       sc.obstacles.push_back(std::move(ob));
       ++index;
     }
+  }
+
+  // [[fault]] (fault_scenario.cpp)
+  if (const toml::node* faults = root.get("fault")) {
+    const FaultReadContext ctx{
+        [&r](std::uint32_t line, const std::string& key, const std::string& what) {
+          r.fail(line, key, what);
+        },
+        [](const toml::node& n) { return got(n); }, sc.agents, kMaxDuration_s};
+    sc.faults = read_faults(*faults->as_array(), ctx);
   }
 
   // --- consistency: the run must not start in violation of its own safety bounds ---------

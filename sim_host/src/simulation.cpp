@@ -47,6 +47,58 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
   }
   order_.resize(nodes_.size());
   std::iota(order_.begin(), order_.end(), std::size_t{0});
+  crashed_at_.assign(nodes_.size(), kNotCrashed);
+  if (!scenario_.faults.empty()) {
+    faults_ = std::make_unique<FaultInjector>(scenario_.faults, scenario_.seed, nodes_.size(),
+                                              tick_ns_);
+    bus_.set_faults(faults_.get());
+  }
+}
+
+double Simulation::crash_time_s(std::size_t i) const {
+  return crashed(i) ? static_cast<double>(crashed_at_[i]) * dt_s_ : -1.0;
+}
+
+void Simulation::apply_faults() {
+  const std::uint64_t t_ns = tick_ * tick_ns_;
+  faults_->begin_tick(t_ns);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    Node& n = *nodes_[i];
+    if (!crashed(i) && faults_->crash(i, t_ns) != nullptr) {
+      // The controller stops and its CAN controller with it: its queue no longer competes
+      // for the bus and nothing reaches it. Its last setpoint stays in the motion mailbox.
+      crashed_at_[i] = tick_;
+      ports_[i] = nullptr;
+    }
+    if (faults_->fix_dropped(i, t_ns)) {
+      // No fix: the receiver reports nothing it knows (a controller that ignores `valid`
+      // flies to the origin, so the fault cannot go unnoticed).
+      n.hal.localization.set(hal::LocalizationFix{});
+    } else {
+      const Vec2 b = faults_->fix_bias(i, t_ns);
+      if (b.x != 0.0 || b.y != 0.0) {
+        hal::LocalizationFix fix = n.hal.localization.fix();
+        fix.x_m = static_cast<float>(static_cast<double>(fix.x_m) + b.x);
+        fix.y_m = static_cast<float>(static_cast<double>(fix.y_m) + b.y);
+        n.hal.localization.set(fix);
+      }
+    }
+    if (faults_->range_dropped(i, t_ns)) {
+      hal::RangeScan& scan = n.hal.range.scan();
+      scan.range_m.fill(scan.max_range_m);  // no returns
+      scan.valid = false;
+    }
+  }
+}
+
+hal::MotionSetpoint Simulation::crashed_setpoint(std::size_t i) const {
+  const hal::MotionSetpoint last = nodes_[i]->hal.motion.setpoint();
+  const Fault* f = faults_->crash(i, tick_ * tick_ns_);
+  if (f == nullptr || f->vehicle == CrashedVehicle::LastSetpoint) return last;
+  const double since = static_cast<double>(tick_ - crashed_at_[i]) * dt_s_;
+  if (since < f->hold_s) return last;
+  // The autopilot's offboard-loss action: brake and hold position, heading kept.
+  return hal::MotionSetpoint{0.0f, 0.0f, static_cast<float>(world_.vehicle(i).heading_rad)};
 }
 
 Simulation::~Simulation() = default;
@@ -76,6 +128,7 @@ void Simulation::prepare_tick() {
     n.hal.localization.set(world_.localize(i));
     world_.scan(i, n.hal.range.scan());
   }
+  if (faults_) apply_faults();
   if (options_.order == StepOrder::Shuffled) {
     for (std::size_t i = order_.size(); i > 1; --i) {
       std::swap(order_[i - 1], order_[order_rng_.below(i)]);
@@ -84,11 +137,13 @@ void Simulation::prepare_tick() {
 }
 
 void Simulation::step_range(std::size_t first, std::size_t stride) {
-  for (std::size_t k = first; k < order_.size(); k += stride) nodes_[order_[k]]->controller.step();
+  for (std::size_t k = first; k < order_.size(); k += stride) {
+    if (crashed_at_[order_[k]] == kNotCrashed) nodes_[order_[k]]->controller.step();
+  }
 }
 
 void Simulation::step_controller(std::size_t i) {
-  nodes_.at(i)->controller.step();
+  if (!crashed(i)) nodes_.at(i)->controller.step();
 }
 
 void Simulation::step_controllers() {
@@ -107,7 +162,8 @@ void Simulation::step_controllers() {
 
 void Simulation::finish_tick(std::vector<DeliveredFrame>& delivered) {
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    world_.integrate(i, nodes_[i]->hal.motion.setpoint(), dt_s_);
+    world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(),
+                     dt_s_);
   }
   const std::uint64_t start = tick_ * tick_ns_;
   bus_.transfer(ports_, start, start + tick_ns_, delivered);

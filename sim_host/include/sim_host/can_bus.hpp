@@ -62,6 +62,55 @@ struct CanBusConfig {
   std::size_t external_queue_capacity = 256;  // frames inject()ed but not yet sent
 };
 
+// Faults the bus model applies (sim_host/fault_injector.hpp implements them from the
+// scenario). Without one the bus is ideal: every frame reaches every other node. Nodes are
+// indices into the ports of transfer(); times are bus time in ns.
+class BusFaults {
+ public:
+  virtual ~BusFaults() = default;
+  // False while the node's transmitter is silent: its frames wait in its queue.
+  virtual bool may_transmit(std::size_t node, std::uint64_t t_ns) = 0;
+  // True, with the frame, while the node babbles and a babble frame is due at t_ns; it then
+  // competes in arbitration ahead of the node's own queue. babbled() reports that one started.
+  virtual bool babble(std::size_t node, std::uint64_t t_ns, can::Frame& frame) = 0;
+  virtual void babbled(std::size_t node, std::uint64_t t_ns) = 0;
+  // True when the node's transmission attempt starting at t_ns is destroyed by a bus error.
+  virtual bool corrupted(std::size_t sender, std::uint64_t t_ns) = 0;
+  // True when the receiver misses a frame completed at t_ns (lost after its controller:
+  // receive FIFO, driver, software; every other receiver still gets it).
+  virtual bool lost(std::size_t receiver, std::uint64_t t_ns) = 0;
+  // True while the node is held off the bus (bus-off imposed by the scenario).
+  virtual bool forced_bus_off(std::size_t node, std::uint64_t t_ns) = 0;
+  // The earliest time >= t_ns at which the node has a babble frame due (UINT64_MAX: none), so
+  // that an otherwise idle bus starts it then rather than at the next window.
+  virtual std::uint64_t next_babble_ns(std::size_t node, std::uint64_t t_ns) = 0;
+  // How long after entering bus-off at t_ns the node's controller is restarted (SocketCAN's
+  // restart-ms), 0 = never.
+  virtual std::uint64_t restart_ns(std::size_t node, std::uint64_t t_ns) = 0;
+};
+
+// A node's fault confinement state (ISO 11898-1 section 12): transmit and receive error
+// counters; error passive from 128, bus-off above 255.
+struct NodeErrorState {
+  std::uint32_t tec = 0;
+  std::uint32_t rec = 0;
+  bool bus_off = false;
+  std::uint64_t bus_off_since_ns = 0;
+  std::uint64_t recover_at_ns = 0;  // 0 = stays off (no restart)
+  bool forced = false;              // held off by a bus_off fault
+  std::uint64_t error_frames = 0;   // its transmissions destroyed
+  std::uint64_t bus_off_entries = 0;
+  bool error_passive() const { return !bus_off && (tec >= 128 || rec >= 128); }
+};
+
+// One stay of a node in bus-off (recorded for metrics.json's events).
+struct BusOffEpisode {
+  std::size_t node = 0;
+  std::uint64_t from_ns = 0;
+  std::uint64_t until_ns = 0;  // 0 while it lasts
+  bool forced = false;         // imposed by a bus_off fault, not reached through errors
+};
+
 // Sender index of a frame that came in through CanBus::inject().
 inline constexpr std::size_t kExternalSender = std::numeric_limits<std::size_t>::max();
 
@@ -95,6 +144,11 @@ struct BusStats {
   std::uint64_t rx_dropped = 0;
   std::uint64_t external_frames = 0;   // inject() calls accepted
   std::uint64_t external_dropped = 0;  // inject() calls refused: external queue full
+  // Faults (BusFaults): only ever non-zero with a fault model installed.
+  std::uint64_t error_frames = 0;    // transmissions destroyed by a bus error
+  std::uint64_t error_bits = 0;      // bit times they and their error frames took
+  std::uint64_t fault_lost = 0;      // (frame, receiver) pairs a receiver missed
+  std::uint64_t babble_frames = 0;   // frames a babbling node put on the bus
 
   // Busy fraction over all simulated windows.
   double load() const {
@@ -124,6 +178,15 @@ class CanBus {
   // go first. False (and counted) when the external queue is full.
   bool inject(const can::Frame& frame);
 
+  // Installs the faults the bus applies from the next transfer() on (nullptr: none); the
+  // caller keeps the object alive.
+  void set_faults(BusFaults* faults) { faults_ = faults; }
+  // Node i's error counters (all zero for a node that never saw an error).
+  NodeErrorState error_state(std::size_t i) const {
+    return i < errors_.size() ? errors_[i] : NodeErrorState{};
+  }
+  const std::vector<BusOffEpisode>& bus_off_episodes() const { return bus_off_; }
+
   const BusStats& stats() const { return stats_; }
   const CanBusConfig& config() const { return config_; }
   bool in_flight() const { return in_flight_.has_value(); }
@@ -150,11 +213,16 @@ class CanBus {
     std::uint64_t end_ns;
     std::uint32_t bits;
     std::uint32_t stuff_bits;
+    bool babble = false;     // a babbling node's frame: nothing leaves its queue
+    bool corrupted = false;  // destroyed by a bus error: an error frame, no delivery
   };
 
   void track_new_frames(std::span<hal::sim::SimCanPort* const> ports, std::uint64_t window_start);
   void complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports,
                 std::vector<DeliveredFrame>& delivered);
+  // Fault handling (only with faults_): bus-off state at time t, error counting.
+  bool off_bus(std::size_t node, std::uint64_t t_ns);
+  void count_error(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports);
 
   CanBusConfig config_;
   std::vector<PortState> port_state_;
@@ -162,6 +230,10 @@ class CanBus {
   std::optional<InFlight> in_flight_;
   std::uint64_t last_window_end_ = 0;
   BusStats stats_;
+  BusFaults* faults_ = nullptr;
+  std::vector<NodeErrorState> errors_;
+  std::vector<BusOffEpisode> bus_off_;
+  std::vector<can::Frame> babble_;  // each node's babble frame of the current arbitration
 };
 
 }  // namespace swarm::sim

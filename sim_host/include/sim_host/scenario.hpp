@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "sim_host/fault.hpp"
 #include "sim_host/geometry.hpp"
 
 namespace swarm::sim {
@@ -68,6 +69,7 @@ struct Scenario {
   double clearance_m = 1.0;   // minimum distance between an agent and an obstacle
 
   std::vector<Obstacle> obstacles;  // [[obstacle]]
+  std::vector<Fault> faults;        // [[fault]] (sim_host/fault.hpp), in file order
 };
 
 // A scenario file that cannot be used. what() names the file, the line and the key:

@@ -10,6 +10,10 @@
 //   finish_tick()       the world integrates every setpoint over the step; the bus carries
 //                       the frames queued in tick k over [t_k, t_k+1): they are received
 //                       at tick k+1 at the earliest
+//
+// The scenario's faults (sim_host/fault_injector.hpp) act in prepare_tick() (sensors, a
+// crash), in the controller steps (a crashed controller is not stepped), in finish_tick()
+// (a crashed node's vehicle) and inside the bus model.
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -17,6 +21,7 @@
 #include "firmware/agent_controller.hpp"
 #include "hal/sim/sim_hal.hpp"
 #include "sim_host/can_bus.hpp"
+#include "sim_host/fault_injector.hpp"
 #include "sim_host/rng.hpp"
 #include "sim_host/scenario.hpp"
 #include "sim_host/world.hpp"
@@ -91,14 +96,28 @@ class Simulation {
   CanBus& bus() { return bus_; }
   const CanBus& bus() const { return bus_; }
 
+  // The scenario's faults (nullptr when it has none: nothing is installed).
+  const FaultInjector* faults() const { return faults_.get(); }
+  // True once agent i's controller has crashed (a crash fault): it is no longer stepped, its
+  // CAN controller is off the bus, and its vehicle flies what the fault's `vehicle` says.
+  bool crashed(std::size_t i) const { return i < crashed_at_.size() && crashed_at_[i] != kNotCrashed; }
+  // The time agent i's controller crashed, or a negative number.
+  double crash_time_s(std::size_t i) const;
+
  private:
   struct Node;
   void step_range(std::size_t first, std::size_t stride);
+
+  static constexpr std::uint64_t kNotCrashed = ~std::uint64_t{0};
+  void apply_faults();
+  hal::MotionSetpoint crashed_setpoint(std::size_t i) const;
 
   Scenario scenario_;
   SimulationOptions options_;
   World world_;
   CanBus bus_;
+  std::unique_ptr<FaultInjector> faults_;
+  std::vector<std::uint64_t> crashed_at_;  // tick of the crash, or kNotCrashed
   std::vector<std::unique_ptr<Node>> nodes_;
   std::vector<hal::sim::SimCanPort*> ports_;
   std::vector<std::size_t> order_;
