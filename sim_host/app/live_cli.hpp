@@ -99,6 +99,10 @@ inline LiveOutcome run_live_cli(const LiveCli& c, const Scenario& scenario,
   live.lockstep.allow_node_loss = c.allow_node_loss;
   live.lockstep.realtime = c.realtime;
   if (c.hosted) {
+    if (const std::string problem = hosted_mode_problem(scenario.faults, scenario_path);
+        !problem.empty()) {
+      throw ScenarioError(problem);
+    }
     std::ifstream in(scenario_path, std::ios::binary);
     if (!in) throw ScenarioError(scenario_path + ": cannot open");
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

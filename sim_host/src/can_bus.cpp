@@ -247,7 +247,8 @@ void CanBus::count_error(const InFlight& f, std::span<hal::sim::SimCanPort* cons
     // The controller restarts after the driver's delay and 128 occurrences of 11 recessive
     // bits (ISO 11898-1), here taken as the bus being idle that long.
     const std::uint64_t delay = faults_->restart_ns(f.sender, f.end_ns);
-    e.recover_at_ns = delay == 0 ? 0 : f.end_ns + delay + bits_to_ns(128u * 11u, config_.bitrate_bps);
+    e.recover_at_ns =
+        delay == 0 ? 0 : f.end_ns + delay + bits_to_ns(128u * 11u, config_.bitrate_bps);
     bus_off_.push_back(BusOffEpisode{f.sender, f.end_ns, 0, false});
   }
 }

@@ -40,10 +40,9 @@ std::string describe(const Fault& f) {
   const std::string who = uav_list(f.nodes);
   switch (f.kind) {
     case FaultKind::FrameLoss:
-      return f.model == LossModel::Random
-                 ? "frame loss " + percent(f.loss) + " at " + who
-                 : "burst frame loss (Gilbert-Elliott, mean " + percent(mean_loss(f)) + ") at " +
-                       who;
+      return f.model == LossModel::Random ? "frame loss " + percent(f.loss) + " at " + who
+                                          : "burst frame loss (Gilbert-Elliott, mean " +
+                                                percent(mean_loss(f)) + ") at " + who;
     case FaultKind::TxSilent:
       return who + " transmitter silent";
     case FaultKind::Crash:
@@ -97,6 +96,36 @@ const char* to_string(FaultKind k) {
       return "fix_bias";
   }
   return "unknown";
+}
+
+bool supported_in_hosted_mode(FaultKind k) {
+  switch (k) {
+    case FaultKind::TxSilent:
+    case FaultKind::Babble:
+    case FaultKind::RangeDropout:
+    case FaultKind::FixDropout:
+    case FaultKind::FixBias:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string hosted_mode_problem(const std::vector<Fault>& faults, const std::string& path) {
+  for (std::size_t k = 0; k < faults.size(); ++k) {
+    const Fault& f = faults[k];
+    if (supported_in_hosted_mode(f.kind)) continue;
+    const std::string why =
+        f.kind == FaultKind::Crash
+            ? "a crash would stop the node's process; kill it instead (kill -9, with "
+              "--allow-node-loss)"
+            : "each node process receives every frame the bus completed and keeps its own "
+              "port counters, so per-receiver loss and error counters are not replicated";
+    return path + ":" + std::to_string(f.line) + ": fault[" + std::to_string(k) + "].kind: \"" +
+           to_string(f.kind) + "\" is not supported with --hosted (" + why +
+           "); supported there: tx_silent, babble, range_dropout, fix_dropout, fix_bias";
+  }
+  return {};
 }
 
 double burst_state_probability(const Fault& f) {
@@ -347,9 +376,10 @@ nlohmann::json FaultInjector::json(double end_s) const {
       by.push_back(n);
     }
     if (f.kind == FaultKind::FrameLoss) {
-      j["measured_loss"] = offered == 0 ? nlohmann::json(nullptr)
-                                        : nlohmann::json(round6(static_cast<double>(lost) /
-                                                                static_cast<double>(offered)));
+      j["measured_loss"] =
+          offered == 0
+              ? nlohmann::json(nullptr)
+              : nlohmann::json(round6(static_cast<double>(lost) / static_cast<double>(offered)));
     }
     j["by_node"] = by;
     out.push_back(j);
@@ -372,15 +402,16 @@ nlohmann::json FaultInjector::events(double end_s,
     out.push_back(e);
   }
   for (const BusOffEpisode& b : bus_off) {
+    if (b.forced) continue;  // the bus_off fault's own event above marks it
     const double from = static_cast<double>(b.from_ns) * 1e-9;
     const double until = b.until_ns == 0 ? end_s : static_cast<double>(b.until_ns) * 1e-9;
     const std::string who = "UAV " + std::to_string(b.node + 1);
-    nlohmann::json e = {{"t_s", round6(from)},
-                        {"kind", "bus_off"},
-                        {"severity", "fault"},
-                        {"agent", b.node + 1},
-                        {"text", who + (b.forced ? " bus-off (injected)"
-                                                 : " bus-off (error counter above 255)")}};
+    nlohmann::json e = {
+        {"t_s", round6(from)},
+        {"kind", "bus_off"},
+        {"severity", "fault"},
+        {"agent", b.node + 1},
+        {"text", who + (b.forced ? " bus-off (injected)" : " bus-off (error counter above 255)")}};
     if (until > from) e["duration_s"] = round6(until - from);
     out.push_back(e);
   }

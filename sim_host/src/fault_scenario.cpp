@@ -124,7 +124,8 @@ std::vector<std::uint32_t> read_nodes(const Entry& e, std::uint32_t agents) {
   if (!n) e.fail("nodes", "required key is missing (a list of agent IDs, or \"all\")");
   std::vector<std::uint32_t> ids;
   if (const auto* s = n->as_string()) {
-    if (s->get() != "all") e.fail("nodes", "must be a list of agent IDs or \"all\"" + e.got("nodes"));
+    if (s->get() != "all")
+      e.fail("nodes", "must be a list of agent IDs or \"all\"" + e.got("nodes"));
     for (std::uint32_t id = 1; id <= agents; ++id) ids.push_back(id);
     return ids;
   }
@@ -153,7 +154,8 @@ Fault read_fault(Entry& e, const toml::table& t, const FaultReadContext& ctx) {
   f.line = t.source().begin.line;
   const std::optional<std::string> kind = e.string("kind");
   std::string names;
-  for (const KindSpec& k : kinds()) names += (names.empty() ? "\"" : ", \"") + std::string(k.name) + "\"";
+  for (const KindSpec& k : kinds())
+    names += (names.empty() ? "\"" : ", \"") + std::string(k.name) + "\"";
   if (!kind) e.fail("kind", "required key is missing (one of " + names + ")");
   const KindSpec* spec = nullptr;
   for (const KindSpec& k : kinds()) {
@@ -191,15 +193,18 @@ Fault read_fault(Entry& e, const toml::table& t, const FaultReadContext& ctx) {
       const std::string model = e.string("model").value_or("random");
       if (model == "random") {
         f.model = LossModel::Random;
-        for (std::string_view k : {"p_enter_burst", "p_leave_burst", "loss_in_burst", "loss_outside"}) {
-          if (e.find(k)) e.fail(k, "belongs to model = \"burst\" (this fault's model is \"random\")");
+        for (std::string_view k :
+             {"p_enter_burst", "p_leave_burst", "loss_in_burst", "loss_outside"}) {
+          if (e.find(k))
+            e.fail(k, "belongs to model = \"burst\" (this fault's model is \"random\")");
         }
         f.loss = e.required_number("loss", 0.0, true, 1.0);
       } else if (model == "burst") {
         f.model = LossModel::Burst;
         if (e.find("loss")) {
-          e.fail("loss", "belongs to model = \"random\"; a burst fault's mean loss follows from "
-                         "p_enter_burst, p_leave_burst, loss_in_burst and loss_outside");
+          e.fail("loss",
+                 "belongs to model = \"random\"; a burst fault's mean loss follows from "
+                 "p_enter_burst, p_leave_burst, loss_in_burst and loss_outside");
         }
         f.p_enter_burst = e.required_number("p_enter_burst", 0.0, false, 1.0);
         f.p_leave_burst = e.required_number("p_leave_burst", 0.0, false, 1.0);
@@ -212,8 +217,9 @@ Fault read_fault(Entry& e, const toml::table& t, const FaultReadContext& ctx) {
     }
     case FaultKind::Crash: {
       if (e.find("until_s")) {
-        e.fail("until_s", "a crashed controller does not come back (use tx_silent for a node "
-                          "that falls silent and returns)");
+        e.fail("until_s",
+               "a crashed controller does not come back (use tx_silent for a node "
+               "that falls silent and returns)");
       }
       const std::string v = e.string("vehicle").value_or("hover");
       if (v == "hover") {
@@ -259,9 +265,8 @@ Fault read_fault(Entry& e, const toml::table& t, const FaultReadContext& ctx) {
           e.fail("bias_m", "components must be numbers" + ctx.got(v));
         }
         if (!std::isfinite(xy[c]) || std::abs(xy[c]) > kMaxBias_m) {
-          e.fail("bias_m",
-                 "components must be finite and within +-" + number_text(kMaxBias_m) + " m" +
-                     ctx.got(v));
+          e.fail("bias_m", "components must be finite and within +-" + number_text(kMaxBias_m) +
+                               " m" + ctx.got(v));
         }
       }
       f.bias = {xy[0], xy[1]};

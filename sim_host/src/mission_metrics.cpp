@@ -65,6 +65,8 @@ void MissionMetrics::sample(const Simulation& sim) {
     path_[i] += std::hypot(p.x - last_x_[i], p.y - last_y_[i]);
     last_x_[i] = p.x;
     last_y_[i] = p.y;
+    // A crashed agent (a fault) is out of the mission: the survivors' figures are measured.
+    if (sim.crashed(i)) continue;
     const double err = slot_error_m(sim, i);
     max_slot_error_[i] = std::max(max_slot_error_[i], err);
     worst = std::max(worst, err);

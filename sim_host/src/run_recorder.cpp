@@ -86,18 +86,24 @@ void RunRecorder::sample(const Simulation& sim) {
     path_length_[i] += distance(v.position, last_position_[i]);
     last_position_[i] = v.position;
     const double err = slot_error_m(sim, i);
-    if (i > 0 && t >= options_.settle_s) {
+    const bool crashed = sim.crashed(i);
+    if (i > 0 && t >= options_.settle_s && !crashed) {
       slot_error_.add(err);
       slot_error_by_agent_[i].add(err);
     }
     const double clear = w.clearance(v.position);
-    if (clear < min_clearance_) {
+    if (crashed) {
+      // Nobody controls a crashed agent's vehicle: its clearance is recorded, not held to
+      // the bound. The others must still keep their separation from it (below).
+      crashed_min_clearance_ = std::min(crashed_min_clearance_, clear);
+    } else if (clear < min_clearance_) {
       min_clearance_ = clear;
       min_clear_agent_ = i;
       min_clear_t_ = t;
     }
-    if (clear < sim.scenario().clearance_m) ++clearance_violation_ticks_;
+    if (clear < sim.scenario().clearance_m && !crashed) ++clearance_violation_ticks_;
     for (std::size_t j = i + 1; j < n; ++j) {
+      if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
       const double d = distance(v.position, w.vehicle(j).position);
       if (d < min_separation_) {
         min_separation_ = d;
@@ -199,6 +205,22 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
   }
   safety["clearance_bound_m"] = s.clearance_m;
   safety["clearance_violation_ticks"] = clearance_violation_ticks_;
+  if (sim.faults() != nullptr) {
+    // How the bounds treat crashed agents (scenarios/README.md, "Faults").
+    nlohmann::json crashed = nlohmann::json::array();
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
+      if (sim.crashed(i))
+        crashed.push_back({{"agent", i + 1}, {"t_s", round_to(sim.crash_time_s(i), 1e-6)}});
+    }
+    safety["crashed_agents"] = crashed;
+    if (!crashed.empty() && !s.obstacles.empty()) {
+      safety["crashed_min_clearance_m"] = round_to(crashed_min_clearance_, 1e-6);
+    }
+    safety["crashed_agents_rule"] =
+        "a crashed agent's own clearance is not held to the bound; separation between a "
+        "crashed agent and any other still counts, between two crashed agents not; mission and "
+        "formation figures leave crashed agents out";
+  }
   // swarm_sim's exit status 7 and its summary line say the same (README, "Exit status").
   safety["bounds_kept"] = separation_violation_ticks_ == 0 && clearance_violation_ticks_ == 0;
   m["safety"] = safety;
@@ -252,6 +274,25 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
          {"separation_infeasible_steps", d.separation_infeasible}});
   }
   m["agent_diagnostics"] = agents;
+  if (const FaultInjector* faults = sim.faults()) {
+    nlohmann::json errors = nlohmann::json::array();
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
+      const NodeErrorState e = sim.bus().error_state(i);
+      errors.push_back({{"agent", i + 1},
+                        {"tec", e.tec},
+                        {"rec", e.rec},
+                        {"bus_off", e.bus_off},
+                        {"error_frames", e.error_frames},
+                        {"bus_off_entries", e.bus_off_entries}});
+    }
+    m["bus"]["error_frames"] = b.error_frames;
+    m["bus"]["error_bits"] = b.error_bits;
+    m["bus"]["fault_lost"] = b.fault_lost;
+    m["bus"]["babble_frames"] = b.babble_frames;
+    m["bus"]["error_counters"] = errors;
+    m["faults"] = faults->json(sim.time_s());
+    m["events"] = faults->events(sim.time_s(), sim.bus().bus_off_episodes());
+  }
 
   write_file_atomically(metrics_path_, m.dump(2) + "\n");
   return m;

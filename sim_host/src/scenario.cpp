@@ -670,11 +670,10 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
 
   // [[fault]] (fault_scenario.cpp)
   if (const toml::node* faults = root.get("fault")) {
-    const FaultReadContext ctx{
-        [&r](std::uint32_t line, const std::string& key, const std::string& what) {
-          r.fail(line, key, what);
-        },
-        [](const toml::node& n) { return got(n); }, sc.agents, kMaxDuration_s};
+    const FaultReadContext ctx{[&r](std::uint32_t line, const std::string& key,
+                                    const std::string& what) { r.fail(line, key, what); },
+                               [](const toml::node& n) { return got(n); }, sc.agents,
+                               kMaxDuration_s};
     sc.faults = read_faults(*faults->as_array(), ctx);
   }
 

@@ -49,8 +49,8 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   crashed_at_.assign(nodes_.size(), kNotCrashed);
   if (!scenario_.faults.empty()) {
-    faults_ = std::make_unique<FaultInjector>(scenario_.faults, scenario_.seed, nodes_.size(),
-                                              tick_ns_);
+    faults_ =
+        std::make_unique<FaultInjector>(scenario_.faults, scenario_.seed, nodes_.size(), tick_ns_);
     bus_.set_faults(faults_.get());
   }
 }
@@ -162,8 +162,7 @@ void Simulation::step_controllers() {
 
 void Simulation::finish_tick(std::vector<DeliveredFrame>& delivered) {
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(),
-                     dt_s_);
+    world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(), dt_s_);
   }
   const std::uint64_t start = tick_ * tick_ns_;
   bus_.transfer(ports_, start, start + tick_ns_, delivered);

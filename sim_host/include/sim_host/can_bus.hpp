@@ -145,10 +145,10 @@ struct BusStats {
   std::uint64_t external_frames = 0;   // inject() calls accepted
   std::uint64_t external_dropped = 0;  // inject() calls refused: external queue full
   // Faults (BusFaults): only ever non-zero with a fault model installed.
-  std::uint64_t error_frames = 0;    // transmissions destroyed by a bus error
-  std::uint64_t error_bits = 0;      // bit times they and their error frames took
-  std::uint64_t fault_lost = 0;      // (frame, receiver) pairs a receiver missed
-  std::uint64_t babble_frames = 0;   // frames a babbling node put on the bus
+  std::uint64_t error_frames = 0;   // transmissions destroyed by a bus error
+  std::uint64_t error_bits = 0;     // bit times they and their error frames took
+  std::uint64_t fault_lost = 0;     // (frame, receiver) pairs a receiver missed
+  std::uint64_t babble_frames = 0;  // frames a babbling node put on the bus
 
   // Busy fraction over all simulated windows.
   double load() const {

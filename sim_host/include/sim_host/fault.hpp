@@ -3,6 +3,7 @@
 // "Faults"). sim_host/fault_injector.hpp applies them.
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "can_protocol/frame.hpp"
@@ -51,8 +52,8 @@ struct Fault {
   double interval_ms = 0.0;  // between the starts of two babble frames; 0 = back to back
 
   // bus_errors
-  double error_rate = 0.0;     // probability that a transmission attempt is destroyed
-  double restart_ms = 100.0;   // bus-off to restart (SocketCAN restart-ms), 0 = never
+  double error_rate = 0.0;    // probability that a transmission attempt is destroyed
+  double restart_ms = 100.0;  // bus-off to restart (SocketCAN restart-ms), 0 = never
   // crash
   CrashedVehicle vehicle = CrashedVehicle::Hover;
   double hold_s = 0.5;
@@ -65,6 +66,17 @@ struct Fault {
 };
 
 const char* to_string(FaultKind k);
+
+// Whether hosted-nodes mode (swarm_sim --hosted, docs/HOSTED_NODES.md) can apply the fault:
+// there the bus model and the sensors stay in the simulator, but each node's firmware and its
+// copy of its CAN port live in the node's process, which receives every frame the bus
+// completed. So tx_silent, babble and the sensor faults work; frame_loss, bus_errors and
+// bus_off (what a node receives, its error counters) and crash (the process would have to
+// stop) are refused.
+bool supported_in_hosted_mode(FaultKind k);
+// "" or the error for the first fault hosted mode cannot apply:
+// "x.toml:41: fault[0].kind: \"crash\" is not supported with --hosted (...)".
+std::string hosted_mode_problem(const std::vector<Fault>& faults, const std::string& path);
 
 // The Gilbert-Elliott chain's analytic figures (a fault with model Burst): the stationary
 // probability of the bad state p / (p + r), the mean loss pi_G h_G + pi_B h_B, and the mean

@@ -19,10 +19,10 @@ namespace swarm::sim {
 
 // What one fault did to one node over a run.
 struct FaultCounts {
-  std::uint64_t offered = 0;  // frame_loss: frames the node would have received
-  std::uint64_t lost = 0;     // frame_loss: frames it missed
-  std::uint64_t bursts = 0;   // frame_loss burst: entries into the bad state
-  std::uint64_t babbled = 0;  // babble: frames it put on the bus
+  std::uint64_t offered = 0;    // frame_loss: frames the node would have received
+  std::uint64_t lost = 0;       // frame_loss: frames it missed
+  std::uint64_t bursts = 0;     // frame_loss burst: entries into the bad state
+  std::uint64_t babbled = 0;    // babble: frames it put on the bus
   std::uint64_t corrupted = 0;  // bus_errors: its transmissions destroyed
   std::uint64_t ticks = 0;      // silent, bus_off, dropouts, bias: ticks it was applied
 };
@@ -68,12 +68,14 @@ class FaultInjector final : public BusFaults {
  private:
   struct Channel {  // one (fault, node)
     Rng rng;
-    bool bad = false;                 // Gilbert-Elliott state
+    bool bad = false;  // Gilbert-Elliott state
     std::uint64_t next_babble_ns = 0;
     FaultCounts counts;
   };
   bool active(std::size_t fault, std::size_t node, std::uint64_t t_ns) const;
-  Channel& channel(std::size_t fault, std::size_t node) { return channels_[fault * agents_ + node]; }
+  Channel& channel(std::size_t fault, std::size_t node) {
+    return channels_[fault * agents_ + node];
+  }
 
   std::vector<Fault> faults_;
   std::vector<std::uint64_t> from_ns_, until_ns_;

@@ -77,6 +77,7 @@ class RunRecorder {
   double min_clearance_ = 1e300;
   std::size_t min_clear_agent_ = 0;
   double min_clear_t_ = 0;
+  double crashed_min_clearance_ = 1e300;
   std::uint64_t separation_violation_ticks_ = 0;
   std::uint64_t clearance_violation_ticks_ = 0;
   std::uint64_t samples_ = 0;

@@ -100,7 +100,9 @@ class Simulation {
   const FaultInjector* faults() const { return faults_.get(); }
   // True once agent i's controller has crashed (a crash fault): it is no longer stepped, its
   // CAN controller is off the bus, and its vehicle flies what the fault's `vehicle` says.
-  bool crashed(std::size_t i) const { return i < crashed_at_.size() && crashed_at_[i] != kNotCrashed; }
+  bool crashed(std::size_t i) const {
+    return i < crashed_at_.size() && crashed_at_[i] != kNotCrashed;
+  }
   // The time agent i's controller crashed, or a negative number.
   double crash_time_s(std::size_t i) const;
 
