@@ -48,13 +48,16 @@ void expect_safe_and_reformed(const nlohmann::json& m, const swarm::sim::Scenari
 // Every scenario shipped in scenarios/ that has obstacles (the straight V flights without
 // any are VFlight's): both algorithms fly each, so the baseline the paper compares against is
 // held to the same bounds, and a scenario added there is tested without being listed here.
+// Scenarios with [[fault]] entries (scenarios/fault_*.toml) are evidence of what faults do to
+// a firmware that does not handle them yet (issue 11), not variants: they are left out.
 std::vector<std::string> shipped_scenarios() {
   std::vector<std::string> names;
   for (const auto& e :
        std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/scenarios")) {
     if (e.path().extension() != ".toml") continue;
     const std::string name = e.path().stem().string();
-    if (!swarm::test::scenario("scenarios/" + name + ".toml").obstacles.empty()) {
+    const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+    if (!s.obstacles.empty() && s.faults.empty()) {
       names.push_back(name);
     }
   }
@@ -98,6 +101,7 @@ TEST(Variant, EveryShippedScenarioWithObstaclesIsFlown) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   }
   EXPECT_EQ(std::find(names.begin(), names.end(), "v_flight_5"), names.end());
+  EXPECT_EQ(std::find(names.begin(), names.end(), "fault_leader_crash"), names.end());
 }
 
 TEST(Reference, DfrpsrRegainsTheFormationBeforeSenseAndAvoid) {

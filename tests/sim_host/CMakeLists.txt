@@ -28,3 +28,9 @@ swarm_gtest(run_outputs_test unit run_outputs_test.cpp)
 target_link_libraries(run_outputs_test PRIVATE sim_host)
 target_compile_definitions(run_outputs_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+
+# Fault injection: loss models against the analytic Gilbert-Elliott figures, bus-side faults
+# and error counters, crash and sensor faults, [[fault]] validation, determinism, metrics
+swarm_gtest(fault_test unit fault_test.cpp)
+target_link_libraries(fault_test PRIVATE sim_host)
+target_compile_definitions(fault_test PRIVATE SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
