@@ -299,6 +299,11 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
   }
   last_window_end_ = window_end_ns;
   track_new_frames(ports, window_start_ns);
+  if (faults_ != nullptr) {  // bus-off entered or left since the last window, on time
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+      if (ports[i] != nullptr) off_bus(i, window_start_ns);
+    }
+  }
 
   std::uint64_t busy = 0;
   std::uint64_t t = window_start_ns;

@@ -129,8 +129,13 @@ std::vector<std::uint32_t> read_nodes(const Entry& e, std::uint32_t agents) {
     for (std::uint32_t id = 1; id <= agents; ++id) ids.push_back(id);
     return ids;
   }
+  toml::array single;
   const auto* a = n->as_array();
-  if (!a) e.fail("nodes", "must be a list of agent IDs or \"all\"" + e.got("nodes"));
+  if (n->is_integer()) {  // one agent: nodes = 3
+    single.push_back(*n->as_integer());
+    a = &single;
+  }
+  if (!a) e.fail("nodes", "must be an agent ID, a list of agent IDs or \"all\"" + e.got("nodes"));
   if (a->empty()) e.fail("nodes", "names no agent (got an empty array)");
   for (const toml::node& v : *a) {
     const auto* i = v.as_integer();

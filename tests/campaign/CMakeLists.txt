@@ -37,3 +37,13 @@ add_test(NAME campaign.slurm_engine
 set_tests_properties(campaign.slurm_engine PROPERTIES LABELS campaign
                      FIXTURES_REQUIRED campaign_local_reference SKIP_RETURN_CODE 77
                      TIMEOUT 300)
+
+# swarm_sim accepts the fault mix the shipped fault campaign draws (scenarios/README.md,
+# "Faults"): random loss, a follower lost, the leader lost.
+add_test(NAME campaign.fault_scenes_valid
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/swarm_campaign.py expand
+                 ${PROJECT_SOURCE_DIR}/tools/campaigns/faults.toml
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/faults --force --limit 30
+                 --check --sim $<TARGET_FILE:swarm_sim>)
+set_tests_properties(campaign.fault_scenes_valid PROPERTIES LABELS campaign
+                     PASS_REGULAR_EXPRESSION "swarm_sim accepts 60 of 60")

@@ -202,6 +202,40 @@ class CampaignFile(unittest.TestCase):
         self.assertEqual(seen_present, {True, False})
 
 
+class FaultCampaign(unittest.TestCase):
+    def test_the_shipped_fault_campaign_draws_the_fault_mix(self):
+        """tools/campaigns/faults.toml: random loss up to 20 % in every scene, a follower lost
+        in about 30 % and the leader in about 20 % of the scenes (binomial bounds), as
+        [[fault]] entries of the scenario format (scenarios/README.md, "Faults")."""
+        from campaign import spec, plan
+        c = spec.load(os.path.join(ROOT, "tools", "campaigns", "faults.toml"))
+        n, follower, leader, losses = 200, 0, 0, []
+        for i in range(n):
+            sc = plan.build_scene(c, i)
+            doc = tomllib.loads(sc.texts[sc.runs[0].id])
+            faults = doc["fault"]
+            self.assertEqual(faults[0]["kind"], "frame_loss")
+            self.assertEqual(faults[0]["nodes"], "all")
+            losses.append(faults[0]["loss"])
+            crashes = [f for f in faults[1:] if f["kind"] == "crash"]
+            self.assertEqual(len(crashes), len(faults) - 1)
+            for f in crashes:
+                self.assertTrue(10.0 <= f["from_s"] <= 60.0)
+                self.assertLess(f["from_s"], doc["run"]["duration_s"])
+                if f["nodes"] == 1:
+                    leader += 1
+                else:
+                    self.assertIn(f["nodes"], range(2, 6))
+                    follower += 1
+            # Both algorithms of a scene fly the same faults.
+            self.assertEqual(tomllib.loads(sc.texts[sc.runs[1].id])["fault"], faults)
+        self.assertTrue(all(0.0 <= x <= 0.2 for x in losses))
+        self.assertGreater(max(losses), 0.15)
+        # 4 standard deviations of Binomial(200, p).
+        self.assertLess(abs(follower - 0.3 * n), 4 * math.sqrt(n * 0.3 * 0.7))
+        self.assertLess(abs(leader - 0.2 * n), 4 * math.sqrt(n * 0.2 * 0.8))
+
+
 class Writer(unittest.TestCase):
     def test_round_trip(self):
         from campaign import scenario_toml

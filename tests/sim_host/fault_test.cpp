@@ -476,8 +476,9 @@ TEST(FaultScenario, ParsesEveryKind) {
       doc({"[[fault]]", "kind = \"frame_loss\"", "nodes = \"all\"", "loss = 0.2",  // 7-10
            "[[fault]]", "kind = \"frame_loss\"", "nodes = [2]", "model = \"burst\"",
            "p_enter_burst = 0.1", "p_leave_burst = 0.25", "from_s = 3", "until_s = 5", "[[fault]]",
-           "kind = \"babble\"", "nodes = [3]", "id = 0x10", "interval_ms = 2"})));
+           "kind = \"babble\"", "nodes = 3", "id = 0x10", "interval_ms = 2"})));
   ASSERT_EQ(s.faults.size(), 3u);
+  EXPECT_EQ(s.faults[2].nodes, (std::vector<std::uint32_t>{3}));
   EXPECT_EQ(s.faults[0].nodes, (std::vector<std::uint32_t>{1, 2, 3}));
   EXPECT_EQ(s.faults[0].line, 7u);
   EXPECT_DOUBLE_EQ(s.faults[0].loss, 0.2);

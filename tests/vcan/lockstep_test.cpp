@@ -98,6 +98,37 @@ TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
   expect_same(in_process(s, "inproc_noisy"), read_outputs(h.dir));
 }
 
+// The faults hosted mode applies (sim_host/fault.hpp, supported_in_hosted_mode()) act in the
+// simulator's bus model and sensors: the node processes' replicas follow, and the run gives
+// the in-process bytes.
+TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
+  Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
+  const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
+    Fault f;
+    f.kind = kind;
+    f.nodes = {node};
+    f.from_s = from;
+    f.until_s = until;
+    s.faults.push_back(f);
+    return &s.faults.back();
+  };
+  add(FaultKind::TxSilent, 2, 5.0, 10.0);
+  Fault* b = add(FaultKind::Babble, 3, 12.0, 13.0);
+  b->babble_frame.id = 0;
+  b->babble_frame.dlc = 8;
+  b->interval_ms = 3.0;
+  add(FaultKind::FixBias, 4, 8.0, 20.0)->bias = {1.5, -0.5};
+  add(FaultKind::RangeDropout, 5, 3.0, 6.0);
+  add(FaultKind::FixDropout, 1, 20.0, 21.0);
+  for (const Fault& f : s.faults) ASSERT_TRUE(supported_in_hosted_mode(f.kind));
+  Hosted h(s, {});
+  const nlohmann::json m = h.run(s, "loop_faults");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  ASSERT_TRUE(m.contains("faults"));
+  EXPECT_GT(m["faults"][1]["by_node"][0]["frames"].get<int>(), 300);
+  expect_same(in_process(s, "inproc_faults"), read_outputs(h.dir));
+}
+
 TEST(HostedLockstep, ASilentNodeStopsTheRunNamingIt) {
   const Scenario s = scenario("scenarios/v_flight_5.toml", 10.0);
   LockstepOptions o;
