@@ -52,8 +52,9 @@ def command(sim: str, scenario: str, out_dir: str, full: bool = False) -> list[s
 
 
 def check_command(sim: str, scenario: str, out_dir: str) -> list[str]:
-    """Loads and validates SCENARIO without simulating (no tick: the duration rounds to 0)."""
-    return [sim, "--scenario", scenario, "--out", out_dir, "--duration", "1e-9", "--no-trace",
+    """Loads and validates SCENARIO, simulating next to nothing: swarm_sim wants at least half
+    a step (run.step_ms is at most 255 ms), so 0.255 s, 13 ticks at 20 ms."""
+    return [sim, "--scenario", scenario, "--out", out_dir, "--duration", "0.255", "--no-trace",
             "--quiet"]
 
 
@@ -63,7 +64,7 @@ def check(sim: str, cwd: str, scenario: str, scratch_rel: str) -> Optional[str]:
     p = subprocess.run(check_command(sim, scenario, scratch_rel), cwd=cwd, capture_output=True,
                        text=True, timeout=120)
     shutil.rmtree(os.path.join(cwd, scratch_rel), ignore_errors=True)
-    if p.returncode == 0:
+    if p.returncode in (0, 7):  # 7: ran, and broke a bound: the file was accepted
         return None
     return _first_line(p.stderr) or f"exit status {p.returncode}"
 
