@@ -468,6 +468,27 @@ TEST(SensorFaults, DropoutsAndBiasInTheirWindowsOnly) {
   }
 }
 
+// A crashed agent flying its last setpoint through an obstacle: its clearance is recorded but
+// not held to the bound (nobody controls it); its separation from the others still counts.
+TEST(Crash, TheSafetyBoundsLeaveTheWrecksOwnClearanceOut) {
+  const Scenario s = parse(doc(
+      {"[scenario]", "name = \"crash_wall\"", "[run]", "duration_s = 30.0",
+       "algorithm = \"sense_avoid\"", "[swarm]", "agents = 3", "[mission]", "route = [[100, 0]]",
+       "[[obstacle]]", "vertices = [[30, 5], [34, 5], [34, 6.5], [30, 6.5]]", "[[fault]]",
+       "kind = \"crash\"", "nodes = [2]", "from_s = 1.0", "vehicle = \"last_setpoint\""}));
+  RecorderOptions o;
+  o.out_dir = std::string(SWARM_TEST_OUT_DIR) + "/crash_wall";
+  o.trace = false;
+  const nlohmann::json m = run_scenario(s, {}, o);
+  const nlohmann::json& safety = m["safety"];
+  EXPECT_LT(safety["crashed_min_clearance_m"].get<double>(), 0.0);  // it went through
+  EXPECT_GE(safety["min_clearance_m"].get<double>(), s.clearance_m);
+  EXPECT_EQ(safety["clearance_violation_ticks"], 0);
+  EXPECT_TRUE(safety["bounds_kept"].get<bool>());
+  EXPECT_EQ(safety["min_separation_pair"][1], 2);  // pairs with the wreck are measured
+  EXPECT_EQ(safety["crashed_agents"][0]["agent"], 2);
+}
+
 // --- validation
 // -------------------------------------------------------------------------------------
 
