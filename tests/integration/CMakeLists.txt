@@ -8,3 +8,20 @@ target_link_libraries(integration_test PRIVATE sim_host)
 target_compile_definitions(integration_test PRIVATE
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+
+# The bit-for-bit guard of refactors (tools/output_digests.py): every scenario in scenarios/
+# with both algorithms, and the mcu tests' PIL traces, against tests/data/output_digests.json.
+# A deliberate behaviour change regenerates the fixture with --update (the commit says why).
+# Not under the sanitizers (asan preset): 40 runs under ASan cost minutes of CI for a check
+# the default build already makes.
+if(NOT SWARM_SANITIZE)
+  find_program(SWARM_DIGEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  add_test(NAME integration.output_digests
+           COMMAND ${SWARM_DIGEST_PYTHON} ${PROJECT_SOURCE_DIR}/tools/output_digests.py --check
+                   --sim $<TARGET_FILE:swarm_sim> --pil-record $<TARGET_FILE:swarm_pil_record>
+                   --scenarios ${PROJECT_SOURCE_DIR}/scenarios
+                   --fixture ${PROJECT_SOURCE_DIR}/tests/data/output_digests.json
+                   --work ${CMAKE_CURRENT_BINARY_DIR} -j 2)
+  set_tests_properties(integration.output_digests PROPERTIES LABELS integration TIMEOUT 900
+                       PROCESSORS 2)
+endif()
