@@ -14,7 +14,7 @@ if(CMAKE_CROSSCOMPILING)
 else()
   set(SWARM_FIRMWARE_ONLY_DEFAULT OFF)
 endif()
-option(SWARM_FIRMWARE_ONLY "Build only the freestanding libraries (firmware, hal interfaces, can_protocol)"
+option(SWARM_FIRMWARE_ONLY "Build only the freestanding libraries (firmware, hal interfaces, can_protocol, pil)"
        ${SWARM_FIRMWARE_ONLY_DEFAULT})
 option(SWARM_SANITIZE "Build host code with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -26,6 +26,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(can_protocol)
 add_subdirectory(hal)
 add_subdirectory(firmware)
+add_subdirectory(pil)
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR MATCHES "^cortex-m")
+  add_subdirectory(images)
+endif()
 
 if(NOT SWARM_FIRMWARE_ONLY)
   enable_testing()

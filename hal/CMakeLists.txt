@@ -5,23 +5,15 @@ target_link_libraries(hal PUBLIC can_protocol)
 swarm_freestanding(hal)
 
 # Simulator backend: fixed-capacity mailboxes the host fills between steps. Allocation-free
-# (send/receive run inside firmware steps), so it also builds for the target, where it
-# serves trace replay.
+# (send/receive run inside firmware steps), so it also builds for the target, where the
+# processor-in-the-loop replay (pil/) uses its mailboxes.
 add_library(hal_sim STATIC sim/src/sim_can_port.cpp)
 target_include_directories(hal_sim PUBLIC sim/include)
 target_link_libraries(hal_sim PUBLIC hal)
 swarm_freestanding(hal_sim)
 
-# Trace replay backend and the processor-in-the-loop runner (docs/MCU.md): the recorded HAL
-# inputs of one agent fed back into a fresh controller. Freestanding, built for host and target;
-# it sits above the firmware (the runner drives an AgentController).
-add_library(hal_replay STATIC replay/src/trace_format.cpp replay/src/replay_hal.cpp
-                              replay/src/pil_runner.cpp)
-target_include_directories(hal_replay PUBLIC replay/include)
-target_link_libraries(hal_replay PUBLIC hal_sim firmware)
-swarm_freestanding(hal_replay)
-
-# Cortex-M backend (start-up, vector table, SysTick clock, semihosting) and the images.
+# Cortex-M backend (start-up, vector table, SysTick clock, semihosting; the images that link it
+# are in images/).
 if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR MATCHES "^cortex-m")
   add_subdirectory(cortex_m)
 endif()

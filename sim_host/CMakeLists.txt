@@ -41,7 +41,7 @@ swarm_host(swarm_sim)
 # Processor-in-the-loop traces (docs/MCU.md): recorder, readers, comparison, host replay; the
 # recorder and checker tools the mcu tests run (tests/mcu).
 add_library(sim_host_pil STATIC src/pil.cpp)
-target_link_libraries(sim_host_pil PUBLIC sim_host hal_replay)
+target_link_libraries(sim_host_pil PUBLIC sim_host pil)
 swarm_host(sim_host_pil)
 add_executable(swarm_pil_record app/swarm_pil_record.cpp)
 target_link_libraries(swarm_pil_record PRIVATE sim_host_pil cli_text CLI11::CLI11)

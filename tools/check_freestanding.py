@@ -1,10 +1,10 @@
 #!/usr/bin/python3
 """Checks that firmware-side C++ stays freestanding.
 
-The code under firmware/, can_protocol/ and hal/ (every backend except the host-only ones,
-hal/linux/) must build and run on a Cortex-M4F without an operating system: no heap, no
-exceptions, no RTTI, no hosted library headers, no dynamic-size Eigen objects, no mutable
-global state, and no libm transcendental calls (firmware/include/firmware/fmath.hpp gives the
+The code under firmware/, can_protocol/, hal/ (every backend except the host-only ones,
+hal/linux/), pil/ (the processor-in-the-loop replay) and images/ (the Cortex-M images) must
+build and run on a Cortex-M4F without an operating system: no heap, no exceptions, no RTTI,
+no hosted library headers, no dynamic-size Eigen objects, no mutable global state, and no libm transcendental calls (firmware/include/firmware/fmath.hpp gives the
 same bits on host and target; libm does not).
 
     tools/check_freestanding.py                 # scan the default folders of the repository
@@ -35,7 +35,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 
-DEFAULT_DIRS = ("firmware", "can_protocol", "hal")
+DEFAULT_DIRS = ("firmware", "can_protocol", "hal", "pil", "images")
 # Backends that only ever run on a hosted OS. hal/sim is NOT here: it also builds for the target.
 HOST_ONLY_DIRS = ("hal/linux",)
 SOURCE_EXTENSIONS = (".h", ".hh", ".hpp", ".hxx", ".c", ".cc", ".cpp", ".cxx", ".ipp", ".inl", ".tpp")

@@ -38,7 +38,7 @@ for n in "${counts[@]}"; do
   cmake -S "$ROOT" -B "$dir" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$ROOT/cmake/arm-none-eabi-cortex-m4f.cmake" \
     -DCMAKE_BUILD_TYPE="$build_type" -DSWARM_MAX_AGENTS="$n" >/dev/null
   cmake --build "$dir" --target swarm_fw_pil -j "$jobs" >/dev/null
-  elf=$dir/hal/cortex_m/swarm_fw_pil.elf
+  elf=$dir/images/swarm_fw_pil.elf
   read -r text data bss < <(arm-none-eabi-size -B "$elf" | awk 'NR == 2 { print $1, $2, $3 }')
   stack=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".stack" { print $2 }')
   controller=$(sym_size "$elf" "controller_storage")

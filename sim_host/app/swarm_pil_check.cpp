@@ -29,7 +29,7 @@ std::vector<std::uint8_t> read_bytes(const std::string& path) {
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-void print_outputs(const char* who, const swarm::hal::replay::TickOutputs& o) {
+void print_outputs(const char* who, const swarm::pil::TickOutputs& o) {
   std::printf(
       "  %s: %u command(s), setpoint vx %.9g vy %.9g heading %.9g; %u frame(s) sent, %u "
       "refused\n",
@@ -115,7 +115,7 @@ int budget(const std::vector<std::string>& files, const BudgetOptions& o) {
     if (r.header.meter_hz == 0 || r.header.tick_period_us == 0 || r.step_counts.empty()) {
       throw std::runtime_error(f + ": no step counts (meter_hz 0: not a run on the image?)");
     }
-    if (r.trailer.status != swarm::hal::replay::RunStatus::Ok) {
+    if (r.trailer.status != swarm::pil::RunStatus::Ok) {
       throw std::runtime_error(f + ": the replay did not complete");
     }
     // Virtual nanoseconds per meter count, over nanoseconds per instruction.

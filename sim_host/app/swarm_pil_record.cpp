@@ -1,6 +1,6 @@
 // swarm_pil_record: runs a scenario in the lockstep simulator and records, for the chosen
 // agents, every tick's HAL inputs and outputs into processor-in-the-loop traces
-// (hal/replay/trace_format.hpp), for swarm_fw_pil.elf to replay under QEMU (docs/MCU.md).
+// (pil/include/pil/trace_format.hpp), for swarm_fw_pil.elf to replay under QEMU (docs/MCU.md).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
 
   try {
     std::vector<std::unique_ptr<pil::FileSink>> files;
-    std::vector<swarm::hal::replay::ByteSink*> sinks;
+    std::vector<swarm::pil::ByteSink*> sinks;
     for (unsigned a : agents) {
       files.push_back(std::make_unique<pil::FileSink>(path_for(out, a)));
       sinks.push_back(files.back().get());

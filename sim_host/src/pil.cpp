@@ -6,12 +6,12 @@
 #include <stdexcept>
 
 #include "can_protocol/messages.hpp"
-#include "hal/replay/pil_runner.hpp"
 #include "hal/sim/sim_can_port.hpp"
+#include "pil/pil_runner.hpp"
 
 namespace swarm::sim::pil {
 
-namespace replay = hal::replay;
+namespace replay = ::swarm::pil;
 
 static_assert(replay::kMaxRxFramesPerTick >= hal::sim::kRxQueueCapacity,
               "a trace must hold every frame the simulator's port can queue");

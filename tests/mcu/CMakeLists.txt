@@ -88,9 +88,9 @@ endif()
 
 include(ExternalProject)
 set(SWARM_MCU_M4F_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m4f)
-set(SWARM_MCU_M4F_ELF ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_fw_pil.elf)
-set(SWARM_MCU_M4F_CANARY ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_heap_canary.elf)
-set(SWARM_MCU_M4F_METER ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_registration_meter.elf)
+set(SWARM_MCU_M4F_ELF ${SWARM_MCU_M4F_DIR}/images/swarm_fw_pil.elf)
+set(SWARM_MCU_M4F_CANARY ${SWARM_MCU_M4F_DIR}/images/swarm_heap_canary.elf)
+set(SWARM_MCU_M4F_METER ${SWARM_MCU_M4F_DIR}/images/swarm_registration_meter.elf)
 ExternalProject_Add(swarm_mcu_cortex_m4f
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${SWARM_MCU_M4F_DIR}
@@ -109,7 +109,7 @@ ExternalProject_Add(swarm_mcu_cortex_m4f
 
 if(SWARM_MCU_CORTEX_M7)
   set(SWARM_MCU_M7_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m7)
-  set(SWARM_MCU_M7_ELF ${SWARM_MCU_M7_DIR}/hal/cortex_m/swarm_fw_pil.elf)
+  set(SWARM_MCU_M7_ELF ${SWARM_MCU_M7_DIR}/images/swarm_fw_pil.elf)
   ExternalProject_Add(swarm_mcu_cortex_m7
     SOURCE_DIR ${PROJECT_SOURCE_DIR}
     BINARY_DIR ${SWARM_MCU_M7_DIR}
@@ -159,11 +159,11 @@ endif()
 add_test(NAME mcu.no_heap_elf
          COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_elf_no_heap.py
                  --nm ${SWARM_ARM_NM} --elf ${SWARM_MCU_M4F_ELF}
-                 --map ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_fw_pil.map)
+                 --map ${SWARM_MCU_M4F_DIR}/images/swarm_fw_pil.map)
 add_test(NAME mcu.no_heap_elf_catches
          COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_elf_no_heap.py
                  --nm ${SWARM_ARM_NM} --elf ${SWARM_MCU_M4F_CANARY}
-                 --map ${SWARM_MCU_M4F_DIR}/hal/cortex_m/swarm_heap_canary.map --expect-heap)
+                 --map ${SWARM_MCU_M4F_DIR}/images/swarm_heap_canary.map --expect-heap)
 
 add_test(NAME mcu.image_fits
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/image_fits.sh ${SWARM_ARM_SIZE} ${SWARM_ARM_NM}

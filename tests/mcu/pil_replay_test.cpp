@@ -11,14 +11,14 @@
 #include <vector>
 
 #include "firmware/capacities.hpp"
-#include "hal/replay/trace_format.hpp"
+#include "pil/trace_format.hpp"
 #include "sim_host/pil.hpp"
 #include "sim_host/scenario.hpp"
 
 namespace {
 
 namespace pil = swarm::sim::pil;
-namespace replay = swarm::hal::replay;
+namespace replay = swarm::pil;
 
 swarm::sim::Scenario reference_scenario() {
   return swarm::sim::load_scenario(SWARM_MCU_SCENARIO,
@@ -237,7 +237,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
 }
 
 TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
-  // The trace serialises AgentConfig field by field (hal/replay/src/trace_format.cpp). A new
+  // The trace serialises AgentConfig field by field (pil/src/trace_format.cpp). A new
   // field changes the struct's size: add it to write_agent_config() and read_agent_config()
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
   EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 220u)

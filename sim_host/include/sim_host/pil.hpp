@@ -2,7 +2,7 @@
 // Host side of the processor-in-the-loop runs (docs/MCU.md): recording one agent's HAL
 // inputs and outputs from the lockstep simulation into a trace, reading traces and the
 // image's result files, comparing them, and replaying a trace on the host through the same
-// runner the image uses. The format itself: hal/replay/trace_format.hpp.
+// runner the image uses. The format itself: pil/include/pil/trace_format.hpp.
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "hal/replay/byte_stream.hpp"
-#include "hal/replay/trace_format.hpp"
+#include "pil/byte_stream.hpp"
+#include "pil/trace_format.hpp"
 #include "sim_host/scenario.hpp"
 #include "sim_host/simulation.hpp"
 
@@ -19,7 +19,7 @@ namespace swarm::sim::pil {
 
 // --- byte streams on the host ------------------------------------------------------------------
 
-class MemorySink final : public hal::replay::ByteSink {
+class MemorySink final : public swarm::pil::ByteSink {
  public:
   bool write(const std::uint8_t* src, std::size_t n) override {
     bytes.insert(bytes.end(), src, src + n);
@@ -28,7 +28,7 @@ class MemorySink final : public hal::replay::ByteSink {
   std::vector<std::uint8_t> bytes;
 };
 
-class MemorySource final : public hal::replay::ByteSource {
+class MemorySource final : public swarm::pil::ByteSource {
  public:
   explicit MemorySource(const std::vector<std::uint8_t>& bytes) : bytes_(bytes) {}
   std::size_t read_some(std::uint8_t* dst, std::size_t max) override;
@@ -39,7 +39,7 @@ class MemorySource final : public hal::replay::ByteSource {
 };
 
 // A binary file; throws std::runtime_error when it cannot be opened.
-class FileSink final : public hal::replay::ByteSink {
+class FileSink final : public swarm::pil::ByteSink {
  public:
   explicit FileSink(const std::string& path);
   ~FileSink();
@@ -53,7 +53,7 @@ class FileSink final : public hal::replay::ByteSink {
   bool ok_ = true;
 };
 
-class FileSource final : public hal::replay::ByteSource {
+class FileSource final : public swarm::pil::ByteSource {
  public:
   explicit FileSource(const std::string& path);
   ~FileSource();
@@ -80,7 +80,7 @@ class FileSource final : public hal::replay::ByteSource {
 class TraceRecorder {
  public:
   // agent_index: 0-based node index (agent ID - 1). Writes the trace header at once.
-  TraceRecorder(const Simulation& sim, std::size_t agent_index, hal::replay::ByteSink& sink);
+  TraceRecorder(const Simulation& sim, std::size_t agent_index, swarm::pil::ByteSink& sink);
   TraceRecorder(const TraceRecorder&) = delete;
   TraceRecorder& operator=(const TraceRecorder&) = delete;
 
@@ -96,11 +96,11 @@ class TraceRecorder {
  private:
   std::size_t index_;
   std::uint8_t buf_[8192];
-  hal::replay::Writer writer_;
+  swarm::pil::Writer writer_;
   std::uint32_t announced_ = 0;
   std::uint32_t ticks_ = 0;
-  std::unique_ptr<hal::replay::TickInputs> in_;
-  std::unique_ptr<hal::replay::TickOutputs> out_;
+  std::unique_ptr<swarm::pil::TickInputs> in_;
+  std::unique_ptr<swarm::pil::TickOutputs> out_;
   std::vector<can::Frame> tx_before_;
   std::uint32_t commands_before_ = 0;
   std::uint64_t rx_total_ = 0;
@@ -110,30 +110,30 @@ class TraceRecorder {
 // Runs a whole scenario in order (SimulationOptions default) and records the given agents
 // (1-based IDs) into the sinks, one per agent. Returns the ticks run.
 std::uint64_t record_scenario(const Scenario& scenario, const std::vector<std::uint8_t>& agent_ids,
-                              const std::vector<hal::replay::ByteSink*>& sinks);
+                              const std::vector<swarm::pil::ByteSink*>& sinks);
 
 // --- reading ---------------------------------------------------------------------------------
 
 struct TraceFile {
-  hal::replay::TraceHeader header;
+  swarm::pil::TraceHeader header;
   fw::AgentConfig config;
   std::vector<hal::Tick> ticks;
-  std::vector<hal::replay::TickOutputs> outputs;  // the recorded controller's, per tick
+  std::vector<swarm::pil::TickOutputs> outputs;  // the recorded controller's, per tick
   std::uint64_t rx_frames = 0;
 };
 
 struct ResultFile {
-  hal::replay::ResultHeader header;
+  swarm::pil::ResultHeader header;
   std::vector<hal::Tick> ticks;
-  std::vector<hal::replay::TickOutputs> outputs;
+  std::vector<swarm::pil::TickOutputs> outputs;
   std::vector<std::uint32_t> step_counts;
-  hal::replay::ResultTrailer trailer;
+  swarm::pil::ResultTrailer trailer;
 };
 
 // Throw std::runtime_error naming the file and the byte offset of a format error.
-TraceFile read_trace(hal::replay::ByteSource& source, const std::string& name);
+TraceFile read_trace(swarm::pil::ByteSource& source, const std::string& name);
 TraceFile read_trace_file(const std::string& path);
-ResultFile read_result(hal::replay::ByteSource& source, const std::string& name);
+ResultFile read_result(swarm::pil::ByteSource& source, const std::string& name);
 ResultFile read_result_file(const std::string& path);
 
 // --- comparing -------------------------------------------------------------------------------
@@ -145,8 +145,8 @@ struct Difference {
 };
 
 // The first field that differs bit for bit, or nothing.
-std::optional<Difference> first_difference(const hal::replay::TickOutputs& expected,
-                                           const hal::replay::TickOutputs& actual);
+std::optional<Difference> first_difference(const swarm::pil::TickOutputs& expected,
+                                           const swarm::pil::TickOutputs& actual);
 
 struct Comparison {
   std::size_t compared = 0;

@@ -10,11 +10,11 @@
 #include <optional>
 
 #include "firmware/agent_controller.hpp"
-#include "hal/replay/byte_stream.hpp"
-#include "hal/replay/replay_hal.hpp"
-#include "hal/replay/trace_format.hpp"
+#include "pil/byte_stream.hpp"
+#include "pil/replay_hal.hpp"
+#include "pil/trace_format.hpp"
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
 // What the runner needs from the machine it runs on.
 class Platform {
@@ -63,4 +63,4 @@ class PilRunner {
   ResultTrailer trailer_{};
 };
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

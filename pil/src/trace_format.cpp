@@ -1,10 +1,10 @@
-#include "hal/replay/trace_format.hpp"
+#include "pil/trace_format.hpp"
 
 #include <bit>
 
 #include "firmware/capacities.hpp"
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 namespace {
 
 void write_magic(Writer& w, const std::array<std::uint8_t, 8>& magic) {
@@ -21,7 +21,7 @@ bool same_bits(float a, float b) {
   return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
 }
 
-void write_fix(Writer& w, const LocalizationFix& f) {
+void write_fix(Writer& w, const hal::LocalizationFix& f) {
   w.f32(f.x_m);
   w.f32(f.y_m);
   w.f32(f.vx_mps);
@@ -30,7 +30,7 @@ void write_fix(Writer& w, const LocalizationFix& f) {
   w.flag(f.valid);
 }
 
-void read_fix(Reader& r, LocalizationFix& f) {
+void read_fix(Reader& r, hal::LocalizationFix& f) {
   f.x_m = r.f32();
   f.y_m = r.f32();
   f.vx_mps = r.f32();
@@ -39,7 +39,7 @@ void read_fix(Reader& r, LocalizationFix& f) {
   f.valid = r.flag();
 }
 
-void write_counters(Writer& w, const CanCounters& c) {
+void write_counters(Writer& w, const hal::CanCounters& c) {
   w.u32(c.tx_frames);
   w.u32(c.rx_frames);
   w.u32(c.tx_dropped);
@@ -47,7 +47,7 @@ void write_counters(Writer& w, const CanCounters& c) {
   w.u32(c.bus_errors);
 }
 
-void read_counters(Reader& r, CanCounters& c) {
+void read_counters(Reader& r, hal::CanCounters& c) {
   c.tx_frames = r.u32();
   c.rx_frames = r.u32();
   c.tx_dropped = r.u32();
@@ -183,7 +183,7 @@ bool read_trace_header(Reader& r, TraceHeader& h, fw::AgentConfig& c) {
 }
 
 bool supported(const TraceHeader& h, const fw::AgentConfig& c) {
-  return h.range_beams == kRangeBeams && c.agent_count <= fw::kMaxAgents &&
+  return h.range_beams == hal::kRangeBeams && c.agent_count <= fw::kMaxAgents &&
          c.route_length <= fw::kMaxWaypoints;
 }
 
@@ -275,13 +275,14 @@ bool read_result_header(Reader& r, ResultHeader& h) {
   return r.ok();
 }
 
-void write_result_record(Writer& w, Tick tick, const TickOutputs& out, std::uint32_t step_counts) {
+void write_result_record(Writer& w, hal::Tick tick, const TickOutputs& out,
+                         std::uint32_t step_counts) {
   w.u32(tick);
   write_outputs(w, out);
   w.u32(step_counts);
 }
 
-bool read_result_record(Reader& r, Tick& tick, TickOutputs& out, std::uint32_t& step_counts) {
+bool read_result_record(Reader& r, hal::Tick& tick, TickOutputs& out, std::uint32_t& step_counts) {
   tick = r.u32();
   if (!read_outputs(r, out)) return false;
   step_counts = r.u32();
@@ -322,4 +323,4 @@ bool same_outputs(const TickOutputs& a, const TickOutputs& b) {
   return true;
 }
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

@@ -8,16 +8,16 @@
 #include <cstdint>
 
 #include "hal/hal.hpp"
-#include "hal/replay/trace_format.hpp"
 #include "hal/sim/sim_hal.hpp"
+#include "pil/trace_format.hpp"
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
-class ReplayCanPort final : public CanPort {
+class ReplayCanPort final : public hal::CanPort {
  public:
   bool send(const can::Frame& frame) override;
   bool receive(can::Frame& frame) override;
-  CanCounters counters() const override { return counters_; }
+  hal::CanCounters counters() const override { return counters_; }
 
   // Before a step: the frames to hand out, the counters and the free mailboxes of the tick.
   // `in` must outlive the step.
@@ -28,7 +28,7 @@ class ReplayCanPort final : public CanPort {
  private:
   const TickInputs* in_ = nullptr;
   std::size_t next_rx_ = 0;
-  CanCounters counters_{};
+  hal::CanCounters counters_{};
   std::array<can::Frame, kMaxTxFramesPerTick> tx_{};
   std::size_t tx_count_ = 0;
   std::size_t tx_refused_ = 0;
@@ -39,13 +39,13 @@ struct ReplayHal {
   ReplayHal(const ReplayHal&) = delete;
   ReplayHal& operator=(const ReplayHal&) = delete;
 
-  sim::SimClock clock;
+  hal::sim::SimClock clock;
   ReplayCanPort can;
-  sim::SimLocalization localization;
-  sim::SimRangeSensor range;
-  sim::SimMotion motion;
+  hal::sim::SimLocalization localization;
+  hal::sim::SimRangeSensor range;
+  hal::sim::SimMotion motion;
 
-  Hal hal() { return Hal{clock, can, localization, range, motion}; }
+  swarm::hal::Hal hal() { return swarm::hal::Hal{clock, can, localization, range, motion}; }
 
   void load(const TickInputs& in);
   void collect(TickOutputs& out) const;
@@ -54,4 +54,4 @@ struct ReplayHal {
   std::uint32_t commands_before_ = 0;
 };
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

@@ -1,8 +1,8 @@
-#include "hal/replay/pil_runner.hpp"
+#include "pil/pil_runner.hpp"
 
 #include <new>
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
 RunStatus PilRunner::finish(Writer& w, const Platform& platform, RunStatus status) {
   trailer_.stack_used_bytes = platform.stack_used_bytes();
@@ -59,4 +59,4 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
   return finish(w, platform, status);
 }
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
 // Where bytes come from: returns how many were copied into dst (0 at the end or on error).
 class ByteSource {
@@ -133,4 +133,4 @@ class Writer {
   bool ok_ = true;
 };
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

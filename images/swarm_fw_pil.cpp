@@ -19,7 +19,7 @@
 #include "hal/cortex_m/startup.hpp"
 #include "hal/cortex_m/static_slot.hpp"
 #include "hal/cortex_m/systick_clock.hpp"
-#include "hal/replay/pil_runner.hpp"
+#include "pil/pil_runner.hpp"
 
 #ifndef SWARM_MCU_CORE_HZ
 #error "SWARM_MCU_CORE_HZ (the processor clock of the board) must be defined by the build"
@@ -28,12 +28,12 @@
 namespace swarm::pil_image {
 
 namespace sh = hal::cortex_m::semihosting;
-using hal::replay::RunStatus;
+using swarm::pil::RunStatus;
 
 // The period of the meter's SysTick: long, so that its interrupt rarely falls into a step.
 inline constexpr std::uint32_t kMeterPeriodUs = 100000;
 
-class HostFile final : public hal::replay::ByteSource, public hal::replay::ByteSink {
+class HostFile final : public swarm::pil::ByteSource, public swarm::pil::ByteSink {
  public:
   explicit HostFile(int handle) : handle_(handle) {}
   std::size_t read_some(std::uint8_t* dst, std::size_t max) override {
@@ -45,7 +45,7 @@ class HostFile final : public hal::replay::ByteSource, public hal::replay::ByteS
   int handle_;
 };
 
-class ImagePlatform final : public hal::replay::Platform {
+class ImagePlatform final : public swarm::pil::Platform {
  public:
   explicit ImagePlatform(hal::cortex_m::SysTickClock& clock) : clock_(clock) {}
   void begin_step() override { start_ = clock_.counts(); }
@@ -83,8 +83,8 @@ template <typename T>
 using Slot = hal::cortex_m::StaticSlot<T>;
 
 // The image's one runner and one controller.
-using Runner = Slot<hal::replay::PilRunner>;
-using Storage = hal::replay::ControllerStorage;
+using Runner = Slot<swarm::pil::PilRunner>;
+using Storage = swarm::pil::ControllerStorage;
 constinit Runner runner_slot{};          // freestanding-allow(mutable-global): image state
 constinit Storage controller_storage{};  // freestanding-allow(mutable-global): image state
 
@@ -112,13 +112,13 @@ extern "C" int swarm_image_main() {
   ImagePlatform platform(meter);
   HostFile trace(in);
   HostFile result(out);
-  swarm::hal::replay::PilRunner& runner = runner_slot.make();
+  swarm::pil::PilRunner& runner = runner_slot.make();
   const RunStatus status = runner.run(trace, result, platform, controller_storage);
   meter.stop();
   sh::close(in);
   sh::close(out);
 
-  const swarm::hal::replay::ResultTrailer& t = runner.trailer();
+  const swarm::pil::ResultTrailer& t = runner.trailer();
   Line line;
   line << "swarm_fw_pil: agent " << static_cast<std::uint32_t>(runner.config().id) << ", "
        << t.ticks << " ticks, max step " << t.max_step_counts << " SysTick counts, stack "

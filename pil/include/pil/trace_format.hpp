@@ -47,9 +47,9 @@
 #include "hal/localization.hpp"
 #include "hal/motion.hpp"
 #include "hal/range_sensor.hpp"
-#include "hal/replay/byte_stream.hpp"
+#include "pil/byte_stream.hpp"
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
 inline constexpr std::array<std::uint8_t, 8> kTraceMagic = {'S', 'W', 'P', 'I', 'L', 'T', 'R', 'C'};
 inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
@@ -64,15 +64,15 @@ inline constexpr std::size_t kMaxTxFramesPerTick = 32;
 struct TraceHeader {
   std::uint32_t tick_period_us = 0;
   std::uint32_t tick_count = 0;
-  std::uint16_t range_beams = static_cast<std::uint16_t>(kRangeBeams);
+  std::uint16_t range_beams = static_cast<std::uint16_t>(hal::kRangeBeams);
   std::uint8_t host_max_agents = 0;
 };
 
 struct TickInputs {
-  Tick tick = 0;
-  LocalizationFix fix{};
-  RangeScan scan{};
-  CanCounters counters{};
+  hal::Tick tick = 0;
+  hal::LocalizationFix fix{};
+  hal::RangeScan scan{};
+  hal::CanCounters counters{};
   std::uint8_t tx_free = 0;
   std::uint16_t rx_count = 0;
   std::array<can::Frame, kMaxRxFramesPerTick> rx{};
@@ -80,7 +80,7 @@ struct TickInputs {
 
 struct TickOutputs {
   std::uint8_t motion_commands = 0;
-  MotionSetpoint setpoint{};
+  hal::MotionSetpoint setpoint{};
   std::uint16_t tx_count = 0;
   std::array<can::Frame, kMaxTxFramesPerTick> tx{};
   std::uint16_t tx_refused = 0;
@@ -133,8 +133,9 @@ bool read_outputs(Reader& r, TickOutputs& out);
 // --- result ----------------------------------------------------------------------------------
 void write_result_header(Writer& w, const ResultHeader& h);
 bool read_result_header(Reader& r, ResultHeader& h);
-void write_result_record(Writer& w, Tick tick, const TickOutputs& out, std::uint32_t step_counts);
-bool read_result_record(Reader& r, Tick& tick, TickOutputs& out, std::uint32_t& step_counts);
+void write_result_record(Writer& w, hal::Tick tick, const TickOutputs& out,
+                         std::uint32_t step_counts);
+bool read_result_record(Reader& r, hal::Tick& tick, TickOutputs& out, std::uint32_t& step_counts);
 void write_result_trailer(Writer& w, const ResultTrailer& t);
 bool read_result_trailer(Reader& r, ResultTrailer& t);
 
@@ -142,4 +143,4 @@ bool read_result_trailer(Reader& r, ResultTrailer& t);
 // first tx_count frames).
 bool same_outputs(const TickOutputs& a, const TickOutputs& b);
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil

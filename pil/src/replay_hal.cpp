@@ -1,8 +1,8 @@
-#include "hal/replay/replay_hal.hpp"
+#include "pil/replay_hal.hpp"
 
 #include "hal/sim/tx_order.hpp"
 
-namespace swarm::hal::replay {
+namespace swarm::pil {
 
 void ReplayCanPort::load(const TickInputs& in) {
   in_ = &in;
@@ -26,7 +26,7 @@ bool ReplayCanPort::send(const can::Frame& frame) {
     ++tx_refused_;
     return false;
   }
-  sim::insert_in_tx_order(tx_, tx_count_, frame);  // as the simulator's port does
+  hal::sim::insert_in_tx_order(tx_, tx_count_, frame);  // as the simulator's port does
   ++tx_count_;
   ++counters_.tx_frames;
   return true;
@@ -53,4 +53,4 @@ void ReplayHal::collect(TickOutputs& out) const {
   can.collect(out);
 }
 
-}  // namespace swarm::hal::replay
+}  // namespace swarm::pil
