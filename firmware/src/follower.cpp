@@ -1,19 +1,13 @@
 // A follower: its V slot behind its immediate leader, its place in the queue behind its
 // temporary leader, and its Turn-Back slot, as the swarm's phase asks.
 #include "firmware/agent_controller.hpp"
+#include "firmware/body_frame.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 #include "firmware/queue.hpp"
 
 namespace swarm::fw {
-namespace {
-
-Point rotate(Offset o, float heading) {
-  const float c = fm::cos(heading), s = fm::sin(heading);
-  return {c * o.forward_m - s * o.left_m, s * o.forward_m + c * o.left_m};
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void AgentController::follow(hal::Tick now) {
   status_.role = can::Role::Follower;
@@ -94,7 +88,7 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
     if (ahead == 1 || !neighbour(ahead, now, ref)) return false;
   }
   status_.leader = ahead;
-  const Point o = rotate(offset, ref.heading_rad);
+  const Point o = BodyToWorld(ref.heading_rad)(offset);
   return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
 }
 
@@ -135,7 +129,7 @@ bool AgentController::fly_turn_back_slot(hal::Tick now, Point& v, float& heading
   NeighbourState ref;
   if (!neighbour(1, now, ref)) return false;
   status_.leader = 1;
-  const Point o = rotate(slot_offset(slots_.slot_of(cfg_.id), cfg_.v), ref.heading_rad);
+  const Point o = BodyToWorld(ref.heading_rad)(slot_offset(slots_.slot_of(cfg_.id), cfg_.v));
   return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
 }
 

@@ -1,16 +1,12 @@
 // The swarm leader: its route, the gap passage, and the swarm's phases (Algorithm 1 on the
 // leader, where the Reshape&Avoidance decision is made and Turn-Back's registration runs).
 #include "firmware/agent_controller.hpp"
+#include "firmware/body_frame.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 
 namespace swarm::fw {
 namespace {
-
-Point to_world(Point body, float heading) {
-  const float c = fm::cos(heading), s = fm::sin(heading);
-  return {c * body.x - s * body.y, s * body.x + c * body.y};
-}
 
 float dot(Point a, Point b) {
   return a.x * b.x + a.y * b.y;
@@ -108,10 +104,10 @@ void AgentController::track_gap() {
   const Point here{fix_.x_m, fix_.y_m};
   if (detection_.has_gap && detection_.gap.width_m >= cfg_.safe_dist_m) {
     const Gap& g = detection_.gap;
-    const Point c = to_world(g.centre, fix_.heading_rad);
+    const Point c = BodyToWorld(fix_.heading_rad)(g.centre);
     const Point centre{here.x + c.x, here.y + c.y};
-    const Point edge = to_world(
-        {g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y}, fix_.heading_rad);
+    const Point edge = BodyToWorld(fix_.heading_rad)(g.left_point.x - g.right_point.x,
+                                                     g.left_point.y - g.right_point.y);
     const Point axis = unit({edge.y, -edge.x});  // perpendicular to the edges, forward
     bool take = !gap_.latched;
     if (gap_.latched) {
@@ -166,14 +162,15 @@ void AgentController::start_registration(hal::Tick now) {
   const Shape current = current_shape(now);
   std::array<float, 2 * kMaxAgents> src{};
   std::array<float, 2 * kMaxAgents> dst{};
-  const float c = fm::cos(fix_.heading_rad), s = fm::sin(fix_.heading_rad);
+  const BodyToWorld to_world(fix_.heading_rad);
   for (std::uint8_t i = 0; i + 1u < n; ++i) {
     const auto id = static_cast<std::uint8_t>(i + 2u);
     src[2u * i] = current.points(0, id - 1);
     src[2u * i + 1u] = current.points(1, id - 1);
     const Offset o = slot_offset(id, cfg_.v);  // slot i + 2
-    dst[2u * i] = fix_.x_m + c * o.forward_m - s * o.left_m;
-    dst[2u * i + 1u] = fix_.y_m + s * o.forward_m + c * o.left_m;
+    const Point slot = to_world.at({fix_.x_m, fix_.y_m}, o);
+    dst[2u * i] = slot.x;
+    dst[2u * i + 1u] = slot.y;
   }
   registration_.start(src.data(), dst.data(), static_cast<std::uint8_t>(n - 1u),
                       turn_back_params());

@@ -1,5 +1,6 @@
 #include "firmware/navigation.hpp"
 
+#include "firmware/body_frame.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 
@@ -84,12 +85,10 @@ void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
                                const AgentConfig& cfg) {
   tshape_.clear();
   if (!leader.known) return;
-  const float c = fm::cos(leader.leader_heading_rad);
-  const float s = fm::sin(leader.leader_heading_rad);
+  const BodyToWorld to_world(leader.leader_heading_rad);
   for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
-    const Offset o = slot_offset(slots.slot_of(id), cfg.v);
-    tshape_.set(id, leader.leader_position.x + c * o.forward_m - s * o.left_m,
-                leader.leader_position.y + s * o.forward_m + c * o.left_m);
+    const Point p = to_world.at(leader.leader_position, slot_offset(slots.slot_of(id), cfg.v));
+    tshape_.set(id, p.x, p.y);
   }
 }
 

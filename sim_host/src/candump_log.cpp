@@ -20,12 +20,6 @@ void validate_iface(const std::string& iface) {
 
 }  // namespace
 
-// One format for every candump line the project writes or reads (tools/candump_format.hpp).
-std::string format_candump_line(const can::Frame& frame, std::uint64_t t_ns,
-                                std::string_view iface) {
-  return tools::format_candump_line(t_ns / 1000, std::string(iface), frame);
-}
-
 CandumpLogWriter::CandumpLogWriter(const std::string& path, std::string iface)
     : buffer_(64 * 1024), file_(std::make_unique<std::ofstream>()), iface_(std::move(iface)) {
   validate_iface(iface_);
@@ -46,7 +40,9 @@ void CandumpLogWriter::check() const {
 }
 
 void CandumpLogWriter::write(const can::Frame& frame, std::uint64_t t_ns) {
-  std::string line = format_candump_line(frame, t_ns, iface_);
+  // One format for every candump line the project writes or reads (tools/candump_format.hpp);
+  // the log's time is the frame's end, cut to whole microseconds.
+  std::string line = tools::format_candump_line(t_ns / 1000, iface_, frame);
   line.push_back('\n');
   out_->write(line.data(), static_cast<std::streamsize>(line.size()));
   check();

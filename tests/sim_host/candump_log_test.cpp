@@ -22,36 +22,45 @@ can::Frame frame(std::uint32_t id, bool extended, std::vector<std::uint8_t> byte
   return f;
 }
 
+// The line the log writer writes for one frame at t_ns, without its newline (the format is
+// tools/candump_format.hpp's; what the writer adds is the nanosecond-to-microsecond cut).
+std::string written_line(const can::Frame& f, std::uint64_t t_ns, const std::string& iface) {
+  std::ostringstream out;
+  CandumpLogWriter w(out, iface);
+  w.write(f, t_ns);
+  std::string s = out.str();
+  EXPECT_FALSE(s.empty());
+  EXPECT_EQ(s.back(), '\n');
+  if (!s.empty()) s.pop_back();
+  return s;
+}
+
 TEST(CandumpFormat, ExtendedFrame) {
   const auto f = frame(can::make_id(3, can::MessageType::AgentPose, 5), true,
                        {0x01, 0x23, 0x45, 0x67, 0x89, 0xAB, 0xCD, 0xEF});
-  EXPECT_EQ(format_candump_line(f, 1'234'567'890, "vcan0"),
+  EXPECT_EQ(written_line(f, 1'234'567'890, "vcan0"),
             "(0000000001.234567) vcan0 0C800005#0123456789ABCDEF");
 }
 
 TEST(CandumpFormat, StandardFrameAndEmptyData) {
-  EXPECT_EQ(format_candump_line(frame(0x123, false, {}), 0, "can1"),
-            "(0000000000.000000) can1 123#");
-  EXPECT_EQ(format_candump_line(frame(0x00A, false, {0xde, 0xad}), 0, "can1"),
+  EXPECT_EQ(written_line(frame(0x123, false, {}), 0, "can1"), "(0000000000.000000) can1 123#");
+  EXPECT_EQ(written_line(frame(0x00A, false, {0xde, 0xad}), 0, "can1"),
             "(0000000000.000000) can1 00A#DEAD");
-  EXPECT_EQ(format_candump_line(frame(0x5, true, {}), 0, "vcan0"),
-            "(0000000000.000000) vcan0 00000005#");
+  EXPECT_EQ(written_line(frame(0x5, true, {}), 0, "vcan0"), "(0000000000.000000) vcan0 00000005#");
 }
 
 TEST(CandumpFormat, TimestampTruncatesToMicroseconds) {
   const auto f = frame(0x1, false, {0x00});
-  EXPECT_EQ(format_candump_line(f, 999, "x"), "(0000000000.000000) x 001#00");
-  EXPECT_EQ(format_candump_line(f, 1'999, "x"), "(0000000000.000001) x 001#00");
-  EXPECT_EQ(format_candump_line(f, 59'999'999'999, "x"), "(0000000059.999999) x 001#00");
-  EXPECT_EQ(format_candump_line(f, 60'000'000'000, "x"), "(0000000060.000000) x 001#00");
-  EXPECT_EQ(format_candump_line(f, 1'436'509'052'249'713'123ull, "x"),
-            "(1436509052.249713) x 001#00");
+  EXPECT_EQ(written_line(f, 999, "x"), "(0000000000.000000) x 001#00");
+  EXPECT_EQ(written_line(f, 1'999, "x"), "(0000000000.000001) x 001#00");
+  EXPECT_EQ(written_line(f, 59'999'999'999, "x"), "(0000000059.999999) x 001#00");
+  EXPECT_EQ(written_line(f, 60'000'000'000, "x"), "(0000000060.000000) x 001#00");
+  EXPECT_EQ(written_line(f, 1'436'509'052'249'713'123ull, "x"), "(1436509052.249713) x 001#00");
 }
 
 TEST(CandumpFormat, IdentifierMaskedToItsWidth) {
-  EXPECT_EQ(format_candump_line(frame(0xFFFFFFFF, true, {}), 0, "v"),
-            "(0000000000.000000) v 1FFFFFFF#");
-  EXPECT_EQ(format_candump_line(frame(0xFFFF, false, {}), 0, "v"), "(0000000000.000000) v 7FF#");
+  EXPECT_EQ(written_line(frame(0xFFFFFFFF, true, {}), 0, "v"), "(0000000000.000000) v 1FFFFFFF#");
+  EXPECT_EQ(written_line(frame(0xFFFF, false, {}), 0, "v"), "(0000000000.000000) v 7FF#");
 }
 
 TEST(CandumpWriter, WritesOneLinePerDeliveredFrame) {

@@ -7,25 +7,20 @@
 // The timestamp is the simulated end of the frame, t_end_ns, truncated to whole microseconds:
 // 10-digit zero-padded seconds, 6-digit microseconds. Identifiers are 8 uppercase hex digits
 // when extended, 3 when standard; data bytes are uppercase hex, DLC 0 gives "ID#", a DLC of
-// 9..15 prints 8 bytes and "_X". The line is tools/candump_format.hpp's, the format the
-// project's readers parse.
+// 9..15 prints 8 bytes and "_X". The line is tools/candump_format.hpp's format_candump_line(),
+// the one formatter of the project, whose parser its readers use.
 #include <cstdint>
 #include <fstream>
 #include <memory>
 #include <ostream>
 #include <span>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "can_protocol/frame.hpp"
 #include "sim_host/can_bus.hpp"
 
 namespace swarm::sim {
-
-// One log line without the trailing '\n'.
-std::string format_candump_line(const can::Frame& frame, std::uint64_t t_ns,
-                                std::string_view iface);
 
 class CandumpLogWriter {
  public:
