@@ -14,6 +14,7 @@ add_library(sim_host STATIC
   src/sha256.cpp
   src/mission_metrics.cpp
   src/streaming_stats.cpp
+  src/diagnostics_json.cpp
 )
 target_include_directories(sim_host PUBLIC include)
 # The build's version and git commit, for the run identity (sim_host/run_outputs.hpp):

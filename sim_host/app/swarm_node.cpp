@@ -24,6 +24,7 @@
 #include "hal/linux/linux_can_port.hpp"
 #include "sim_flags.hpp"
 #include "sim_host/agent_setup.hpp"
+#include "sim_host/diagnostics_json.hpp"
 #include "sim_host/hosted_node.hpp"
 #include "sim_host/plant_link.hpp"
 #include "sim_host/scenario.hpp"
@@ -94,7 +95,7 @@ bool write_diagnostics(const std::string& path, const NodeRuntime& rt, const Out
               {"leader", st.leader}}},
             {"neighbours_online", online},
             {"neighbours_offline", offline},
-            {"firmware", swarm::sim::hosted::diagnostics_json(c.diagnostics())},
+            {"firmware", swarm::sim::diagnostics_json(c.diagnostics())},
             {"port", swarm::sim::hosted::counters_json(rt.port().counters())},
             {"sync", sync},
             {"sync_socket", swarm::sim::hosted::counters_json(bus.counters())},

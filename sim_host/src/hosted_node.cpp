@@ -74,33 +74,6 @@ bool NodeRuntime::step(const plant::TickInput& in, plant::Done& out, std::string
   return true;
 }
 
-nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
-  nlohmann::json rejected = nlohmann::json::object();
-  for (std::uint8_t k = 1; k < can::kStatusCount; ++k) {
-    rejected[can::to_string(static_cast<can::Status>(k))] = d.rx_rejected[k];
-  }
-  return {{"steps", d.steps},
-          {"overruns", d.overruns},
-          {"repeated_ticks", d.repeated_ticks},
-          {"rx_frames", d.rx_frames},
-          {"rx_accepted", d.rx_accepted},
-          {"rx_rejected", rejected},
-          {"rx_own_id", d.rx_own_id},
-          {"rx_foreign_id", d.rx_foreign_id},
-          {"rx_not_for_agents", d.rx_not_for_agents},
-          {"rx_repeated", d.rx_repeated},
-          {"rx_lost", d.rx_lost},
-          {"rx_resync", d.rx_resync},
-          {"rx_backlog", d.rx_backlog},
-          {"tx_frames", d.tx_frames},
-          {"tx_refused", d.tx_refused},
-          {"encode_errors", d.encode_errors},
-          {"localization_invalid", d.localization_invalid},
-          {"leader_lost_steps", d.leader_lost},
-          {"separation_infeasible_steps", d.separation_infeasible},
-          {"rejected_total", d.rejected_total()}};
-}
-
 nlohmann::json counters_json(const hal::CanCounters& c) {
   return {{"tx_frames", c.tx_frames},
           {"rx_frames", c.rx_frames},

@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
+#include <utility>
 
 #include "can_protocol/status.hpp"
 #include "firmware/formation.hpp"
+#include "sim_host/diagnostics_json.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -224,32 +226,12 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
 
   nlohmann::json agents = nlohmann::json::array();
   for (std::size_t i = 0; i < sim.agents(); ++i) {
-    const fw::Diagnostics& d = sim.agent(i).diagnostics();
-    nlohmann::json rejected = nlohmann::json::object();
-    for (std::uint8_t k = 1; k < can::kStatusCount; ++k) {
-      if (d.rx_rejected[k] != 0)
-        rejected[can::to_string(static_cast<can::Status>(k))] = d.rx_rejected[k];
-    }
     const VehicleState& v = sim.world().vehicle(i);
-    agents.push_back(
-        {{"id", i + 1},
-         {"path_length_m", round_to(path_length_[i], 1e-6)},
-         {"final_position_m", {round_to(v.position.x, 1e-6), round_to(v.position.y, 1e-6)}},
-         {"steps", d.steps},
-         {"overruns", d.overruns},
-         {"rx_frames", d.rx_frames},
-         {"rx_accepted", d.rx_accepted},
-         {"rx_rejected", rejected},
-         {"rx_own_id", d.rx_own_id},
-         {"rx_foreign_id", d.rx_foreign_id},
-         {"rx_repeated", d.rx_repeated},
-         {"rx_lost", d.rx_lost},
-         {"rx_resync", d.rx_resync},
-         {"tx_frames", d.tx_frames},
-         {"tx_refused", d.tx_refused},
-         {"encode_errors", d.encode_errors},
-         {"leader_lost_steps", d.leader_lost},
-         {"separation_infeasible_steps", d.separation_infeasible}});
+    nlohmann::json a = diagnostics_json(sim.agent(i).diagnostics());
+    a["id"] = i + 1;
+    a["path_length_m"] = round_to(path_length_[i], 1e-6);
+    a["final_position_m"] = {round_to(v.position.x, 1e-6), round_to(v.position.y, 1e-6)};
+    agents.push_back(std::move(a));
   }
   m["agent_diagnostics"] = agents;
 

@@ -68,8 +68,7 @@ class NodeRuntime {
   bool reported_ = false;
 };
 
-// The firmware's counters as JSON (rejections by decoder status name).
-nlohmann::json diagnostics_json(const fw::Diagnostics& d);
+// The port's counters as JSON (the firmware's: sim_host/diagnostics_json.hpp).
 nlohmann::json counters_json(const hal::CanCounters& c);
 
 // Digest of what a node's configuration is made from: the scenario file's bytes and the

@@ -1,0 +1,15 @@
+#pragma once
+// The firmware's Diagnostics as JSON: the one serialisation, used by metrics.json
+// (agent_diagnostics) and by a hosted node's report (node_N.json "firmware"). Every counter of
+// fw::Diagnostics under its own name (leader_lost and separation_infeasible count steps:
+// leader_lost_steps, separation_infeasible_steps), rx_rejected by decoder status name with the
+// statuses that occurred only, and rejected_total.
+#include <nlohmann/json.hpp>
+
+#include "firmware/diagnostics.hpp"
+
+namespace swarm::sim {
+
+nlohmann::json diagnostics_json(const fw::Diagnostics& d);
+
+}  // namespace swarm::sim

@@ -1,0 +1,35 @@
+#include "sim_host/diagnostics_json.hpp"
+
+#include "can_protocol/status.hpp"
+
+namespace swarm::sim {
+
+nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
+  nlohmann::json rejected = nlohmann::json::object();
+  for (std::uint8_t k = 1; k < can::kStatusCount; ++k) {
+    if (d.rx_rejected[k] != 0)
+      rejected[can::to_string(static_cast<can::Status>(k))] = d.rx_rejected[k];
+  }
+  return {{"steps", d.steps},
+          {"overruns", d.overruns},
+          {"repeated_ticks", d.repeated_ticks},
+          {"rx_frames", d.rx_frames},
+          {"rx_accepted", d.rx_accepted},
+          {"rx_rejected", rejected},
+          {"rx_own_id", d.rx_own_id},
+          {"rx_foreign_id", d.rx_foreign_id},
+          {"rx_not_for_agents", d.rx_not_for_agents},
+          {"rx_repeated", d.rx_repeated},
+          {"rx_lost", d.rx_lost},
+          {"rx_resync", d.rx_resync},
+          {"rx_backlog", d.rx_backlog},
+          {"tx_frames", d.tx_frames},
+          {"tx_refused", d.tx_refused},
+          {"encode_errors", d.encode_errors},
+          {"localization_invalid", d.localization_invalid},
+          {"leader_lost_steps", d.leader_lost},
+          {"separation_infeasible_steps", d.separation_infeasible},
+          {"rejected_total", d.rejected_total()}};
+}
+
+}  // namespace swarm::sim
