@@ -15,6 +15,7 @@ add_library(sim_host STATIC
   src/mission_metrics.cpp
   src/streaming_stats.cpp
   src/diagnostics_json.cpp
+  src/firmware_parameters.cpp
 )
 target_include_directories(sim_host PUBLIC include)
 # The build's version and git commit, for the run identity (sim_host/run_outputs.hpp):

@@ -85,7 +85,8 @@ void AgentController::step() {
     status_.setpoint = {0.0f, 0.0f, fix_.heading_rad};  // hold until we know where we are
     hal_.motion.command(status_.setpoint);
   } else {
-    detection_ = detect_obstacles(scan_, DetectionParams{0.0f, 3.0f, cfg_.safe_dist_m});
+    detection_ = detect_obstacles(
+        scan_, DetectionParams{cfg_.detection_range_m, cfg_.obstacle_split_m, cfg_.safe_dist_m});
     if (cfg_.id == 1) {
       lead(now);
     } else {
@@ -249,7 +250,7 @@ void AgentController::finish_velocity(hal::Tick now, Point v, float heading_if_s
     if (!neighbour(id, now, s)) continue;
     const Point off{s.position.x - fix_.x_m, s.position.y - fix_.y_m};
     const float d = fm::hypot(off.x, off.y);
-    if (d >= 30.0f || d <= 1.0e-3f) continue;
+    if (d >= cfg_.neighbour_reach_m || d <= 1.0e-3f) continue;
     const bool reciprocal = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
     near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
   }

@@ -47,8 +47,8 @@ void AgentController::follow(hal::Tick now) {
     mode = can::Mode::TurnBack;
   } else if (queue) {
     ok = fly_queue(now, v, heading);
-    mode = status_.target_valid &&
-                   fm::hypot(status_.target.x - fix_.x_m, status_.target.y - fix_.y_m) < 1.5f
+    mode = status_.target_valid && fm::hypot(status_.target.x - fix_.x_m,
+                                             status_.target.y - fix_.y_m) < cfg_.queue_arrived_m
                ? can::Mode::Queue
                : can::Mode::Reshape;
   } else {

@@ -114,8 +114,8 @@ void AgentController::track_gap() {
       const Point d{centre.x - gap_.centre.x, centre.y - gap_.centre.y};
       const float lateral = fm::abs(d.x * gap_.axis.y - d.y * gap_.axis.x);
       const float along = dot(d, gap_.axis);
-      const bool same =
-          lateral < fm::max(3.0f, 0.5f * gap_.width_m) && along > -15.0f && along < 15.0f;
+      const bool same = lateral < fm::max(cfg_.same_gap_lateral_m, 0.5f * gap_.width_m) &&
+                        along > -cfg_.same_gap_along_m && along < cfg_.same_gap_along_m;
       // The same passage (its far end comes into view from inside it), or the next one.
       take = same ? !gap_.passed
                   : (gap_.passed && dot({centre.x - here.x, centre.y - here.y}, axis) > 0.0f);

@@ -87,6 +87,12 @@ void write_agent_config(Writer& w, const fw::AgentConfig& c) {
   w.f32(c.safe_dist_m);
   w.f32(c.queue_spacing_m);
   w.f32(c.slot_tolerance_m);
+  w.f32(c.detection_range_m);
+  w.f32(c.obstacle_split_m);
+  w.f32(c.same_gap_lateral_m);
+  w.f32(c.same_gap_along_m);
+  w.f32(c.neighbour_reach_m);
+  w.f32(c.queue_arrived_m);
   w.u16(c.state_period_ticks);
   w.u16(c.heartbeat_period_ticks);
   w.u16(c.offline_after_ticks);
@@ -146,6 +152,12 @@ bool read_agent_config(Reader& r, fw::AgentConfig& c) {
   c.safe_dist_m = r.f32();
   c.queue_spacing_m = r.f32();
   c.slot_tolerance_m = r.f32();
+  c.detection_range_m = r.f32();
+  c.obstacle_split_m = r.f32();
+  c.same_gap_lateral_m = r.f32();
+  c.same_gap_along_m = r.f32();
+  c.neighbour_reach_m = r.f32();
+  c.queue_arrived_m = r.f32();
   c.state_period_ticks = r.u16();
   c.heartbeat_period_ticks = r.u16();
   c.offline_after_ticks = r.u16();

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "sim_host/firmware_parameters.hpp"
 #include "sim_host/sha256.hpp"
 #include "sim_host/world.hpp"
 #include "text_escape.hpp"
@@ -48,6 +49,12 @@ struct TableSchema {
   std::vector<std::string_view> keys;
 };
 
+std::vector<std::string_view> firmware_keys() {
+  std::vector<std::string_view> keys;
+  for (const FirmwareParameter& p : firmware_parameters()) keys.push_back(p.key);
+  return keys;
+}
+
 const std::vector<TableSchema>& schema() {
   static const std::vector<TableSchema> tables = {
       {"scenario", false, {"name", "description"}},
@@ -59,6 +66,7 @@ const std::vector<TableSchema>& schema() {
       {"localization", false, {"position_noise_m", "velocity_noise_mps"}},
       {"bus", false, {"bitrate_bps", "interface"}},
       {"dfrpsr", false, {"safe_dist_m", "queue_spacing_m", "slot_tolerance_m"}},
+      {"firmware", false, firmware_keys()},
       {"safety", false, {"separation_m", "clearance_m"}},
       {"obstacle", true, {"name", "vertices"}},
   };
@@ -642,6 +650,28 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
       dfrpsr.number("queue_spacing_m", sc.queue_spacing_m, excl(0), incl(kMaxQueueSpacing_m));
   sc.slot_tolerance_m =
       dfrpsr.number("slot_tolerance_m", sc.slot_tolerance_m, excl(0), incl(kMaxTolerance_m));
+
+  // [firmware]: the controller's tuning, AgentConfig's defaults
+  const Section firmware = section(r, root, "firmware");
+  for (const FirmwareParameter& p : firmware_parameters()) {
+    const double def = p.get(sc);
+    const double v =
+        p.integer ? static_cast<double>(firmware.integer(p.key, static_cast<std::int64_t>(def),
+                                                         static_cast<std::int64_t>(p.lo),
+                                                         static_cast<std::int64_t>(p.hi)))
+                  : firmware.number(p.key, def, {p.lo, p.lo_inclusive}, incl(p.hi));
+    p.set(sc, v);
+  }
+  if (sc.offline_after_ms <= sc.heartbeat_period_ms) {
+    const std::string what = "must be longer than firmware.heartbeat_period_ms (" +
+                             std::to_string(sc.heartbeat_period_ms) +
+                             "): every neighbour would go offline between two heartbeats";
+    firmware.fail(firmware.has("offline_after_ms") ? "offline_after_ms" : "heartbeat_period_ms",
+                  firmware.has("offline_after_ms")
+                      ? what
+                      : "must be shorter than firmware.offline_after_ms (" +
+                            std::to_string(sc.offline_after_ms) + ")");
+  }
 
   // [safety]
   const Section safety = section(r, root, "safety");

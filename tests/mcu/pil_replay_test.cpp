@@ -177,6 +177,12 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   c.safe_dist_m = 6.6f;
   c.queue_spacing_m = 7.5f;
   c.slot_tolerance_m = 1.1f;
+  c.detection_range_m = 35.0f;
+  c.obstacle_split_m = 2.75f;
+  c.same_gap_lateral_m = 3.5f;
+  c.same_gap_along_m = 14.0f;
+  c.neighbour_reach_m = 28.0f;
+  c.queue_arrived_m = 1.25f;
   c.state_period_ticks = 6;
   c.heartbeat_period_ticks = 51;
   c.offline_after_ticks = 152;
@@ -221,6 +227,12 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   EXPECT_EQ(d.safe_dist_m, c.safe_dist_m);
   EXPECT_EQ(d.queue_spacing_m, c.queue_spacing_m);
   EXPECT_EQ(d.slot_tolerance_m, c.slot_tolerance_m);
+  EXPECT_EQ(d.detection_range_m, c.detection_range_m);
+  EXPECT_EQ(d.obstacle_split_m, c.obstacle_split_m);
+  EXPECT_EQ(d.same_gap_lateral_m, c.same_gap_lateral_m);
+  EXPECT_EQ(d.same_gap_along_m, c.same_gap_along_m);
+  EXPECT_EQ(d.neighbour_reach_m, c.neighbour_reach_m);
+  EXPECT_EQ(d.queue_arrived_m, c.queue_arrived_m);
   EXPECT_EQ(d.state_period_ticks, c.state_period_ticks);
   EXPECT_EQ(d.heartbeat_period_ticks, c.heartbeat_period_ticks);
   EXPECT_EQ(d.offline_after_ticks, c.offline_after_ticks);
@@ -240,7 +252,7 @@ TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
   // The trace serialises AgentConfig field by field (pil/src/trace_format.cpp). A new
   // field changes the struct's size: add it to write_agent_config() and read_agent_config()
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
-  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 220u)
+  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 244u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
 }
 

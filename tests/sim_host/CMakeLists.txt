@@ -12,6 +12,10 @@ target_link_libraries(rng_test PRIVATE sim_host)
 swarm_gtest(scenario_test unit scenario_test.cpp)
 target_link_libraries(scenario_test PRIVATE sim_host)
 target_compile_definitions(scenario_test PRIVATE SWARM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+swarm_gtest(firmware_parameters_test unit firmware_parameters_test.cpp)
+target_link_libraries(firmware_parameters_test PRIVATE sim_host)
+target_compile_definitions(firmware_parameters_test PRIVATE
+  SWARM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 swarm_gtest(world_test unit world_test.cpp)
 target_link_libraries(world_test PRIVATE sim_host)
 

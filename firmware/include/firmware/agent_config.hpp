@@ -1,6 +1,9 @@
 #pragma once
 // Parameters of one agent, fixed before the mission (on a vehicle: from its parameter store;
-// in the simulator: from the scenario file).
+// in the simulator: from the scenario file). The defaults below are the only ones: the
+// simulator's scenario defaults are these (sim_host/scenario.hpp,
+// sim_host/firmware_parameters.hpp), and every field can be set from a scenario file
+// (scenarios/README.md).
 #include <array>
 #include <cstdint>
 
@@ -16,6 +19,10 @@ struct Point {
 };
 
 enum class Algorithm : std::uint8_t { Dfrpsr, SenseAvoid };
+
+// The control step the default rate periods below are counted in (50 Hz). The simulator keeps
+// their time at another step (state_period_ticks * 20 ms = 100 ms).
+inline constexpr std::uint32_t kDefaultStepMs = 20;
 
 struct AgentConfig {
   can::NodeId id = 1;            // also the agent's initial slot; 1 is the swarm leader
@@ -46,6 +53,14 @@ struct AgentConfig {
   float safe_dist_m = 6.0f;         // Safe_dist of Algorithm 3
   float queue_spacing_m = 8.0f;
   float slot_tolerance_m = 1.0f;  // CShape == TShape when every agent is this close
+
+  // Tuning: obstacle detection, the gap the leader tracks, separation reach, queue arrival.
+  float detection_range_m = 0.0f;   // Detection_Range; 0 = the sensor's range
+  float obstacle_split_m = 3.0f;    // a range step this large between beams splits obstacles
+  float same_gap_lateral_m = 3.0f;  // a gap seen again: centre within max(this, half its width)
+  float same_gap_along_m = 15.0f;   // ... across the axis, and within this along it
+  float neighbour_reach_m = 30.0f;  // the separation layer considers neighbours this close
+  float queue_arrived_m = 1.5f;     // a follower this close to its queue place is in Queue mode
 
   // Rates as periods in controller ticks (Crazyflie-style decimation of one tick counter).
   std::uint16_t state_period_ticks = 5;        // AgentPose + AgentMotion, 10 Hz at 50 Hz

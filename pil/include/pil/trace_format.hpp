@@ -54,7 +54,7 @@ namespace swarm::pil {
 inline constexpr std::array<std::uint8_t, 8> kTraceMagic = {'S', 'W', 'P', 'I', 'L', 'T', 'R', 'C'};
 inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
                                                              'L', 'R', 'E', 'S'};
-inline constexpr std::uint16_t kFormatVersion = 3;
+inline constexpr std::uint16_t kFormatVersion = 4;
 
 // Per-step bounds of the replay port: the simulator's mailbox capacities (hal/sim), which a
 // recorder must not exceed (it checks).

@@ -1,12 +1,15 @@
 #pragma once
 // A scenario file (TOML, scenarios/*.toml) as the simulator uses it. The file is the one
-// source of every parameter of a run; defaults live only in load_scenario().
+// source of every parameter of a run. Defaults of what the firmware is told are
+// fw::AgentConfig's (firmware/agent_config.hpp), stated there only.
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "firmware/agent_config.hpp"
+#include "firmware/formation.hpp"
 #include "sim_host/geometry.hpp"
 
 namespace swarm::sim {
@@ -32,18 +35,18 @@ struct Scenario {
 
   // [swarm]: the V formation at the start, leader first
   std::uint32_t agents = 5;
-  double spacing_m = 10.0;    // distance between neighbours along a leg
+  double spacing_m = fw::VShape{}.spacing_m;  // distance between neighbours along a leg
   double v_angle_deg = 35.0;  // angle between each leg and the line behind the leader
   Vec2 start{0.0, 0.0};       // leader's start position
   double heading_deg = 0.0;   // initial heading, counter-clockwise from +x
 
   // [vehicle]
-  double max_speed_mps = 4.0;
-  double max_accel_mps2 = 2.0;
+  double max_speed_mps = fw::AgentConfig{}.max_speed_mps;
+  double max_accel_mps2 = fw::AgentConfig{}.max_accel_mps2;
   double max_turn_rate_dps = 90.0;
 
   // [mission]: the leader's route
-  double cruise_speed_mps = 2.0;
+  double cruise_speed_mps = fw::AgentConfig{}.cruise_speed_mps;
   std::vector<Vec2> route;  // waypoints after the start, at least one
 
   // [sensor]
@@ -59,13 +62,27 @@ struct Scenario {
   std::string interface = "vcan0";  // name written in the candump log
 
   // [dfrpsr]
-  double safe_dist_m = 6.0;       // Safe_dist of Algorithm 3: narrowest gap worth flying through
-  double queue_spacing_m = 8.0;   // spacing behind the temporary leader in the queue
-  double slot_tolerance_m = 1.0;  // CShape matches TShape when every agent is this close
+  // Safe_dist of Algorithm 3: narrowest gap worth flying through
+  double safe_dist_m = fw::AgentConfig{}.safe_dist_m;
+  // spacing behind the temporary leader in the queue
+  double queue_spacing_m = fw::AgentConfig{}.queue_spacing_m;
+  // CShape matches TShape when every agent is this close
+  double slot_tolerance_m = fw::AgentConfig{}.slot_tolerance_m;
 
   // [safety]: bounds the tests assert
-  double separation_m = 3.0;  // minimum distance between two agents
-  double clearance_m = 1.0;   // minimum distance between an agent and an obstacle
+  // minimum distance between two agents (also the firmware's separation layer distance)
+  double separation_m = fw::AgentConfig{}.separation_m;
+  double clearance_m = 1.0;  // minimum distance between an agent and an obstacle
+
+  // [firmware] (sim_host/firmware_parameters.hpp): the controller's tuning. Only the fields of
+  // that table are read from here; agent_config() sets the others from the tables above.
+  fw::AgentConfig firmware{};
+  // Rate periods in milliseconds, turned into ticks of step_ms by agent_config().
+  std::uint32_t state_period_ms = fw::AgentConfig{}.state_period_ticks * fw::kDefaultStepMs;
+  std::uint32_t heartbeat_period_ms = fw::AgentConfig{}.heartbeat_period_ticks * fw::kDefaultStepMs;
+  std::uint32_t offline_after_ms = fw::AgentConfig{}.offline_after_ticks * fw::kDefaultStepMs;
+  std::uint32_t state_stale_after_ms =
+      fw::AgentConfig{}.state_stale_after_ticks * fw::kDefaultStepMs;
 
   std::vector<Obstacle> obstacles;  // [[obstacle]]
 };
