@@ -61,7 +61,7 @@ add_library(sim_hosted STATIC
   src/socketcan_link.cpp
   src/live_run.cpp
 )
-target_link_libraries(sim_hosted PUBLIC sim_host hal_linux)
+target_link_libraries(sim_hosted PUBLIC sim_host hal_linux pil)
 swarm_host(sim_hosted)
 target_link_libraries(swarm_sim PRIVATE sim_hosted)
 add_executable(swarm_node app/swarm_node.cpp)

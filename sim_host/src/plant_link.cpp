@@ -4,8 +4,12 @@
 #include <cstring>
 #include <type_traits>
 
+#include "pil/byte_stream.hpp"
+
 namespace swarm::sim::plant {
 namespace {
+
+namespace codec = ::swarm::pil;  // the one little-endian byte codec (pil/byte_stream.hpp)
 
 static_assert(std::is_trivially_copyable_v<fw::ControllerStatus>);
 static_assert(std::is_trivially_copyable_v<fw::Diagnostics>);
@@ -16,122 +20,98 @@ static_assert(sizeof(float) == 4);
 constexpr std::uint32_t kExtendedBit = 0x80000000u;
 constexpr std::size_t kWireFrameBytes = 13;
 
-// --- little-endian writer and reader ----------------------------------------------------------
+// --- the byte codec: pil/byte_stream.hpp, straight into a growing body, in place from a span ---
 
-class Writer {
+class BodySink final : public codec::ByteSink {
  public:
-  explicit Writer(std::vector<std::uint8_t>& out) : out_(out) {}
-  void u8(std::uint8_t v) { out_.push_back(v); }
-  void u16(std::uint16_t v) {
-    u8(static_cast<std::uint8_t>(v));
-    u8(static_cast<std::uint8_t>(v >> 8));
-  }
-  void u32(std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  void u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  void f32(float v) {
-    std::uint32_t bits = 0;
-    std::memcpy(&bits, &v, sizeof bits);
-    u32(bits);
-  }
-  void bytes(const void* p, std::size_t n) {
-    const auto* b = static_cast<const std::uint8_t*>(p);
-    out_.insert(out_.end(), b, b + n);
-  }
-  void frame(const can::Frame& f) {
-    u32((f.id & can::kExtendedIdMask) | (f.extended ? kExtendedBit : 0u));
-    u8(f.dlc);
-    bytes(f.data.data(), f.data.size());
-  }
-  template <typename T>
-  void image(const T& v, bool omit) {
-    if (omit) {
-      u16(0);
-      return;
-    }
-    u16(static_cast<std::uint16_t>(sizeof(T)));
-    bytes(&v, sizeof(T));
+  explicit BodySink(std::vector<std::uint8_t>& out) : out_(out) {}
+  bool write(const std::uint8_t* src, std::size_t n) override {
+    out_.insert(out_.end(), src, src + n);
+    return true;
   }
 
  private:
   std::vector<std::uint8_t>& out_;
 };
 
-class Reader {
- public:
-  Reader(std::span<const std::uint8_t> in, std::size_t pos = 0) : in_(in), pos_(pos) {}
-  bool ok() const { return ok_; }
-  std::size_t pos() const { return pos_; }
-  bool at_end() const { return pos_ == in_.size(); }
-  bool need(std::size_t n) {
-    if (!ok_ || in_.size() - pos_ < n) ok_ = false;
-    return ok_;
-  }
-  std::uint8_t u8() { return need(1) ? in_[pos_++] : 0; }
-  std::uint16_t u16() {
-    if (!need(2)) return 0;
-    const auto v = static_cast<std::uint16_t>(in_[pos_] | (in_[pos_ + 1] << 8));
-    pos_ += 2;
-    return v;
-  }
-  std::uint32_t u32() {
-    if (!need(4)) return 0;
-    std::uint32_t v = 0;
-    for (int i = 3; i >= 0; --i) v = (v << 8) | in_[pos_ + static_cast<std::size_t>(i)];
-    pos_ += 4;
-    return v;
-  }
-  std::uint64_t u64() {
-    const std::uint64_t lo = u32();
-    const std::uint64_t hi = u32();
-    return lo | (hi << 32);
-  }
-  float f32() {
-    const std::uint32_t bits = u32();
-    float v = 0;
-    std::memcpy(&v, &bits, sizeof v);
-    return v;
-  }
-  bool frame(can::Frame& f) {
-    const std::uint32_t id = u32();
-    f.extended = (id & kExtendedBit) != 0;
-    f.id = id & can::kExtendedIdMask;
-    f.dlc = u8();
-    if (!need(8)) return false;
-    std::memcpy(f.data.data(), &in_[pos_], 8);
-    pos_ += 8;
-    if (f.dlc > can::kMaxDlc) ok_ = false;
-    return ok_;
-  }
-  // Reads a block into v; `omitted` tells a zero-length block (v untouched).
-  template <typename T>
-  bool image(T& v, bool& omitted) {
-    const std::uint16_t len = u16();
-    omitted = ok_ && len == 0;
-    if (omitted) return true;
-    if (len != sizeof(T) || !need(sizeof(T))) {
-      ok_ = false;
-      return false;
-    }
-    std::memcpy(&v, &in_[pos_], sizeof(T));
-    pos_ += sizeof(T);
-    return true;
-  }
-  void fail() { ok_ = false; }
-
- private:
-  std::span<const std::uint8_t> in_;
-  std::size_t pos_;
-  bool ok_ = true;
+// A writer appending to `out` (capacity 0: no buffer, nothing to flush).
+struct BodyWriter {
+  explicit BodyWriter(std::vector<std::uint8_t>& out) : sink(out), w(sink, nullptr, 0) {}
+  BodySink sink;
+  codec::Writer w;
 };
+
+codec::Reader reader(std::span<const std::uint8_t> in) {
+  return codec::Reader(in.data(), in.size());
+}
+
+void write_frame(codec::Writer& w, const can::Frame& f) {
+  w.u32((f.id & can::kExtendedIdMask) | (f.extended ? kExtendedBit : 0u));
+  w.u8(f.dlc);
+  w.bytes(f.data.data(), f.data.size());
+}
+
+bool read_frame(codec::Reader& r, can::Frame& f) {
+  const std::uint32_t id = r.u32();
+  f.extended = (id & kExtendedBit) != 0;
+  f.id = id & can::kExtendedIdMask;
+  f.dlc = r.u8();
+  r.bytes(f.data.data(), 8);
+  if (f.dlc > can::kMaxDlc) r.fail();
+  return r.ok();
+}
+
+// A structure as it is in memory (both ends are the same build: Hello checks the sizes);
+// length 0 when omitted.
+template <typename T>
+void write_image(codec::Writer& w, const T& v, bool omit) {
+  if (omit) {
+    w.u16(0);
+    return;
+  }
+  w.u16(static_cast<std::uint16_t>(sizeof(T)));
+  w.bytes(reinterpret_cast<const std::uint8_t*>(&v), sizeof(T));
+}
+
+// Reads a block into v; `omitted` tells a zero-length block (v untouched).
+template <typename T>
+bool read_image(codec::Reader& r, T& v, bool& omitted) {
+  const std::uint16_t len = r.u16();
+  omitted = r.ok() && len == 0;
+  if (omitted) return true;
+  std::array<std::uint8_t, sizeof(T)> bytes{};
+  if (len == sizeof(T)) r.bytes(bytes.data(), bytes.size());
+  if (len != sizeof(T) || !r.ok()) {
+    r.fail();
+    return false;
+  }
+  std::memcpy(&v, bytes.data(), sizeof(T));
+  return true;
+}
+
+bool read_beams(codec::Reader& r, std::span<float> beams) {
+  std::size_t i = 0;
+  while (i < beams.size()) {
+    const std::uint16_t token = r.u16();
+    if (!r.ok()) return false;
+    const std::size_t count = token & 0x7FFFu;
+    if (count == 0 || count > beams.size() - i) return false;
+    if ((token & 0x8000u) != 0) {
+      const float v = r.f32();
+      for (std::size_t k = 0; k < count; ++k) beams[i + k] = v;
+    } else {
+      for (std::size_t k = 0; k < count; ++k) beams[i + k] = r.f32();
+    }
+    if (!r.ok()) return false;
+    i += count;
+  }
+  return true;
+}
 
 void fragment(std::uint32_t can_id, Kind kind, hal::Tick tick, std::vector<std::uint8_t>& body,
               std::vector<PlantFrame>& out) {
   const std::uint32_t crc = crc32(body);
-  Writer(body).u32(crc);
+  BodyWriter(body).w.u32(crc);
   const std::size_t total = body.size();
   std::size_t offset = 0;
   std::uint16_t index = 0;
@@ -141,7 +121,8 @@ void fragment(std::uint32_t can_id, Kind kind, hal::Tick tick, std::vector<std::
     f.id = can_id;
     std::vector<std::uint8_t> header;
     header.reserve(kHeaderBytes);
-    Writer w(header);
+    BodyWriter hw(header);
+    codec::Writer& w = hw.w;
     w.u32(tick);
     w.u8(static_cast<std::uint8_t>(kind));
     w.u8(kFormatVersion);
@@ -205,7 +186,8 @@ std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t seed) {
 }
 
 void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out) {
-  Writer w(out);
+  BodyWriter bw(out);
+  codec::Writer& w = bw.w;
   const auto same = [&](std::size_t a, std::size_t b) {
     return std::memcmp(&beams[a], &beams[b], sizeof(float)) == 0;
   };
@@ -234,29 +216,17 @@ void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out) 
 }
 
 bool decode_beams(std::span<const std::uint8_t> in, std::size_t& pos, std::span<float> beams) {
-  Reader r(in, pos);
-  std::size_t i = 0;
-  while (i < beams.size()) {
-    const std::uint16_t token = r.u16();
-    if (!r.ok()) return false;
-    const std::size_t count = token & 0x7FFFu;
-    if (count == 0 || count > beams.size() - i) return false;
-    if ((token & 0x8000u) != 0) {
-      const float v = r.f32();
-      for (std::size_t k = 0; k < count; ++k) beams[i + k] = v;
-    } else {
-      for (std::size_t k = 0; k < count; ++k) beams[i + k] = r.f32();
-    }
-    if (!r.ok()) return false;
-    i += count;
-  }
-  pos = r.pos();
+  if (pos > in.size()) return false;
+  codec::Reader r = reader(in.subspan(pos));
+  if (!read_beams(r, beams)) return false;
+  pos += r.offset();
   return true;
 }
 
 void encode(const Hello& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
-  Writer w(body);
+  BodyWriter bw(body);
+  codec::Writer& w = bw.w;
   w.u8(m.node);
   w.u8(m.agent_count);
   w.u16(m.step_ms);
@@ -272,7 +242,8 @@ void encode(const Hello& m, std::vector<PlantFrame>& out) {
 void encode(can::NodeId node, const TickInput& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
   body.reserve(64 + m.rx.size() * kWireFrameBytes);
-  Writer w(body);
+  BodyWriter bw(body);
+  codec::Writer& w = bw.w;
   w.f32(m.fix.x_m);
   w.f32(m.fix.y_m);
   w.f32(m.fix.vx_mps);
@@ -286,35 +257,36 @@ void encode(can::NodeId node, const TickInput& m, std::vector<PlantFrame>& out) 
   w.u16(m.tx_pops);
   w.u32(m.bus_errors);
   w.u32(static_cast<std::uint32_t>(m.rx.size()));
-  for (const can::Frame& f : m.rx) w.frame(f);
+  for (const can::Frame& f : m.rx) write_frame(w, f);
   fragment(down_id(node), Kind::Tick, m.tick, body, out);
 }
 
 void encode(can::NodeId node, const End& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
-  Writer(body).u8(static_cast<std::uint8_t>(m.reason));
+  BodyWriter(body).w.u8(static_cast<std::uint8_t>(m.reason));
   fragment(down_id(node), Kind::End, m.tick, body, out);
 }
 
 void encode(can::NodeId node, const Done& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
   body.reserve(256 + m.sent.size() * kWireFrameBytes);
-  Writer w(body);
+  BodyWriter bw(body);
+  codec::Writer& w = bw.w;
   w.f32(m.setpoint.vx_mps);
   w.f32(m.setpoint.vy_mps);
   w.f32(m.setpoint.heading_rad);
   w.u32(m.commands);
   w.u32(m.received);
   w.u16(static_cast<std::uint16_t>(m.sent.size()));
-  for (const can::Frame& f : m.sent) w.frame(f);
+  for (const can::Frame& f : m.sent) write_frame(w, f);
   w.u32(m.counters.tx_frames);
   w.u32(m.counters.rx_frames);
   w.u32(m.counters.tx_dropped);
   w.u32(m.counters.rx_dropped);
   w.u32(m.counters.bus_errors);
-  w.image(m.report.status, (m.unchanged & kSameStatus) != 0);
-  w.image(m.report.diagnostics, (m.unchanged & kSameDiagnostics) != 0);
-  w.image(m.report.slots, (m.unchanged & kSameSlots) != 0);
+  write_image(w, m.report.status, (m.unchanged & kSameStatus) != 0);
+  write_image(w, m.report.diagnostics, (m.unchanged & kSameDiagnostics) != 0);
+  write_image(w, m.report.slots, (m.unchanged & kSameSlots) != 0);
   fragment(done_id(node), Kind::Done, m.tick, body, out);
 }
 
@@ -322,7 +294,7 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
                  std::string& error) {
   out.kind = kind;
   out.tick = tick;
-  Reader r(body);
+  codec::Reader r = reader(body);
   switch (kind) {
     case Kind::Hello: {
       Hello& h = out.hello;
@@ -352,12 +324,10 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
         error = "tick input: wrong number of range beams";
         return false;
       }
-      std::size_t pos = r.pos();
-      if (!r.ok() || !decode_beams(body, pos, t.scan.range_m)) {
+      if (!r.ok() || !read_beams(r, t.scan.range_m)) {
         error = "tick input: malformed range beams";
         return false;
       }
-      r = Reader(body, pos);
       t.tx_pops = r.u16();
       t.bus_errors = r.u32();
       const std::uint32_t n = r.u32();
@@ -366,7 +336,7 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
         return false;
       }
       t.rx.resize(n);
-      for (can::Frame& f : t.rx) r.frame(f);
+      for (can::Frame& f : t.rx) read_frame(r, f);
       break;
     }
     case Kind::End: {
@@ -389,15 +359,16 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
         return false;
       }
       d.sent.resize(n);
-      for (can::Frame& f : d.sent) r.frame(f);
+      for (can::Frame& f : d.sent) read_frame(r, f);
       d.counters.tx_frames = r.u32();
       d.counters.rx_frames = r.u32();
       d.counters.tx_dropped = r.u32();
       d.counters.rx_dropped = r.u32();
       d.counters.bus_errors = r.u32();
       bool same_status = false, same_diag = false, same_slots = false;
-      if (!r.image(d.report.status, same_status) || !r.image(d.report.diagnostics, same_diag) ||
-          !r.image(d.report.slots, same_slots)) {
+      if (!read_image(r, d.report.status, same_status) ||
+          !read_image(r, d.report.diagnostics, same_diag) ||
+          !read_image(r, d.report.slots, same_slots)) {
         error = "done: report blocks do not match this build (sizes differ)";
         return false;
       }
@@ -431,7 +402,7 @@ Reassembler::Result Reassembler::reject(const char* why) {
 
 Reassembler::Result Reassembler::add(const PlantFrame& frame) {
   if (frame.len < kHeaderBytes || frame.len > kFrameBytes) return reject("fragment too short");
-  Reader h(std::span<const std::uint8_t>(frame.data.data(), kHeaderBytes));
+  codec::Reader h(frame.data.data(), kHeaderBytes);
   const hal::Tick tick = h.u32();
   const std::uint8_t kind = h.u8();
   const std::uint8_t version = h.u8();
@@ -466,7 +437,7 @@ Reassembler::Result Reassembler::add(const PlantFrame& frame) {
   active_ = false;
   const std::span<const std::uint8_t> all(bytes_);
   const std::span<const std::uint8_t> body = all.first(all.size() - 4);
-  Reader c(all, all.size() - 4);
+  codec::Reader c = reader(all.last(4));
   if (c.u32() != crc32(body)) return reject("CRC mismatch");
   std::string error;
   if (!decode_body(kind_, tick_, body, message_, error)) {

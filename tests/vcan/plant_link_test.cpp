@@ -215,6 +215,32 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   EXPECT_EQ(me.end.tick, 77u);
 }
 
+// The bytes of one message exactly as plant_link.hpp documents them, written out by hand: the
+// little-endian codec (pil/byte_stream.hpp) must produce this layout and no other.
+TEST(PlantLink, HelloBytesAreTheDocumentedLayout) {
+  Hello h{5, 7, 20, 0x01020304u, 0x1122334455667788u, Layout{0x0A0B, 0x0C0D, 0x0E0F, 0x1011}};
+  std::vector<PlantFrame> frames;
+  encode(h, frames);
+  ASSERT_EQ(frames.size(), 1u);
+  const std::vector<std::uint8_t> body = {
+      5,    7,    20,   0,                              // node, agents, step_ms
+      0x04, 0x03, 0x02, 0x01,                           // pid
+      0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,   // config digest
+      0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E, 0x11, 0x10};  // layout
+  const std::uint32_t crc = crc32(body);
+  std::vector<std::uint8_t> want = {0,  0,
+                                    0,  0,  // tick 0
+                                    1,  kFormatVersion,
+                                    0,  0,  // Hello, version, fragment 0
+                                    28, 0,
+                                    0,  0};  // 24 body bytes + CRC
+  want.insert(want.end(), body.begin(), body.end());
+  for (int k = 0; k < 4; ++k) want.push_back(static_cast<std::uint8_t>(crc >> (8 * k)));
+  ASSERT_EQ(frames[0].len, 48u);  // 40 bytes used: the next CAN FD length
+  want.resize(48, 0);
+  EXPECT_EQ(std::vector<std::uint8_t>(frames[0].data.begin(), frames[0].data.begin() + 48), want);
+}
+
 TEST(PlantLink, RejectsAndCountsMalformedFragments) {
   std::vector<PlantFrame> frames;
   encode(7, sample_input(), frames);

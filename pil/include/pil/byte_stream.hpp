@@ -1,9 +1,10 @@
 #pragma once
-// Little-endian byte streams over caller-owned buffers, for the processor-in-the-loop trace
-// files. Freestanding: the same code reads and writes the files on the host (std::FILE
-// adapters) and on the target (semihosting adapters). Every value is serialised byte by byte,
-// never by copying a struct, so compiler layout differences between host and target cannot
-// enter a file.
+// The project's one little-endian byte codec: the processor-in-the-loop trace files and the
+// hosted nodes' plant link (sim_host/plant_link.hpp) are written and read with it.
+// Freestanding: the same code reads and writes the files on the host (std::FILE adapters) and
+// on the target (semihosting adapters). Every value is serialised byte by byte, never by
+// copying a struct, so compiler layout differences between host and target cannot enter a
+// file.
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -33,7 +34,9 @@ class ByteSink {
 class Reader {
  public:
   Reader(ByteSource& source, std::uint8_t* buffer, std::size_t capacity)
-      : source_(source), buf_(buffer), cap_(capacity) {}
+      : source_(&source), buf_(buffer), data_(buffer), cap_(capacity) {}
+  // Reads the bytes of a span in place (no source, no copy).
+  Reader(const std::uint8_t* bytes, std::size_t n) : data_(bytes), len_(n) {}
 
   bool ok() const { return ok_; }
   void fail() { ok_ = false; }
@@ -59,6 +62,10 @@ class Reader {
     for (unsigned s = 0; s < 32; s += 8) v |= static_cast<std::uint32_t>(next()) << s;
     return v;
   }
+  std::uint64_t u64() {
+    const std::uint64_t lo = u32();
+    return lo | (static_cast<std::uint64_t>(u32()) << 32);
+  }
   float f32() { return std::bit_cast<float>(u32()); }
   // A bool is one byte, 0 or 1; anything else is a format error.
   bool flag() {
@@ -70,7 +77,7 @@ class Reader {
  private:
   void refill() {
     pos_ = 0;
-    len_ = ok_ ? source_.read_some(buf_, cap_) : 0;
+    len_ = ok_ && source_ != nullptr ? source_->read_some(buf_, cap_) : 0;
   }
   std::uint8_t next() {
     if (pos_ >= len_) {
@@ -81,12 +88,13 @@ class Reader {
       }
     }
     ++consumed_;
-    return buf_[pos_++];
+    return data_[pos_++];
   }
 
-  ByteSource& source_;
-  std::uint8_t* buf_;
-  std::size_t cap_;
+  ByteSource* source_ = nullptr;
+  std::uint8_t* buf_ = nullptr;
+  const std::uint8_t* data_;
+  std::size_t cap_ = 0;
   std::size_t pos_ = 0;
   std::size_t len_ = 0;
   std::size_t consumed_ = 0;
@@ -94,6 +102,7 @@ class Reader {
 };
 
 // Writes values to a sink through a buffer; flush() at the end. A failed write is sticky.
+// With capacity 0 every byte goes straight to the sink (nothing to flush).
 class Writer {
  public:
   Writer(ByteSink& sink, std::uint8_t* buffer, std::size_t capacity)
@@ -117,11 +126,19 @@ class Writer {
   void u32(std::uint32_t v) {
     for (unsigned s = 0; s < 32; s += 8) put(static_cast<std::uint8_t>((v >> s) & 0xFFu));
   }
+  void u64(std::uint64_t v) {
+    u32(static_cast<std::uint32_t>(v));
+    u32(static_cast<std::uint32_t>(v >> 32));
+  }
   void f32(float v) { u32(std::bit_cast<std::uint32_t>(v)); }
   void flag(bool v) { put(v ? std::uint8_t{1} : std::uint8_t{0}); }
 
  private:
   void put(std::uint8_t b) {
+    if (cap_ == 0) {
+      if (ok_) ok_ = sink_.write(&b, 1);
+      return;
+    }
     if (len_ == cap_) flush();
     buf_[len_++] = b;
   }
