@@ -16,6 +16,8 @@ add_library(sim_host STATIC
   src/sha256.cpp
   src/mission_metrics.cpp
   src/streaming_stats.cpp
+  src/diagnostics_json.cpp
+  src/firmware_parameters.cpp
 )
 target_include_directories(sim_host PUBLIC include)
 # The build's version and git commit, for the run identity (sim_host/run_outputs.hpp):
@@ -44,7 +46,7 @@ swarm_host(swarm_sim)
 # Processor-in-the-loop traces (docs/MCU.md): recorder, readers, comparison, host replay; the
 # recorder and checker tools the mcu tests run (tests/mcu).
 add_library(sim_host_pil STATIC src/pil.cpp)
-target_link_libraries(sim_host_pil PUBLIC sim_host hal_replay)
+target_link_libraries(sim_host_pil PUBLIC sim_host pil)
 swarm_host(sim_host_pil)
 add_executable(swarm_pil_record app/swarm_pil_record.cpp)
 target_link_libraries(swarm_pil_record PRIVATE sim_host_pil cli_text CLI11::CLI11)
@@ -62,7 +64,7 @@ add_library(sim_hosted STATIC
   src/socketcan_link.cpp
   src/live_run.cpp
 )
-target_link_libraries(sim_hosted PUBLIC sim_host hal_linux)
+target_link_libraries(sim_hosted PUBLIC sim_host hal_linux pil)
 swarm_host(sim_hosted)
 target_link_libraries(swarm_sim PRIVATE sim_hosted)
 add_executable(swarm_node app/swarm_node.cpp)

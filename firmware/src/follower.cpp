@@ -1,19 +1,12 @@
 // A follower: its V slot behind its immediate leader, its place in the queue behind its
 // temporary leader, and its Turn-Back slot, as the swarm's phase asks.
 #include "firmware/agent_controller.hpp"
+#include "firmware/body_frame.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 #include "firmware/queue.hpp"
 
 namespace swarm::fw {
-namespace {
-
-Point rotate(Offset o, float heading) {
-  const float c = fm::cos(heading), s = fm::sin(heading);
-  return {c * o.forward_m - s * o.left_m, s * o.forward_m + c * o.left_m};
-}
-
-}  // namespace
 
 void AgentController::follow(hal::Tick now) {
   status_.role = can::Role::Follower;
@@ -53,8 +46,8 @@ void AgentController::follow(hal::Tick now) {
     mode = can::Mode::TurnBack;
   } else if (queue) {
     ok = fly_queue(now, v, heading);
-    mode = status_.target_valid &&
-                   fm::hypot(status_.target.x - fix_.x_m, status_.target.y - fix_.y_m) < 1.5f
+    mode = status_.target_valid && fm::hypot(status_.target.x - fix_.x_m,
+                                             status_.target.y - fix_.y_m) < cfg_.queue_arrived_m
                ? can::Mode::Queue
                : can::Mode::Reshape;
   } else {
@@ -100,7 +93,7 @@ bool AgentController::fly_v_slot(hal::Tick now, Point& v, float& heading) {
     if (ahead == 1 || !neighbour(ahead, now, ref)) return false;
   }
   status_.leader = ahead;
-  const Point o = rotate(offset, ref.heading_rad);
+  const Point o = BodyToWorld(ref.heading_rad)(offset);
   return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
 }
 
@@ -185,12 +178,12 @@ bool AgentController::fly_turn_back_slot(hal::Tick now, Point& v, float& heading
   NeighbourState ref;
   if (chained_reference(slot, now, ref)) {
     status_.leader = slots_.agent_of(immediate_leader_slot(slot));
-    const Point o = rotate(offset_from_immediate_leader(slot, cfg_.v), ref.heading_rad);
+    const Point o = BodyToWorld(ref.heading_rad)(offset_from_immediate_leader(slot, cfg_.v));
     return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
   }
   if (!neighbour(1, now, ref)) return false;
   status_.leader = 1;
-  const Point o = rotate(slot_offset(slot, cfg_.v), ref.heading_rad);
+  const Point o = BodyToWorld(ref.heading_rad)(slot_offset(slot, cfg_.v));
   return track({ref.position.x + o.x, ref.position.y + o.y}, ref, v, heading);
 }
 

@@ -1,16 +1,12 @@
 // The swarm leader: its route, the gap passage, and the swarm's phases (Algorithm 1 on the
 // leader, where the Reshape&Avoidance decision is made and Turn-Back's registration runs).
 #include "firmware/agent_controller.hpp"
+#include "firmware/body_frame.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 
 namespace swarm::fw {
 namespace {
-
-Point to_world(Point body, float heading) {
-  const float c = fm::cos(heading), s = fm::sin(heading);
-  return {c * body.x - s * body.y, s * body.x + c * body.y};
-}
 
 float dot(Point a, Point b) {
   return a.x * b.x + a.y * b.y;
@@ -29,21 +25,22 @@ struct WorldGap {
 };
 
 WorldGap to_world(const Gap& g, Point here, float heading) {
-  const Point c = to_world(g.centre, heading);
-  const Point edge =
-      to_world({g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y}, heading);
+  const BodyToWorld rotate(heading);
+  const Point c = rotate(g.centre);
+  const Point edge = rotate(g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y);
   return {{here.x + c.x, here.y + c.y}, unit({edge.y, -edge.x})};
 }
 
 // The same passage as `t`: its centre beside t's axis by less than half its width (at least
-// 3 m), within 15 m along it (the far end of a passage comes into view from inside it and
-// moves the nearest points along the passage), and its axis within 45 degrees of t's (not
-// the space between two walls in a row, seen from the gap in the first).
-bool same_passage(const GapTrack& t, const WorldGap& g) {
+// same_gap_lateral_m), within same_gap_along_m along it (the far end of a passage comes into view
+// from inside it and moves the nearest points along the passage), and its axis within 45 degrees of
+// t's (not the space between two walls in a row, seen from the gap in the first).
+bool same_passage(const GapTrack& t, const WorldGap& g, const AgentConfig& cfg) {
   const Point d{g.centre.x - t.centre.x, g.centre.y - t.centre.y};
   const float lateral = fm::abs(d.x * t.axis.y - d.y * t.axis.x);
   const float along = dot(d, t.axis);
-  return lateral < fm::max(3.0f, 0.5f * t.width_m) && along > -15.0f && along < 15.0f &&
+  return lateral < fm::max(cfg.same_gap_lateral_m, 0.5f * t.width_m) &&
+         along > -cfg.same_gap_along_m && along < cfg.same_gap_along_m &&
          dot(g.axis, t.axis) > 0.7071f;
 }
 
@@ -166,7 +163,7 @@ bool AgentController::track_gap() {
     float seen_d = 0.0f;
     for (std::uint8_t k = 0; k < detection_.gap_count; ++k) {
       const WorldGap w = to_world(detection_.gaps[k], here, fix_.heading_rad);
-      if (!same_passage(gap_, w)) continue;
+      if (!same_passage(gap_, w, cfg_)) continue;
       const float d = fm::hypot(w.centre.x - gap_.centre.x, w.centre.y - gap_.centre.y);
       if (seen == nullptr || d < seen_d) {
         seen = &detection_.gaps[k];
@@ -189,7 +186,7 @@ bool AgentController::track_gap() {
     const WorldGap w = to_world(detection_.gap, here, fix_.heading_rad);
     // Nothing latched yet, or through it and this is the next one, ahead.
     const bool take =
-        !gap_.latched || (gap_.passed && !same_passage(gap_, w) &&
+        !gap_.latched || (gap_.passed && !same_passage(gap_, w, cfg_) &&
                           dot({w.centre.x - here.x, w.centre.y - here.y}, w.axis) > 0.0f);
     if (take) {
       if (gap_.latched) exit_ = ExitLine{};
@@ -238,7 +235,7 @@ void AgentController::apply_gap_memory() {
     Gap& g = detection_.gaps[k];
     const WorldGap w = to_world(g, here, fix_.heading_rad);
     for (const GapTrack& m : narrow_gaps_.gaps) {
-      if (m.latched && same_passage(m, w) && m.width_m < g.width_m) {
+      if (m.latched && same_passage(m, w, cfg_) && m.width_m < g.width_m) {
         g.width_m = m.width_m;
         changed = true;
       }
@@ -274,14 +271,15 @@ void AgentController::start_registration(hal::Tick now) {
   const Shape current = current_shape(now);
   std::array<float, 2 * kMaxAgents> src{};
   std::array<float, 2 * kMaxAgents> dst{};
-  const float c = fm::cos(fix_.heading_rad), s = fm::sin(fix_.heading_rad);
+  const BodyToWorld to_world(fix_.heading_rad);
   for (std::uint8_t i = 0; i + 1u < n; ++i) {
     const auto id = static_cast<std::uint8_t>(i + 2u);
     src[2u * i] = current.points(0, id - 1);
     src[2u * i + 1u] = current.points(1, id - 1);
     const Offset o = slot_offset(id, cfg_.v);  // slot i + 2
-    dst[2u * i] = fix_.x_m + c * o.forward_m - s * o.left_m;
-    dst[2u * i + 1u] = fix_.y_m + s * o.forward_m + c * o.left_m;
+    const Point slot = to_world.at({fix_.x_m, fix_.y_m}, o);
+    dst[2u * i] = slot.x;
+    dst[2u * i + 1u] = slot.y;
   }
   registration_.start(src.data(), dst.data(), static_cast<std::uint8_t>(n - 1u),
                       turn_back_params());
