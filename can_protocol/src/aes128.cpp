@@ -5,13 +5,15 @@
 namespace swarm::can {
 namespace {
 
-constexpr std::uint8_t rotl8(std::uint8_t x, int s) {
-  return static_cast<std::uint8_t>((x << s) | (x >> (8 - s)));
+constexpr std::uint8_t rotl8(std::uint8_t x, unsigned s) {
+  const unsigned v = x;
+  return static_cast<std::uint8_t>((v << s) | (v >> (8u - s)));
 }
 
 // Multiplication by x in GF(2^8) modulo the AES polynomial x^8 + x^4 + x^3 + x + 1.
 constexpr std::uint8_t xtime(std::uint8_t x) {
-  return static_cast<std::uint8_t>((x << 1) ^ ((x & 0x80u) != 0 ? 0x1Bu : 0x00u));
+  const unsigned v = x;
+  return static_cast<std::uint8_t>((v << 1u) ^ ((v & 0x80u) != 0 ? 0x1Bu : 0x00u));
 }
 
 // The S-box from its definition (FIPS-197 5.1.1): the multiplicative inverse in GF(2^8)
@@ -27,8 +29,8 @@ constexpr std::array<std::uint8_t, 256> make_sbox() {
     q = static_cast<std::uint8_t>(q ^ (q << 2));
     q = static_cast<std::uint8_t>(q ^ (q << 4));
     if ((q & 0x80u) != 0) q = static_cast<std::uint8_t>(q ^ 0x09u);
-    box[p] = static_cast<std::uint8_t>(q ^ rotl8(q, 1) ^ rotl8(q, 2) ^ rotl8(q, 3) ^ rotl8(q, 4) ^
-                                       0x63u);
+    box[p] = static_cast<std::uint8_t>(q ^ rotl8(q, 1u) ^ rotl8(q, 2u) ^ rotl8(q, 3u) ^
+                                       rotl8(q, 4u) ^ 0x63u);
   } while (p != 1);
   box[0] = 0x63;  // zero has no inverse; the affine map of 0
   return box;

@@ -8,7 +8,7 @@ AesBlock dbl(const AesBlock& in) {
   AesBlock out{};
   for (std::size_t i = 0; i < kAesBlockBytes; ++i) {
     const unsigned next = i + 1 < kAesBlockBytes ? (in[i + 1] >> 7u) : 0u;
-    out[i] = static_cast<std::uint8_t>((in[i] << 1u) | next);
+    out[i] = static_cast<std::uint8_t>((static_cast<unsigned>(in[i]) << 1u) | next);
   }
   if ((in[0] & 0x80u) != 0) out[kAesBlockBytes - 1] = static_cast<std::uint8_t>(out[15] ^ 0x87u);
   return out;
