@@ -374,14 +374,12 @@ def cmd_throughput(args) -> int:
     plan = planner.load_plan(args.dir)
     text = throughput_text(args.dir, plan, args.nodes, args.cores, args.runs)
     if args.into:
-        with open(args.into, encoding="utf-8") as f:
-            old = f.read()
-        if TP_BEGIN not in old or TP_END not in old:
-            raise spec.CampaignError(f"{args.into}: no throughput section ({TP_BEGIN})")
-        head, rest = old.split(TP_BEGIN, 1)
-        _, tail = rest.split(TP_END, 1)
-        with open(args.into, "w", encoding="utf-8") as f:
-            f.write(head + TP_BEGIN + "\n\n" + text + "\n" + TP_END + tail)
+        from . import report  # imported here, as in _report: it pulls in the plotting stack
+        try:
+            report.replace_section(args.into, "throughput", plan["campaign"]["name"],
+                                   "\n\n" + text + "\n", TP_BEGIN, TP_END)
+        except ValueError as e:
+            raise spec.CampaignError(str(e)) from None
     sys.stdout.write(text)
     return EXIT_OK
 

@@ -659,14 +659,25 @@ def into(doc_path: str, campaign_dir: str, plan: dict, recs: dict, out_dir: str)
         blocks.append(("h", b[1] + 1, b[2]) if b[0] == "h" else b)
     doc.blocks = blocks
     text = doc.markdown(f"{rel_out}/figures/")
+    replace_section(doc_path, "report", plan["campaign"]["name"], "\n\n" + text, BEGIN, END)
+
+
+def replace_section(doc_path: str, kind: str, name: str, inner: str, begin: str, end: str) -> None:
+    """Replaces a generated section of DOC_PATH by INNER: the one marked for this campaign
+    (`<!-- campaign-KIND:begin NAME -->` .. `<!-- campaign-KIND:end NAME -->`) when the document
+    has it, so one document can hold several campaigns, else the one between BEGIN and END."""
     with open(doc_path, encoding="utf-8") as f:
         old = f.read()
-    if BEGIN not in old or END not in old:
-        raise ValueError(f"{doc_path}: no generated section (the lines {BEGIN!r} and {END!r})")
-    head, rest = old.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
+    named = (f"<!-- campaign-{kind}:begin {name} -->", f"<!-- campaign-{kind}:end {name} -->")
+    if named[0] in old and named[1] in old:
+        begin, end = named
+    elif begin not in old or end not in old:
+        raise ValueError(f"{doc_path}: no generated section (the lines {begin!r} and {end!r}, "
+                         f"or {named[0]!r} and {named[1]!r})")
+    head, rest = old.split(begin, 1)
+    _, tail = rest.split(end, 1)
     with open(doc_path, "w", encoding="utf-8") as f:
-        f.write(head + BEGIN + "\n\n" + text + END + tail)
+        f.write(head + begin + inner + end + tail)
 
 
 # --- reference tables of docs/CAMPAIGN.md, generated from their sources ---------------------------
