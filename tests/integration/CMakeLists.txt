@@ -8,7 +8,8 @@ swarm_gtest(integration_test integration
 target_link_libraries(integration_test PRIVATE sim_host)
 target_compile_definitions(integration_test PRIVATE
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+  SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"
+  $<$<BOOL:${SWARM_SANITIZE}>:SWARM_SANITIZE=1>)
 
 # The bit-for-bit guard of refactors (tools/output_digests.py): every scenario in scenarios/
 # with both algorithms, and the mcu tests' PIL traces, against tests/data/output_digests.json.

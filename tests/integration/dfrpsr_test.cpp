@@ -52,6 +52,13 @@ void expect_safe_and_reformed(const nlohmann::json& m, const swarm::sim::Scenari
 // held to the same bounds, and a scenario added there is tested without being listed here.
 // Scenarios with [[fault]] entries (scenarios/fault_*.toml) are evidence of what faults do to
 // a firmware that does not handle them yet (issue 11), not variants: they are left out.
+// Under the sanitizers (asan preset, Debug) only swarms of up to kSanitizedMaxAgents fly: the
+// same code paths, while a 32-agent passage costs minutes of CI there (two_walls_32: about
+// 250 s per algorithm); the default build flies every one.
+#ifdef SWARM_SANITIZE
+constexpr std::size_t kSanitizedMaxAgents = 12;
+#endif
+
 std::vector<std::string> shipped_scenarios() {
   std::vector<std::string> names;
   for (const auto& e :
@@ -59,9 +66,11 @@ std::vector<std::string> shipped_scenarios() {
     if (e.path().extension() != ".toml") continue;
     const std::string name = e.path().stem().string();
     const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
-    if (!s.obstacles.empty() && s.faults.empty()) {
-      names.push_back(name);
-    }
+    if (s.obstacles.empty() || !s.faults.empty()) continue;
+#ifdef SWARM_SANITIZE
+    if (s.agents > kSanitizedMaxAgents) continue;
+#endif
+    names.push_back(name);
   }
   std::sort(names.begin(), names.end());
   return names;
@@ -96,12 +105,26 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, Variant,
 // section 4), and nothing without obstacles.
 TEST(Variant, EveryShippedScenarioWithObstaclesIsFlown) {
   const std::vector<std::string> names = shipped_scenarios();
-  for (const char* expected :
-       {"paper", "gap_left", "gap_right", "narrow_gap", "n15", "two_gaps", "crowd_n8_deep",
-        "crowd_n12_wide", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32", "noise_fix",
-        "noise_fix_range", "noise_fix_velocity", "paper_obsang_pos", "paper_chained",
-        "paper_obsang_pos_chained"}) {
-    EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
+  std::vector<const char*> expected = {"paper",
+                                       "gap_left",
+                                       "gap_right",
+                                       "narrow_gap",
+                                       "two_gaps",
+                                       "crowd_n8_deep",
+                                       "crowd_n12_wide",
+                                       "noise_fix",
+                                       "noise_fix_range",
+                                       "noise_fix_velocity",
+                                       "paper_obsang_pos",
+                                       "paper_chained",
+                                       "paper_obsang_pos_chained"};
+#ifndef SWARM_SANITIZE
+  for (const char* big : {"n15", "crowd_n16_gap_right", "crowd_n20_gap_left", "crowd_n32"}) {
+    expected.push_back(big);
+  }
+#endif
+  for (const char* e : expected) {
+    EXPECT_NE(std::find(names.begin(), names.end(), e), names.end()) << e;
   }
   EXPECT_EQ(std::find(names.begin(), names.end(), "v_flight_5"), names.end());
   EXPECT_EQ(std::find(names.begin(), names.end(), "fault_leader_crash"), names.end());
@@ -230,6 +253,9 @@ TEST(Reference, ChainedVTargetsTheSlotBehindTheAgentAhead) {
 // this found a crash (the avoidance returns buffer) and agents that the neighbour corrections
 // after avoidance steered into a block (minimum clearance -5 m).
 TEST(Reference, TheLargestSwarmHitsNothing) {
+#ifdef SWARM_SANITIZE
+  GTEST_SKIP() << "64 agents: minutes under the sanitizers; the default build flies it";
+#endif
   auto s = swarm::test::scenario("scenarios/paper.toml");
   s.agents = static_cast<std::uint32_t>(swarm::fw::kMaxAgents);
   // A follower that has turned back stays turned back for the episode: sliding back over the

@@ -142,12 +142,22 @@ TEST_P(GapsInSuccession, EveryAgentThroughEveryOpeningInTheQueue) {
   EXPECT_TRUE(m["mission"]["formation_regained"].get<bool>()) << m["mission"].dump();
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Scenarios, GapsInSuccession,
-    testing::Values(PassCase{"two_gaps", {{111.0, -9.0, -1.0}, {185.0, 1.0, 9.0}}},
-                    PassCase{"two_walls_left_right", {{101.0, 1.0, 9.0}, {136.0, -9.0, -1.0}}},
-                    PassCase{"two_walls_tight", {{101.0, -9.0, -1.0}, {121.0, 2.0, 10.0}}},
-                    PassCase{"two_blocks_loose", {{105.0, -4.0, 4.0}, {165.0, 2.0, 10.0}}},
-                    PassCase{"two_walls_32", {{101.0, 1.0, 9.0}, {136.0, -9.0, -1.0}}},
-                    PassCase{"narrow_beside_wide", {{107.0, -22.0, -12.0}}}),
-    [](const testing::TestParamInfo<PassCase>& i) { return std::string(i.param.scenario); });
+std::vector<PassCase> pass_cases() {
+  std::vector<PassCase> cases = {
+      PassCase{"two_gaps", {{111.0, -9.0, -1.0}, {185.0, 1.0, 9.0}}},
+      PassCase{"two_walls_left_right", {{101.0, 1.0, 9.0}, {136.0, -9.0, -1.0}}},
+      PassCase{"two_walls_tight", {{101.0, -9.0, -1.0}, {121.0, 2.0, 10.0}}},
+      PassCase{"two_blocks_loose", {{105.0, -4.0, 4.0}, {165.0, 2.0, 10.0}}},
+      PassCase{"narrow_beside_wide", {{107.0, -22.0, -12.0}}}};
+#ifndef SWARM_SANITIZE
+  // 32 agents: about 250 s under the sanitizers (asan preset, Debug) for the same code paths
+  // the smaller swarms take; the default build flies it.
+  cases.push_back(PassCase{"two_walls_32", {{101.0, 1.0, 9.0}, {136.0, -9.0, -1.0}}});
+#endif
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, GapsInSuccession, testing::ValuesIn(pass_cases()),
+                         [](const testing::TestParamInfo<PassCase>& i) {
+                           return std::string(i.param.scenario);
+                         });
