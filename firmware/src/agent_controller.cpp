@@ -47,6 +47,7 @@ AgentController::AgentController(const AgentConfig& config, hal::Hal hal)
     : cfg_(config), hal_(hal) {
   slots_.reset(cfg_.agent_count);
   queue_slots_ = slots_;
+  members_.reset(cfg_.agent_count);
   status_.slot = slots_.slot_of(cfg_.id);
   status_.role = cfg_.id == 1 ? can::Role::Leader : can::Role::Follower;
   fix_filter_.configure(cfg_.fix_sigma_m, cfg_.fix_velocity_sigma_mps, dt_s());
@@ -77,6 +78,7 @@ void AgentController::step() {
   ++diag_.steps;
 
   receive(now);
+  members_.update(table_, cfg_.id, now, boot_tick_, cfg_.offline_after_ticks);
   fix_ = fix_filter_.update(hal_.localization.read());
   hal_.range.read(scan_);
   if (!fix_.valid) {
@@ -137,6 +139,7 @@ void AgentController::dispatch(const can::Message& m, hal::Tick now) {
     return;
   }
   ++diag_.rx_accepted;
+  table_.on_frame(m.sender, now);
   switch (m.type) {
     case can::MessageType::AgentPose:
       table_.on_pose(m.sender, m.pose, now);

@@ -114,9 +114,13 @@ bool AgentController::track(Point target, const NeighbourState& ref, Point& v, f
 bool AgentController::fly_queue(hal::Tick now, Point& v, float& heading) {
   // Slots as they were when the episode began: the queue keeps its order while the agents
   // that have come out already fly to their assigned slots.
+  // An agent that is not a member (silent past its timeout) has left the queue: follow the one
+  // ahead of it instead (the predecessor rule), back to the leader at most.
   const std::uint8_t slot = queue_slots_.slot_of(cfg_.id);
-  const can::NodeId tl =
-      queue_slots_.agent_of(temporary_leader(slot, nav_.decision().merge, cfg_.agent_count));
+  const std::uint8_t tl_slot = temporary_leader(
+      slot, nav_.decision().merge, cfg_.agent_count,
+      [this](std::uint8_t s) { return members_.member(queue_slots_.agent_of(s)); });
+  const can::NodeId tl = queue_slots_.agent_of(tl_slot);
   NeighbourState ref;
   if (tl == 0 || !neighbour(tl, now, ref)) return fly_v_slot(now, v, heading);
   status_.leader = tl;

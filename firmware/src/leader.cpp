@@ -53,7 +53,8 @@ void AgentController::lead(hal::Tick now) {
   const SwarmPose me{{fix_.x_m, fix_.y_m}, fix_.heading_rad, true};
   const bool turn_back = phase_ == can::Phase::TurnBack && assignment_applied_;
   if (dfrpsr) apply_gap_memory();
-  nav_.step(detection_, fix_.heading_rad, me, current_shape(now), slots_, cfg_, dfrpsr, turn_back);
+  nav_.step(detection_, fix_.heading_rad, me, current_shape(now), slots_, cfg_, dfrpsr, turn_back,
+            &members_.registered());
 
   if (dfrpsr) {
     if (phase_ == can::Phase::Formation && nav_.psr()) {
@@ -89,8 +90,10 @@ void AgentController::lead(hal::Tick now) {
     if (phase_ == can::Phase::Reshape) {
       track_exit(now);
       // Turn-Back as soon as the leader is out: each follower turns back as it emerges.
-      // (Only with every follower's position known: CShape must be complete.)
-      if (exit_.known && !detection_.obs_flag && complete(current_shape(now), cfg_.agent_count)) {
+      // (Only with the position of every member of the episode known: CShape must be
+      // complete. A node silent past its timeout has left the episode and does not hold it.)
+      if (exit_.known && !detection_.obs_flag &&
+          complete(current_shape(now), cfg_.agent_count, &members_.members())) {
         start_registration(now);
       }
     }
@@ -100,17 +103,7 @@ void AgentController::lead(hal::Tick now) {
         registration_started_ = false;
       } else if (registering_ && registration_.run(cfg_.registration_work_per_step)) {
         registering_ = false;
-        const RegistrationResult& r = registration_.result();
-        assigned_.fill(0);
-        assigned_[1] = 1;
-        for (std::uint8_t i = 0; i < r.n; ++i) {
-          assigned_[i + 2u] = static_cast<std::uint8_t>(r.slot_of[i] + 2u);
-        }
-        if (!slots_.assign(assigned_, cfg_.agent_count)) ++diag_.encode_errors;
-        assignment_applied_ = true;
-        assignment_frames_left_ = static_cast<std::uint8_t>(fm::min(
-            255.0f, static_cast<float>(cfg_.agent_count) * static_cast<float>(cfg_.slot_repeats)));
-        assignment_cursor_ = 0;
+        assign_slots(&registration_.result());
       }
       if (assignment_applied_ && !nav_.psr()) {  // TShape == CShape: the formation is back
         phase_ = can::Phase::Formation;
@@ -208,6 +201,7 @@ bool AgentController::track_gap() {
 // as the followers judge it), or not known: the queue is still in the passage.
 bool AgentController::queue_in_passage(hal::Tick now) const {
   for (can::NodeId id = 2; id <= cfg_.agent_count; ++id) {
+    if (!members_.member(id)) continue;  // silent past its timeout: not waited for
     NeighbourState s;
     if (!neighbour(id, now, s)) return true;
     const Point d{s.position.x - gap_.centre.x, s.position.y - gap_.centre.y};
@@ -258,33 +252,67 @@ void AgentController::track_exit(hal::Tick) {
       gap_.latched ? gap_.axis : Point{fm::cos(fix_.heading_rad), fm::sin(fix_.heading_rad)};
 }
 
-// Turn-Back: register the followers' current positions (CShape) onto the V slots 2..n
-// around the leader's pose now (TShape). The registration then gets a fixed share of work
-// units every step (registration_work_per_step).
+// Turn-Back: register the followers' current positions (CShape) onto the V slots 2..m+1
+// around the leader's pose now (TShape), for the m followers that are members now (membership.hpp).
+// The V shrinks from its tail: the survivors take the innermost slots, and the slots of the
+// agents that are out (the outermost, m+2..n) stay empty; those agents keep them in the table
+// (in ID order) so that it stays one permutation for every node. The registration then gets a
+// fixed share of work units every step (registration_work_per_step).
 void AgentController::start_registration(hal::Tick now) {
   phase_ = can::Phase::TurnBack;
+  members_.freeze_registered();
   const std::uint8_t n = cfg_.agent_count;
-  if (n < 2) {
-    assignment_applied_ = true;
-    return;
-  }
   const Shape current = current_shape(now);
   std::array<float, 2 * kMaxAgents> src{};
   std::array<float, 2 * kMaxAgents> dst{};
   const BodyToWorld to_world(fix_.heading_rad);
-  for (std::uint8_t i = 0; i + 1u < n; ++i) {
-    const auto id = static_cast<std::uint8_t>(i + 2u);
-    src[2u * i] = current.points(0, id - 1);
-    src[2u * i + 1u] = current.points(1, id - 1);
-    const Offset o = slot_offset(id, cfg_.v);  // slot i + 2
+  std::uint8_t m = 0;
+  for (std::uint8_t id = 2; id <= n && id <= kMaxAgents; ++id) {
+    if (!members_.member(id)) continue;
+    registered_[m] = id;
+    src[2u * m] = current.points(0, id - 1);
+    src[2u * m + 1u] = current.points(1, id - 1);
+    const Offset o = slot_offset(static_cast<std::uint8_t>(m + 2u), cfg_.v);
     const Point slot = to_world.at({fix_.x_m, fix_.y_m}, o);
-    dst[2u * i] = slot.x;
-    dst[2u * i + 1u] = slot.y;
+    dst[2u * m] = slot.x;
+    dst[2u * m + 1u] = slot.y;
+    ++m;
   }
-  registration_.start(src.data(), dst.data(), static_cast<std::uint8_t>(n - 1u),
-                      turn_back_params());
+  if (n < 2) {
+    assignment_applied_ = true;
+    return;
+  }
+  if (m == 0) {  // every follower is out: nothing to register
+    assign_slots(nullptr);
+    return;
+  }
+  registration_.start(src.data(), dst.data(), m, turn_back_params());
   registering_ = true;
   registration_started_ = true;
+}
+
+// The table from the registration's permutation (r, over the registered followers; null when
+// none was), the leader in slot 1 and the agents out of the episode in the slots after the
+// registered ones, then sent to every agent.
+void AgentController::assign_slots(const RegistrationResult* r) {
+  const std::uint8_t n = cfg_.agent_count;
+  assigned_.fill(0);
+  assigned_[1] = 1;
+  std::uint8_t next = 2;
+  if (r != nullptr) {
+    for (std::uint8_t i = 0; i < r->n; ++i) {
+      assigned_[registered_[i]] = static_cast<std::uint8_t>(r->slot_of[i] + 2u);
+    }
+    next = static_cast<std::uint8_t>(next + r->n);
+  }
+  for (std::uint8_t id = 2; id <= n && id <= kMaxAgents; ++id) {
+    if (assigned_[id] == 0) assigned_[id] = next++;
+  }
+  if (!slots_.assign(assigned_, n)) ++diag_.encode_errors;
+  assignment_applied_ = true;
+  assignment_frames_left_ = static_cast<std::uint8_t>(
+      fm::min(255.0f, static_cast<float>(n) * static_cast<float>(cfg_.slot_repeats)));
+  assignment_cursor_ = 0;
 }
 
 Point AgentController::route_velocity(float& heading) {

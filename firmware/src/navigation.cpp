@@ -6,9 +6,10 @@
 
 namespace swarm::fw {
 
-float max_deviation(const Shape& a, const Shape& b, std::uint8_t n) {
+float max_deviation(const Shape& a, const Shape& b, std::uint8_t n, const AgentSet* counted) {
   float worst = 0.0f;
   for (std::uint8_t i = 0; i < n && i < kMaxAgents; ++i) {
+    if (counted != nullptr && !(*counted)[i + 1u]) continue;
     if (!a.known[i] || !b.known[i]) return -1.0f;
     const float dx = a.points(0, i) - b.points(0, i);
     const float dy = a.points(1, i) - b.points(1, i);
@@ -71,7 +72,7 @@ void Navigation::finish() {
 
 void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
                       const Shape& current, const SlotTable& slots, const AgentConfig& cfg,
-                      bool decide, bool turn_back) {
+                      bool decide, bool turn_back, const AgentSet* counted) {
   obs_flag_ = detection.obs_flag;
   if (obs_flag_) {
     if (decide) adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
@@ -80,7 +81,7 @@ void Navigation::step(const Detection& detection, float own_heading_rad, const S
     update_tshape(leader, slots, cfg);
   }
   cshape_ = current;
-  if (psr_ && turn_back) turn_back_check(cfg);
+  if (psr_ && turn_back) turn_back_check(cfg, counted);
 }
 
 void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
@@ -94,9 +95,10 @@ void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
   }
 }
 
-void Navigation::turn_back_check(const AgentConfig& cfg) {
-  // Algorithm 4's exit: TShape == CShape, within the slot tolerance for every agent.
-  const float dev = max_deviation(cshape_, tshape_, cfg.agent_count);
+void Navigation::turn_back_check(const AgentConfig& cfg, const AgentSet* counted) {
+  // Algorithm 4's exit: TShape == CShape, within the slot tolerance for every agent (every
+  // member of the episode, when the caller says who is).
+  const float dev = max_deviation(cshape_, tshape_, cfg.agent_count, counted);
   if (dev >= 0.0f && dev <= cfg.slot_tolerance_m) finish();
 }
 

@@ -50,6 +50,18 @@ bool NeighbourTable::online(can::NodeId id, hal::Tick now, std::uint16_t offline
   return e.has_heartbeat && now - e.heartbeat_tick < offline_after;
 }
 
+void NeighbourTable::on_frame(can::NodeId id, hal::Tick now) {
+  if (!valid_id(id)) return;
+  entries_[id].frame_tick = now;
+  entries_[id].has_frame = true;
+}
+
+bool NeighbourTable::heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const {
+  if (!valid_id(id)) return false;
+  const Entry& e = entries_[id];
+  return e.has_frame && now - e.frame_tick < timeout;
+}
+
 std::uint8_t NeighbourTable::online_count(hal::Tick now, std::uint16_t offline_after) const {
   std::uint8_t n = 0;
   for (std::size_t id = 1; id <= kMaxAgents; ++id) {

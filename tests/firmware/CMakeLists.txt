@@ -3,6 +3,7 @@ swarm_gtest(firmware_test unit
   formation_test.cpp
   rate_group_test.cpp
   neighbour_table_test.cpp
+  membership_test.cpp
   obstacle_detection_test.cpp
   navigation_test.cpp
   agent_controller_test.cpp

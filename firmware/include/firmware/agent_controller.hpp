@@ -24,6 +24,7 @@
 #include "firmware/avoidance.hpp"
 #include "firmware/diagnostics.hpp"
 #include "firmware/fix_filter.hpp"
+#include "firmware/membership.hpp"
 #include "firmware/navigation.hpp"
 #include "firmware/neighbour_table.hpp"
 #include "firmware/obstacle_detection.hpp"
@@ -103,6 +104,7 @@ class AgentController {
   const ControllerStatus& status() const { return status_; }
   const Navigation& navigation() const { return nav_; }
   const NeighbourTable& neighbours() const { return table_; }
+  const Membership& membership() const { return members_; }
   const Detection& detection() const { return detection_; }
   const SlotTable& slots() const { return slots_; }
   const GapTrack& gap() const { return gap_; }
@@ -141,6 +143,7 @@ class AgentController {
   void apply_gap_memory();
   void track_exit(hal::Tick now);
   void start_registration(hal::Tick now);
+  void assign_slots(const RegistrationResult* r);
   Point route_velocity(float& heading);
   Point gap_velocity();
 
@@ -160,6 +163,7 @@ class AgentController {
   Diagnostics diag_;
   ControllerStatus status_;
   NeighbourTable table_;
+  Membership members_;  // who is in the swarm, and in this episode (membership.hpp)
   Navigation nav_;
   SlotTable slots_;
   SlotTable queue_slots_;  // the table when the episode began: the queue's order (followers)
@@ -191,6 +195,7 @@ class AgentController {
   bool registering_ = false;
   bool registration_started_ = false;  // start() ran this step: anneal from the next
   std::array<std::uint8_t, kMaxAgents + 1> assigned_{};  // slot per agent from the registration
+  std::array<can::NodeId, kMaxAgents> registered_{};     // agent of each registered point
   std::uint8_t assignment_frames_left_ = 0;              // SlotAssignment frames still to send
   std::uint8_t assignment_cursor_ = 0;
   std::uint16_t formation_announce_ = 0;  // ticks we keep telling "formation" after an episode

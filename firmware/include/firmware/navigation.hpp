@@ -41,10 +41,11 @@ class Navigation {
 
   // One pass of Algorithm 1's loop body. `decide`: this agent makes the Reshape&Avoidance
   // decision from its own detection (the leader); `turn_back`: Turn-Back has its slots and
-  // PSR may clear once CShape matches TShape.
+  // PSR may clear once CShape matches TShape (for the agents in `counted`, when given: the
+  // episode's members; else every agent).
   void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
             const Shape& current, const SlotTable& slots, const AgentConfig& cfg, bool decide,
-            bool turn_back);
+            bool turn_back, const AgentSet* counted = nullptr);
 
   // A reshape decided elsewhere (the leader's ReshapeCommand): the follower's entry into
   // Reshape&Avoidance before its own sensor sees the obstacle.
@@ -61,7 +62,7 @@ class Navigation {
 
  private:
   void update_tshape(const SwarmPose& leader, const SlotTable& slots, const AgentConfig& cfg);
-  void turn_back_check(const AgentConfig& cfg);
+  void turn_back_check(const AgentConfig& cfg, const AgentSet* counted);
 
   bool obs_flag_ = false;
   bool psr_ = false;

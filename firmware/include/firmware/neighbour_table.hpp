@@ -44,6 +44,8 @@ class NeighbourTable {
   void on_pose(can::NodeId id, const can::AgentPose& m, hal::Tick now);
   void on_motion(can::NodeId id, const can::AgentMotion& m, hal::Tick now);
   void on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now);
+  // Any accepted frame of `id` (membership: a node is in the swarm while it is heard).
+  void on_frame(can::NodeId id, hal::Tick now);
 
   // Heartbeat seen within offline_after ticks.
   bool online(can::NodeId id, hal::Tick now, std::uint16_t offline_after) const;
@@ -52,6 +54,8 @@ class NeighbourTable {
   bool state(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
              NeighbourState& out) const;
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
+  // Some frame of `id` accepted within `timeout` ticks.
+  bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
 
  private:
   struct Entry {
@@ -60,9 +64,11 @@ class NeighbourTable {
     hal::Tick pose_tick = 0;
     hal::Tick motion_tick = 0;
     hal::Tick heartbeat_tick = 0;
+    hal::Tick frame_tick = 0;
     bool has_pose = false;
     bool has_motion = false;
     bool has_heartbeat = false;
+    bool has_frame = false;
     std::array<can::SequenceCheck, kStreamCount> sequence{};
   };
   static constexpr bool valid_id(can::NodeId id) { return id >= 1 && id <= kMaxAgents; }

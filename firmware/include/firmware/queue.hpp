@@ -50,6 +50,19 @@ inline can::NodeId temporary_leader(can::NodeId id, can::Merge merge, std::uint8
   return 0;
 }
 
+// The temporary leader of `id` when some agents are out (present(id) false: silent past their
+// timeout, firmware/membership.hpp): past each that is out to the one ahead of it, the same
+// predecessor rule, back to the leader at most.
+template <typename Present>
+inline can::NodeId temporary_leader(can::NodeId id, can::Merge merge, std::uint8_t n,
+                                    const Present& present) {
+  can::NodeId tl = temporary_leader(id, merge, n);
+  for (std::uint8_t k = 0; k < n && tl > 1 && !present(tl); ++k) {
+    tl = temporary_leader(tl, merge, n);
+  }
+  return tl;
+}
+
 // Position in the queue (0 = leader), or -1 if `id` is not in it.
 inline int queue_position(can::NodeId id, can::Merge merge, std::uint8_t n) {
   std::array<can::NodeId, kMaxAgents> order{};

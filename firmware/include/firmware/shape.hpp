@@ -23,13 +23,19 @@ struct Shape {
   void clear() { known.fill(false); }
 };
 
-// Largest distance between corresponding points of a and b over IDs 1..n; negative when
-// some agent is missing from either shape (then the shapes cannot be said to match).
-float max_deviation(const Shape& a, const Shape& b, std::uint8_t n);
+// A set of agent IDs; index = ID (0 unused).
+using AgentSet = std::array<bool, kMaxAgents + 1>;
 
-// Every agent 1..n has a point.
-inline bool complete(const Shape& s, std::uint8_t n) {
+// Largest distance between corresponding points of a and b over IDs 1..n (only those in
+// `counted`, when given); negative when one of them is missing from either shape (then the
+// shapes cannot be said to match).
+float max_deviation(const Shape& a, const Shape& b, std::uint8_t n,
+                    const AgentSet* counted = nullptr);
+
+// Every agent 1..n (every one in `counted`, when given) has a point.
+inline bool complete(const Shape& s, std::uint8_t n, const AgentSet* counted = nullptr) {
   for (std::uint8_t i = 0; i < n && i < kMaxAgents; ++i) {
+    if (counted != nullptr && !(*counted)[i + 1u]) continue;
     if (!s.known[i]) return false;
   }
   return true;

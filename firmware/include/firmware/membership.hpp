@@ -1,0 +1,70 @@
+#pragma once
+// Who is in the swarm, from its traffic, in ticks: an agent is a member while some frame of it
+// (heartbeat, state, ...) was accepted within offline_after_ticks (AgentConfig; 3 s by
+// default, 30 state periods: frame loss alone does not put a node out), and, before anyone
+// could have been heard, for offline_after_ticks from boot. A node that is not a member is out
+// of the queue tables (its follower follows the agent ahead of it: the predecessor rule), out
+// of Turn-Back's registration (it keeps one of the V's outermost slots, left empty) and out of
+// every check that ends a phase, so it cannot hold one.
+//
+// Rejoining: a node heard again is a member again at once: back in the queue tables and in
+// the next registration. Turn-Back's end is checked over the agents registered (the members
+// when the registration started, less any that go silent since): a node back during Turn-Back
+// keeps the slot it was given and is counted again from the next episode.
+//
+// The leader is always a member: its loss is leader election's business (issue 11), not this.
+#include <array>
+#include <cstdint>
+
+#include "firmware/capacities.hpp"
+#include "firmware/neighbour_table.hpp"
+#include "firmware/shape.hpp"
+#include "hal/clock.hpp"
+
+namespace swarm::fw {
+
+class Membership {
+ public:
+  // Every agent 1..n a member (at most kMaxAgents: the table's capacity).
+  void reset(std::uint8_t n) {
+    n_ = n > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : n;
+    live_.fill(false);
+    for (std::uint8_t id = 1; id <= n_; ++id) live_[id] = true;
+    registered_ = live_;
+  }
+
+  // Once per step, after receiving.
+  void update(const NeighbourTable& table, can::NodeId self, hal::Tick now, hal::Tick boot,
+              std::uint16_t offline_after) {
+    const bool grace = now - boot < offline_after;
+    for (std::uint8_t id = 1; id <= n_; ++id) {
+      const bool live = id == self || id == 1 || grace || table.heard(id, now, offline_after);
+      if (live_[id] && !live) ++left_;
+      live_[id] = live;
+      registered_[id] = registered_[id] && live;
+    }
+  }
+
+  // Turn-Back's registration starts: the members now are the agents it places and waits for.
+  void freeze_registered() { registered_ = live_; }
+
+  bool member(can::NodeId id) const { return id <= kMaxAgents && live_[id]; }
+  const AgentSet& members() const { return live_; }
+  // The agents the current Turn-Back placed and still hears.
+  const AgentSet& registered() const { return registered_; }
+  std::uint8_t count() const {
+    std::uint8_t k = 0;
+    for (std::uint8_t id = 1; id <= n_; ++id) k = static_cast<std::uint8_t>(k + live_[id]);
+    return k;
+  }
+  // Times a member went silent past its timeout.
+  std::uint32_t left() const { return left_; }
+
+ private:
+  std::uint8_t n_ = 0;
+  AgentSet live_{};
+  AgentSet registered_{};
+  std::uint32_t left_ = 0;
+};
+
+}  // namespace swarm::fw

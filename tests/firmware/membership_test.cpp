@@ -1,0 +1,81 @@
+// Membership from traffic, in ticks (firmware/membership.hpp), and the queue's predecessor rule
+// over agents that are out.
+#include "firmware/membership.hpp"
+
+#include <gtest/gtest.h>
+
+#include "firmware/queue.hpp"
+
+using namespace swarm;
+using namespace swarm::fw;
+
+TEST(Membership, EveryoneIsAMemberUntilTheTimeoutFromBoot) {
+  NeighbourTable t;
+  Membership m;
+  m.reset(4);
+  m.update(t, 2, 149, 0, 150);  // nobody heard yet, still within the timeout from boot
+  for (can::NodeId id = 1; id <= 4; ++id) EXPECT_TRUE(m.member(id)) << int(id);
+  m.update(t, 2, 150, 0, 150);
+  EXPECT_TRUE(m.member(1));  // the leader: leader loss is not membership's business
+  EXPECT_TRUE(m.member(2));  // itself
+  EXPECT_FALSE(m.member(3));
+  EXPECT_FALSE(m.member(4));
+  EXPECT_FALSE(m.member(5));  // beyond the swarm
+  EXPECT_EQ(m.count(), 2);
+  EXPECT_EQ(m.left(), 2u);
+}
+
+TEST(Membership, AnyFrameKeepsANodeInAndSilencePastTheTimeoutPutsItOut) {
+  NeighbourTable t;
+  Membership m;
+  m.reset(3);
+  t.on_frame(3, 100);
+  m.update(t, 2, 249, 0, 150);
+  EXPECT_TRUE(m.member(3));
+  m.update(t, 2, 250, 0, 150);  // 150 ticks without a frame
+  EXPECT_FALSE(m.member(3));
+  t.on_frame(3, 400);  // heard again: a member at once
+  m.update(t, 2, 400, 0, 150);
+  EXPECT_TRUE(m.member(3));
+  EXPECT_EQ(m.left(), 1u);
+}
+
+TEST(Membership, TheRegisteredSetIsFrozenAndOnlyShrinks) {
+  NeighbourTable t;
+  Membership m;
+  m.reset(4);
+  t.on_frame(3, 100);
+  t.on_frame(4, 100);
+  m.update(t, 2, 260, 0, 150);  // 3 and 4 out
+  t.on_frame(4, 260);
+  m.update(t, 2, 261, 0, 150);  // 4 back
+  m.freeze_registered();
+  EXPECT_FALSE(m.registered()[3]);
+  EXPECT_TRUE(m.registered()[4]);
+  t.on_frame(3, 262);  // 3 back after the registration: not counted in this Turn-Back
+  m.update(t, 2, 262, 0, 150);
+  EXPECT_TRUE(m.member(3));
+  EXPECT_FALSE(m.registered()[3]);
+  m.update(t, 2, 260 + 150, 0, 150);  // 4 silent again: out of the registered set too
+  EXPECT_FALSE(m.registered()[4]);
+}
+
+// fly_queue's rule: past a temporary leader that is out, to the one ahead of it.
+TEST(Membership, APredecessorThatIsOutIsSkippedInTheQueue) {
+  AgentSet member{};
+  member.fill(true);
+  const auto present = [&](std::uint8_t id) { return member[id]; };
+  // Right into left: queue 1,3,2,5,4.
+  EXPECT_EQ(temporary_leader(5, can::Merge::RightIntoLeft, 5, present), 2);
+  member[2] = false;
+  EXPECT_EQ(temporary_leader(5, can::Merge::RightIntoLeft, 5, present), 3);
+  EXPECT_EQ(temporary_leader(4, can::Merge::RightIntoLeft, 5, present), 5);
+  member[3] = false;
+  EXPECT_EQ(temporary_leader(5, can::Merge::RightIntoLeft, 5, present), 1);
+  // Left into right: 1,2,3,4,5; two out in a row.
+  member.fill(true);
+  member[3] = member[4] = false;
+  EXPECT_EQ(temporary_leader(5, can::Merge::LeftIntoRight, 5, present), 2);
+  EXPECT_EQ(temporary_leader(2, can::Merge::LeftIntoRight, 5, present), 1);
+  EXPECT_EQ(temporary_leader(1, can::Merge::LeftIntoRight, 5, present), 0);  // the leader
+}
