@@ -16,7 +16,9 @@ What is digested:
 
 metrics.json carries the build in its run identity. Before it is hashed, exactly these values of
 its "run" object are replaced, in the file's bytes, by "-": "version" (0.1.0 (git COMMIT)), "id"
-(a hash over the version) and "scenario_file" (the path as typed). Every other byte counts.
+(a hash over the version) and "scenario_file" (the path as typed), and so is the top-level
+"file" (the same path as typed: absolute here, so without this the fixture held the checkout's
+location and no other checkout could pass). Every other byte counts.
 
 A behaviour change (another issue) changes digests on purpose: rerun with --update and say in
 the commit why the outputs changed.
@@ -38,6 +40,7 @@ FORMAT = "swarm output digests 1"
 ALGORITHMS = ("dfrpsr", "sense_avoid")
 RUN_FILES = ("frames.log", "trace.csv", "metrics.json")
 VOLATILE_RUN_KEYS = ("version", "id", "scenario_file")
+VOLATILE_TOP_KEYS = ("file",)
 # The mcu tests' reference PIL run (tests/mcu/CMakeLists.txt: SWARM_MCU_SCENARIO, _LEADER,
 # _FOLLOWER defaults).
 PIL_SCENARIO = "paper.toml"
@@ -65,6 +68,14 @@ def metrics_digest(path):
         raw, n = re.subn(pattern, b'"' + key.encode() + b'": "-"', raw, count=1)
         if n != 1:
             raise RuntimeError(f"{path}: cannot find run.{key} in the file's bytes")
+    top = json.loads(raw)
+    for key in VOLATILE_TOP_KEYS:
+        if key not in top:
+            raise RuntimeError(f"{path}: {key} is missing (the fixture's rule expects it)")
+        pattern = re.escape(b'\n  "' + key.encode() + b'": ' + json.dumps(top[key]).encode())
+        raw, n = re.subn(pattern, b'\n  "' + key.encode() + b'": "-"', raw, count=1)
+        if n != 1:
+            raise RuntimeError(f"{path}: cannot find {key} in the file's bytes")
     return hashlib.sha256(raw).hexdigest()
 
 
@@ -115,7 +126,8 @@ def compute(args):
         shutil.rmtree(work, ignore_errors=True)
     return {
         "format": FORMAT,
-        "metrics_json": "bytes with run." + ", run.".join(VOLATILE_RUN_KEYS) + " replaced by \"-\"",
+        "metrics_json": "bytes with run." + ", run.".join(VOLATILE_RUN_KEYS) + ", "
+                        + ", ".join(VOLATILE_TOP_KEYS) + " replaced by \"-\"",
         "runs": runs,
         "pil": {"scenario": PIL_SCENARIO, "traces": pil_digests},
     }
