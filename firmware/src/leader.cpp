@@ -64,7 +64,7 @@ void AgentController::lead(hal::Tick now) {
           queue_in_passage(now)) {
         // Obstacles again before the queue is out of the gap: the episode goes on (one
         // episode spanning both): back to Reshape, the same queue, the next gap latched when
-        // in view, Turn-Back again after it. A new episode would reorder the queue (a new
+        // in view, Turn-Back again after it. Another episode would reorder the queue (a fresh
         // merge, the slots of this Turn-Back) around agents still in the passage.
         phase_ = can::Phase::Reshape;
         registering_ = false;
@@ -80,8 +80,8 @@ void AgentController::lead(hal::Tick now) {
     if (phase_ == can::Phase::Reshape && nav_.decision().reshape_case == can::ReshapeCase::Gap &&
         !track_gap()) {
       // A closer look found the latched gap narrower than Safe_dist: decide again without it
-      // (another gap wide enough, else case 2, the obstacles as one), as a new episode so
-      // that every follower leaves the queue for the new decision.
+      // (another gap wide enough, else case 2, the obstacles as one), as another episode so
+      // that every follower leaves the queue for the next decision.
       apply_gap_memory();
       nav_.finish();
       nav_.adopt(reshape_and_avoidance(detection_, fix_.heading_rad, cfg_.safe_dist_m));

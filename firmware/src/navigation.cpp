@@ -48,7 +48,7 @@ void Navigation::adopt(const ReshapeDecision& decision) {
     // One episode, one decision: the merge direction is latched (ObsAng changes sign as the
     // leader aligns); only an upgrade changes it: a second obstacle comes into view (single
     // obstacle -> narrow gap -> gap). A downgrade (the latched gap is too narrow after all)
-    // is a new episode (the leader's track_gap). The heading through the gap follows the
+    // starts another episode (the leader's track_gap). The heading through the gap follows the
     // latest detection.
     const bool upgrade = static_cast<std::uint8_t>(decision.reshape_case) >
                          static_cast<std::uint8_t>(decision_.reshape_case);
