@@ -587,6 +587,7 @@ def analyse(run):
     r = {}
     t = run.t
     r["t_first"], r["t_last"] = float(t[0]), float(t[-1])
+    r["faults"] = fault_events(run)
     r["stats"] = {p: pair_stats(d) for p, d in sorted(run.pairs.items())}
     # the paper's metric: each follower to its immediate leader, every sample; and the V pair
     # (A, its initial V leader) at every sample, whoever A follows
@@ -757,6 +758,56 @@ FOLLOWER_COLORS = ["tab:blue", "tab:orange", "tab:red", "tab:purple", "tab:brown
                    "lime", "black"]
 
 
+def fault_events(run):
+    """The injected faults metrics.json lists in "events" (kind "fault"), each numbered F1, F2,
+    ... in time order so that the figures and report.md name the same one."""
+    ev = run.metrics.get("events") if isinstance(run.metrics, dict) else None
+    out = []
+    for e in ev if isinstance(ev, list) else []:
+        if not isinstance(e, dict) or e.get("kind") != "fault":
+            continue
+        t0 = num(e.get("t_s"))
+        if t0 is None:
+            continue
+        dur = num(e.get("duration_s"))
+        agents = [a for a in e.get("agents", []) if isinstance(a, int) and not isinstance(a, bool)]
+        out.append({"t": t0, "dur": dur if dur is not None and dur > 0 else None,
+                    "agents": agents, "text": str(e.get("text", "fault"))})
+    out.sort(key=lambda f: f["t"])
+    for i, f in enumerate(out, 1):
+        f["name"] = f"F{i}"
+    return out
+
+
+def mark_faults_in_time(ax, faults):
+    """A hatched red band over each fault's window (a line if it has none), named F1, F2..."""
+    for i, f in enumerate(faults):
+        lab = "injected fault (F1..)" if i == 0 else None
+        if f["dur"] is not None:
+            ax.axvspan(f["t"], f["t"] + f["dur"], facecolor="none", edgecolor="tab:red",
+                       hatch="//", lw=0.0, alpha=0.5, zorder=0.5, label=lab)
+        else:
+            ax.axvline(f["t"], color="tab:red", ls="-.", lw=1.2, label=lab)
+        ax.annotate(f["name"], xy=(f["t"], 1.0), xycoords=("data", "axes fraction"),
+                    xytext=(2, -10), textcoords="offset points", color="tab:red", fontsize=8)
+
+
+def mark_faults_in_plane(ax, run, faults):
+    """A red cross where each faulted agent was when its fault began."""
+    first = True
+    for f in faults:
+        i = int(np.argmin(np.abs(run.t - f["t"]))) if len(run.t) else None
+        for a in f["agents"]:
+            j = run.col_of.get(a)
+            if i is None or j is None or not (np.isfinite(run.x[i, j]) and np.isfinite(run.y[i, j])):
+                continue
+            ax.plot(run.x[i, j], run.y[i, j], "X", color="tab:red", ms=9, mec="k", mew=0.6,
+                    zorder=8, label="fault begins (F1..)" if first else None)
+            ax.annotate(f"{f['name']}: {a}", (run.x[i, j], run.y[i, j]), xytext=(4, 4),
+                        textcoords="offset points", color="tab:red", fontsize=7, zorder=8)
+            first = False
+
+
 def agent_color(a):
     if a == 1:
         return LEADER_COLOR
@@ -811,6 +862,7 @@ def plot_trajectories(run, an, path, limits, title, dpi):
         i = int(np.argmin(np.abs(run.t - reform)))
         ax.plot(run.x[i, :], run.y[i, :], "kx", ms=7, mew=1.5, zorder=7,
                 label=f"formation regained ({reform:.1f} s)")
+    mark_faults_in_plane(ax, run, an["faults"])
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="datalim")
@@ -844,6 +896,7 @@ def plot_distances(run, an, path, title, tlim, ylim, dpi):
         src = "" if an["reform_src"] == "metrics.json" else ", trace estimate"
         ax.axvline(reform, color="k", ls="--", lw=1.4,
                    label=f"formation regained ({reform:.1f} s{src})")
+    mark_faults_in_time(ax, an["faults"])
     for (a, b), d in sorted(run.pairs.items()):
         temp = b != v_leader(a)
         ax.plot(run.t, d, color=agent_color(a), lw=1.3, ls="--" if temp else "-",
@@ -876,6 +929,7 @@ def plot_immediate(run, an, path, title, tlim, ylim, dpi):
     reform = an["reform"]
     if reform is not None and an["reform_trace_state"] != "never out of tolerance":
         ax.axvline(reform, color="k", ls="--", lw=1.4, label=f"formation regained ({reform:.1f} s)")
+    mark_faults_in_time(ax, an["faults"])
     for a, d in sorted(run.imm.items()):
         temp = run.imm_temporary[a]
         lab = pair_label(a, v_leader(a))
@@ -1058,6 +1112,20 @@ def write_report(path, title, d, da, s, sa, figs, whiskers, variants=(), main_la
              if r.scenario_path else "none: obstacles not drawn") for r, _ in runs],
     ]
     L += table(hdr, rows) + [""]
+
+    # --- injected faults (metrics.json "events"), named as in the figures ---
+    if any(a["faults"] for _, a in runs):
+        L += ["## Injected faults", "",
+              "From metrics.json `events` (kind `fault`); F1, F2, ... are the names the figures "
+              "use (hatched band over the window in the distance figures, a cross where the "
+              "agent was when it began in the trajectories).", ""]
+        frows = []
+        for r, a in runs:
+            for f in a["faults"]:
+                frows.append([r.label, f["name"], fmt(f["t"], 1),
+                              "—" if f["dur"] is None else fmt(f["dur"], 1),
+                              ", ".join(map(str, f["agents"])) or "—", f["text"]])
+        L += table(["run", "fault", "from (s)", "for (s)", "UAVs", "what"], frows) + [""]
 
     # --- ours vs paper ---
     L += ["## Ours vs paper", ""]

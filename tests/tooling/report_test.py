@@ -503,6 +503,49 @@ def cases(tool, tmp):
           "no metrics.json, DFRPSR only: exit 0, figures made, the report says so")
     check("no sense & avoid run" in rep, "DFRPSR only: the report says the comparison is missing")
 
+    # --- injected faults (metrics.json "events"): a table in report.md, marks in the figures ---
+    check("## Injected faults" not in read(rep_path), "no fault events: no faults section")
+    fa = os.path.join(tmp, "faults")
+    a, b, scen = make_runs(fa, with_file=True)
+    twin = os.path.join(tmp, "faults_twin")
+    ta, tb, tscen = make_runs(twin, with_file=True)
+    mpath = os.path.join(a, "metrics.json")
+    m = json.load(open(mpath))
+    m["events"] = [
+        {"kind": "fault", "t_s": 20.0, "text": "UAV 2 controller crashed (injected)",
+         "agents": [2]},
+        {"kind": "fault", "t_s": 5.0, "duration_s": 4.0, "agents": [1, 3],
+         "text": "burst frame loss | at UAVs 1, 3 (injected)"},
+        {"kind": "gap_entry", "t_s": 12.0, "text": "not a fault"},
+        {"kind": "fault", "t_s": "soon", "text": "malformed: ignored"},
+        "not an object"]
+    with open(mpath, "w") as f:
+        json.dump(m, f)
+    outs = []
+    for d_dir, s_dir, sc, name in ((a, b, scen, "with"), (ta, tb, tscen, "without")):
+        o = os.path.join(tmp, f"faults_report_{name}")
+        r = run(tool + ["--dfrpsr", d_dir, "--sense-avoid", s_dir, "--out", o, "--scenario", sc,
+                        "--title", "Synthetic gap"])
+        check(r.returncode == 0, f"fault events ({name}): exit 0 (got {r.returncode}: "
+              f"{r.stderr[-600:]})")
+        outs.append(o)
+    rep = read(os.path.join(outs[0], "report.md"))
+    check("## Injected faults" in rep, "fault events: report.md has an injected faults section")
+    check(row(rep, "DFRPSR", "F1", "5.0", "4.0", "1, 3", "burst frame loss \\| at UAVs 1, 3 (injected)"),
+          "fault events: F1 is the earliest, with its window, agents and escaped text")
+    check(row(rep, "DFRPSR", "F2", "20.0", "—", "2", "UAV 2 controller crashed (injected)"),
+          "fault events: F2 without a window shows none")
+    check("F3" not in rep and "not a fault" not in rep and "malformed" not in rep,
+          "fault events: other kinds and malformed events are left out")
+    for f in ("fig2a_trajectories.png", "fig2b_distances_dfrpsr.png",
+              "fig2b_immediate_leader_dfrpsr.png"):
+        with open(os.path.join(outs[0], f), "rb") as x, open(os.path.join(outs[1], f), "rb") as y:
+            check(x.read() != y.read(), f"fault events: {f} is marked (differs from the run "
+                  "without faults)")
+    for f in ("fig2a_trajectories_sense_avoid.png", "fig2c_distances_sense_avoid.png"):
+        with open(os.path.join(outs[0], f), "rb") as x, open(os.path.join(outs[1], f), "rb") as y:
+            check(x.read() == y.read(), f"fault events: {f} of the run without faults unchanged")
+
 
 if __name__ == "__main__":
     sys.exit(main())
