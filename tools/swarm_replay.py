@@ -25,7 +25,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import traceback
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -340,13 +339,5 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt:
-        sys.exit(130)
-    except SystemExit:
-        raise
-    except BaseException:  # noqa: BLE001 - last resort: exit status 1 with the traceback
-        traceback.print_exc()
-        print(f"{PROG}: error: unexpected failure (see the traceback above)", file=sys.stderr)
-        sys.exit(1)
+    from scenario_view import run_main
+    run_main(main, PROG)

@@ -32,8 +32,10 @@ import json
 import math
 import os
 import sys
-import traceback
 from pathlib import Path
+
+import scenario_view
+from scenario_view import InputError, number as num, run_main
 
 PROG = "swarm_report"
 
@@ -85,10 +87,6 @@ np = None   # imported in main() so that --help works without numpy/matplotlib
 plt = None
 
 
-class InputError(Exception):
-    """Missing or unusable input: exit status 2."""
-
-
 # ------------------------------------------------------------------------------------------
 # Small helpers
 
@@ -104,14 +102,6 @@ def fmt(v, nd=2):
     if isinstance(v, int):
         return str(v)
     return f"{float(v):.{nd}f}"
-
-
-def num(v):
-    """v as a float if it is a finite number (not a bool), else None."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 def v_leader(agent):
@@ -487,50 +477,13 @@ def load_scenario(run, explicit):
             run.note("no scenario file (pass --scenario): obstacles not drawn, default "
                      "tolerances used")
             return
-    try:
-        import tomllib
-    except ImportError:
-        run.note("tomllib is unavailable (Python < 3.11): scenario not read")
-        return
-    try:
-        with open(path, "rb") as f:
-            sc = tomllib.load(f)
-    except OSError as e:
-        raise InputError(f"cannot open scenario {path}: {e.strerror}") from e
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"scenario {path}: {e}") from e
+    sc = scenario_view.read(path)
     run.scenario = sc
     run.scenario_path = path
     run.scenario_source = source
-    obstacles = sc.get("obstacle", [])
-    if not isinstance(obstacles, list):
-        run.note(f"{path}: [[obstacle]] is not an array of tables; no obstacles drawn")
-        obstacles = []
-    for i, ob in enumerate(obstacles):
-        verts = ob.get("vertices") if isinstance(ob, dict) else None
-        pts = []
-        if isinstance(verts, list):
-            for p in verts:
-                if (isinstance(p, list) and len(p) == 2 and num(p[0]) is not None
-                        and num(p[1]) is not None):
-                    pts.append((float(p[0]), float(p[1])))
-                else:
-                    pts = []
-                    break
-        if len(pts) < 3:
-            run.note(f"{path}: obstacle[{i}] has no usable vertices; not drawn")
-            continue
-        name = ob.get("name", "") if isinstance(ob.get("name", ""), str) else ""
-        run.obstacles.append((name or f"obstacle[{i}]", pts))
-    route = sc.get("mission", {}).get("route", []) if isinstance(sc.get("mission"), dict) else []
-    if isinstance(route, list):
-        run.route = [(float(p[0]), float(p[1])) for p in route
-                     if isinstance(p, list) and len(p) == 2
-                     and num(p[0]) is not None and num(p[1]) is not None]
-    name = sc.get("scenario", {}).get("name") if isinstance(sc.get("scenario"), dict) else None
-    mname = run.metrics.get("scenario") if run.metrics_ok else None
-    if isinstance(name, str) and isinstance(mname, str) and name != mname:
-        run.note(f'scenario file {path} is "{name}" but metrics.json says "{mname}"')
+    run.obstacles.extend(scenario_view.obstacles(sc, path, run.note))
+    run.route = scenario_view.route(sc)
+    scenario_view.check_name(sc, path, run.metrics if run.metrics_ok else {}, run.note)
 
 
 def scenario_value(run, table, key, default):
@@ -1541,13 +1494,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except KeyboardInterrupt:
-        sys.exit(130)
-    except SystemExit:
-        raise
-    except BaseException:  # noqa: BLE001 - last resort: exit status 1 with the traceback
-        traceback.print_exc()
-        print(f"{PROG}: error: unexpected failure (see the traceback above)", file=sys.stderr)
-        sys.exit(1)
+    run_main(main, PROG)

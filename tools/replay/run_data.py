@@ -13,7 +13,7 @@ rendered headless, and the interactive page draw the same thing.
 
 import base64
 import json
-import math
+import sys
 import zlib
 from pathlib import Path
 
@@ -42,8 +42,9 @@ TRACE_COLUMNS = {
 SEVERITIES = ("info", "notice", "warn", "fault")
 
 
-class InputError(Exception):
-    """Missing or unusable input: exit status 2."""
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tools/: scenario_view
+from scenario_view import InputError  # noqa: E402
+import scenario_view  # noqa: E402
 
 
 class Run:
@@ -171,18 +172,7 @@ def load_metrics(run, path):
         run.note(f"metrics.json says {n} agents, trace.csv has {len(run.agents)}")
 
 
-def _num(v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-def _point(p):
-    if isinstance(p, list) and len(p) == 2 and _num(p[0]) is not None and \
-            _num(p[1]) is not None:
-        return [float(p[0]), float(p[1])]
-    return None
+_num = scenario_view.number
 
 
 def load_scenario(run, explicit):
@@ -205,35 +195,12 @@ def load_scenario(run, explicit):
         else:
             run.note("no scenario file (pass --scenario): no obstacles drawn")
             return
-    import tomllib
-    try:
-        with open(path, "rb") as fh:
-            sc = tomllib.load(fh)
-    except OSError as e:
-        raise InputError(f"cannot open scenario {path}: {e.strerror}") from e
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"scenario {path}: {e}") from e
+    sc = scenario_view.read(path)
     run.scenario, run.scenario_path = sc, path
-    obstacles = sc.get("obstacle", [])
-    if not isinstance(obstacles, list):
-        run.note(f"{path}: [[obstacle]] is not an array of tables; no obstacles drawn")
-        obstacles = []
-    for i, ob in enumerate(obstacles):
-        verts = ob.get("vertices") if isinstance(ob, dict) else None
-        pts = [_point(p) for p in verts] if isinstance(verts, list) else []
-        if len(pts) < 3 or any(p is None for p in pts):
-            run.note(f"{path}: obstacle[{i}] has no usable vertices; not drawn")
-            continue
-        name = ob.get("name") if isinstance(ob.get("name"), str) else f"obstacle[{i}]"
-        run.obstacles.append({"name": name, "pts": pts})
-    mission = sc.get("mission") if isinstance(sc.get("mission"), dict) else {}
-    route = mission.get("route", [])
-    run.route = [p for p in (_point(q) for q in route) if p is not None] \
-        if isinstance(route, list) else []
-    name = sc.get("scenario", {}).get("name") if isinstance(sc.get("scenario"), dict) else None
-    mname = run.metrics.get("scenario")
-    if isinstance(name, str) and isinstance(mname, str) and name != mname:
-        run.note(f'scenario file {path} is "{name}" but metrics.json says "{mname}"')
+    run.obstacles = [{"name": n, "pts": [list(p) for p in pts]}
+                     for n, pts in scenario_view.obstacles(sc, path, run.note)]
+    run.route = [list(p) for p in scenario_view.route(sc)]
+    scenario_view.check_name(sc, path, run.metrics, run.note)
 
 
 # ------------------------------------------------------------------------------------------
