@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "scenario_text.hpp"
 #include "sim_host/can_bus.hpp"
 #include "sim_host/fault_injector.hpp"
 #include "sim_host/run.hpp"
@@ -19,42 +20,19 @@
 namespace swarm::sim {
 namespace {
 
+using test::doc;
+using test::expect_error;
+using test::parse;
+
 using hal::sim::SimCanPort;
 
 constexpr std::uint64_t kTick = 20'000'000;  // 20 ms
 constexpr std::uint64_t kSecond = 1'000'000'000;
 
-std::string doc(std::initializer_list<const char*> lines) {
-  std::string s;
-  for (const char* l : lines) {
-    s += l;
-    s += '\n';
-  }
-  return s;
-}
-
 // Lines 1-6: a small swarm; fault entries follow from line 7.
 std::string with_faults(const std::string& faults, int agents = 3) {
   return "[scenario]\nname = \"t\"\n[swarm]\nagents = " + std::to_string(agents) +
          "\n[mission]\nroute = [[100, 0]]\n" + faults;
-}
-
-Scenario parse(const std::string& text) {
-  return parse_scenario(text, "t.toml", 64);
-}
-
-void expect_error(const std::string& text, const std::string& prefix,
-                  std::initializer_list<const char*> fragments) {
-  try {
-    parse(text);
-    ADD_FAILURE() << "no error; expected " << prefix;
-  } catch (const ScenarioError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.rfind(prefix, 0), 0u) << "message: " << msg << "\nexpected prefix: " << prefix;
-    for (const char* f : fragments) {
-      EXPECT_NE(msg.find(f), std::string::npos) << "message: " << msg << "\nmissing: " << f;
-    }
-  }
 }
 
 Fault loss_fault(double loss, std::vector<std::uint32_t> nodes = {1}) {
@@ -87,6 +65,21 @@ can::Frame frame(std::uint32_t id) {
 }
 
 // --- the loss models -----------------------------------------------------------------------------
+
+// N ports on a bus whose frames the faults act on; the test sends and transfers tick by tick.
+template <std::size_t N>
+struct FaultyBus {
+  FaultyBus(std::vector<Fault> faults, std::uint64_t seed)
+      : inj(std::move(faults), seed, N, kTick) {
+    bus.set_faults(&inj);
+    for (std::size_t i = 0; i < N; ++i) ports[i] = &p[i];
+  }
+  FaultInjector inj;
+  CanBus bus{CanBusConfig{}};
+  SimCanPort p[N];
+  SimCanPort* ports[N];
+  std::vector<DeliveredFrame> delivered;
+};
 
 TEST(FrameLoss, RandomRateMatchesTheProbability) {
   for (const double p : {0.05, 0.2, 0.5}) {
@@ -169,12 +162,8 @@ TEST(FrameLoss, TheBusDeliversToTheOthersAndLogsTheFrame) {
   Fault f = loss_fault(1.0, {2});
   f.from_s = 1.0;
   f.until_s = 2.0;
-  FaultInjector inj({f}, 1, 3, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[3];
-  SimCanPort* ports[3] = {&p[0], &p[1], &p[2]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<3> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   can::Frame got;
   int rx2 = 0, rx3 = 0;
   for (std::uint64_t k = 0; k < 150; ++k) {
@@ -198,12 +187,8 @@ TEST(TxSilent, FramesWaitInTheQueueAndGoWhenItIsBack) {
   f.nodes = {1};
   f.from_s = 0.0;
   f.until_s = 0.1;  // 5 ticks
-  FaultInjector inj({f}, 1, 2, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[2];
-  SimCanPort* ports[2] = {&p[0], &p[1]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<2> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   for (std::uint64_t k = 0; k < 5; ++k) {
     p[0].send(frame(0x200 + static_cast<std::uint32_t>(k)));
     p[1].send(frame(0x300));
@@ -226,12 +211,8 @@ TEST(BusOff, AForcedNodeNeitherSendsNorReceives) {
   f.nodes = {2};
   f.from_s = 0.0;
   f.until_s = 0.04;  // 2 ticks
-  FaultInjector inj({f}, 1, 2, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[2];
-  SimCanPort* ports[2] = {&p[0], &p[1]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<2> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   for (std::uint64_t k = 0; k < 2; ++k) {
     p[0].send(frame(0x100));
     p[1].send(frame(0x200));
@@ -261,12 +242,8 @@ TEST(BusErrors, ThirtyTwoErrorsPutTheTransmitterInBusOff) {
   f.nodes = {1};
   f.error_rate = 1.0;
   f.restart_ms = 0.0;  // never restarts
-  FaultInjector inj({f}, 1, 3, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[3];
-  SimCanPort* ports[3] = {&p[0], &p[1], &p[2]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<3> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   const can::Frame fr = frame(0x1234);
   p[0].send(fr);
   bus.transfer(ports, 0, kTick, delivered);
@@ -299,12 +276,8 @@ TEST(BusErrors, TheControllerRestartsAfterRestartMsAnd128Times11Bits) {
   f.error_rate = 1.0;
   f.until_s = 0.01;  // the errors stop after 10 ms
   f.restart_ms = 5.0;
-  FaultInjector inj({f}, 1, 2, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[2];
-  SimCanPort* ports[2] = {&p[0], &p[1]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<2> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   const can::Frame fr = frame(0x1234);
   p[0].send(fr);
   bus.transfer(ports, 0, kTick, delivered);
@@ -327,12 +300,8 @@ TEST(BusErrors, HalfTheAttemptsDestroyedStillEndsInBusOff) {
   f.nodes = {1};
   f.error_rate = 0.5;
   f.restart_ms = 1.0;
-  FaultInjector inj({f}, 5, 2, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[2];
-  SimCanPort* ports[2] = {&p[0], &p[1]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<2> fixture({f}, 5);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   for (std::uint64_t k = 0; k < 50; ++k) {
     for (int j = 0; j < 10; ++j) p[0].send(frame(0x100));
     bus.transfer(ports, k * kTick, (k + 1) * kTick, delivered);
@@ -350,12 +319,8 @@ TEST(Babble, BackToBackTheFloodTakesTheWholeBus) {
   f.kind = FaultKind::Babble;
   f.nodes = {2};
   f.babble_frame = frame(0);
-  FaultInjector inj({f}, 1, 3, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[3];
-  SimCanPort* ports[3] = {&p[0], &p[1], &p[2]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<3> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   p[0].send(frame(0x10));
   p[1].send(frame(0x20));
   bus.transfer(ports, 0, kTick, delivered);
@@ -377,12 +342,8 @@ TEST(Babble, WithAnIntervalItStartsOnTimeOnAnIdleBus) {
   f.babble_frame = frame(0);
   f.interval_ms = 5.0;
   f.from_s = 0.001;
-  FaultInjector inj({f}, 1, 2, kTick);
-  CanBus bus(CanBusConfig{});
-  bus.set_faults(&inj);
-  SimCanPort p[2];
-  SimCanPort* ports[2] = {&p[0], &p[1]};
-  std::vector<DeliveredFrame> delivered;
+  FaultyBus<2> fixture({f}, 1);
+  auto& [inj, bus, p, ports, delivered] = fixture;
   bus.transfer(ports, 0, kTick, delivered);
   const std::uint64_t per = bits_to_ns(frame_bits(frame(0)), 1'000'000);
   ASSERT_EQ(delivered.size(), 4u);  // at 1, 6, 11, 16 ms

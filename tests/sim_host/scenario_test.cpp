@@ -6,41 +6,17 @@
 #include <initializer_list>
 #include <string>
 
+#include "scenario_text.hpp"
 #include "sim_host/world.hpp"
 
 namespace swarm::sim {
 namespace {
 
-constexpr std::uint32_t kMaxAgents = 64;
+using test::doc;
+using test::expect_error;
+using test::parse;
 
-// Lines joined, so that line numbers in a test read off the list: line k is element k - 1.
-std::string doc(std::initializer_list<const char*> lines) {
-  std::string s;
-  for (const char* l : lines) {
-    s += l;
-    s += '\n';
-  }
-  return s;
-}
-
-Scenario parse(const std::string& text) {
-  return parse_scenario(text, "t.toml", kMaxAgents);
-}
-
-// The error starts with "t.toml:LINE:" (or whatever prefix) and names every fragment.
-void expect_error(const std::string& text, const std::string& prefix,
-                  std::initializer_list<const char*> fragments) {
-  try {
-    parse(text);
-    ADD_FAILURE() << "no error; expected " << prefix;
-  } catch (const ScenarioError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.rfind(prefix, 0), 0u) << "message: " << msg << "\nexpected prefix: " << prefix;
-    for (const char* f : fragments) {
-      EXPECT_NE(msg.find(f), std::string::npos) << "message: " << msg << "\nmissing: " << f;
-    }
-  }
-}
+constexpr std::uint32_t kMaxAgents = test::kParserMaxAgents;
 
 // The three required keys, lines 1-6; tests append from line 7.
 #define REQUIRED \
