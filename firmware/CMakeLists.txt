@@ -1,15 +1,20 @@
 # The agent controller: fixed-step, allocation-free, behind the HAL.
 add_library(firmware STATIC
   src/agent_controller.cpp
-  src/leader.cpp
+  src/link.cpp
+  src/swarm_state.cpp
+  src/leader_planner.cpp
+  src/gap_passage.cpp
+  src/follower_planner.cpp
+  src/broadcast.cpp
   src/fix_filter.cpp
-  src/follower.cpp
   src/avoidance.cpp
   src/navigation.cpp
   src/neighbour_table.cpp
   src/obstacle_detection.cpp
   src/registration.cpp
   src/safe_velocity.cpp
+  src/safety_filter.cpp
 )
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)

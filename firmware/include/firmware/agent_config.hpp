@@ -24,8 +24,12 @@ enum class Algorithm : std::uint8_t { Dfrpsr, SenseAvoid };
 // their time at another step (state_period_ticks * 20 ms = 100 ms).
 inline constexpr std::uint32_t kDefaultStepMs = 20;
 
+// The swarm's leader at start (the paper's UAV 1, slot 1). Who leads is swarm state
+// (swarm_state.hpp), which starts from this; nothing else names the leader's ID.
+inline constexpr can::NodeId kFirstLeader = 1;
+
 struct AgentConfig {
-  can::NodeId id = 1;            // also the agent's initial slot; 1 is the swarm leader
+  can::NodeId id = 1;            // also the agent's initial slot; kFirstLeader leads
   std::uint8_t agent_count = 1;  // agents in the swarm (IDs 1..agent_count)
   Algorithm algorithm = Algorithm::Dfrpsr;
 

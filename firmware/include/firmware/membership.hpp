@@ -34,11 +34,11 @@ class Membership {
   }
 
   // Once per step, after receiving.
-  void update(const NeighbourTable& table, can::NodeId self, hal::Tick now, hal::Tick boot,
-              std::uint16_t offline_after) {
+  void update(const NeighbourTable& table, can::NodeId self, can::NodeId leader, hal::Tick now,
+              hal::Tick boot, std::uint16_t offline_after) {
     const bool grace = now - boot < offline_after;
     for (std::uint8_t id = 1; id <= n_; ++id) {
-      const bool live = id == self || id == 1 || grace || table.heard(id, now, offline_after);
+      const bool live = id == self || id == leader || grace || table.heard(id, now, offline_after);
       if (live_[id] && !live) ++left_;
       live_[id] = live;
       registered_[id] = registered_[id] && live;

@@ -28,8 +28,9 @@ class SlotTable {
 
   // Replaces the table if `slot_of` (indexed by agent ID 1..n) is a permutation of 1..n with the
   // leader in slot 1; false (table unchanged) otherwise.
-  bool assign(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of, std::uint8_t n) {
-    if (n != n_ || n == 0 || slot_of[1] != 1) return false;
+  bool assign(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of, std::uint8_t n,
+              can::NodeId leader) {
+    if (n != n_ || n == 0 || leader < 1 || leader > n || slot_of[leader] != 1) return false;
     std::array<bool, kMaxAgents + 1> used{};
     for (std::uint8_t a = 1; a <= n; ++a) {
       const std::uint8_t s = slot_of[a];

@@ -1,0 +1,70 @@
+#pragma once
+// A follower's planner: its V slot behind its immediate leader, its place in the queue behind
+// its temporary leader, and its Turn-Back slot, as the swarm's phase asks. It returns the
+// velocity it wants flown (the safety filter has the last word), the point aimed at and the
+// agent followed; without any reference it says so (the controller hovers).
+//
+// Memory between steps: whether a leader state was ever available (1 byte), whether this
+// passage is behind it (1 byte + the passage it was judged in, 4 bytes) and the temporary
+// leader's path in the queue (QueueTrail, 40 points: 324 bytes).
+#include <array>
+#include <cstdint>
+
+#include "firmware/link.hpp"
+#include "firmware/safety_filter.hpp"
+#include "firmware/swarm_state.hpp"
+
+namespace swarm::fw {
+
+// The path a follower's temporary leader has flown in the queue (its broadcast positions, one
+// every 1/16 of the queue spacing), so that the follower flies the path one spacing behind it
+// rather than cut its turns: aiming one spacing behind it along its velocity puts the aim
+// point inside the turn, and down a queue of N the cuts add up (two gaps in a row, the second
+// on the other side: the fourth in the queue hit the first wall's edge).
+struct QueueTrail {
+  static constexpr std::size_t kPoints = 40;  // 2.5 spacings of path
+  std::array<Point, kPoints> p{};
+  std::uint8_t head = 0;   // index of the newest point
+  std::uint8_t count = 0;  // points stored
+  can::NodeId of = 0;      // the temporary leader it is the path of
+  std::uint8_t epoch = 0;
+};
+
+struct FollowerPlan {
+  bool ok = false;  // false: no reference at all (mode: Standby before one, Failsafe after)
+  VelocityRequest request;
+  Point target;            // the point aimed at (when ok)
+  can::NodeId leader = 0;  // followed: immediate leader (V) or temporary leader (queue)
+  can::Mode mode = can::Mode::Formation;  // unless the safety filter avoids
+};
+
+class FollowerPlanner {
+ public:
+  FollowerPlan plan(const hal::LocalizationFix& fix, const Detection& detection,
+                    const NeighbourView& others, const Membership& members, SwarmState& swarm,
+                    const AgentConfig& cfg);
+
+ private:
+  // What one way of flying gives: the velocity towards its target, or nothing.
+  struct Aim {
+    bool ok = false;
+    Point velocity;
+    float heading_rad = 0.0f;
+    Point target;
+    can::NodeId leader = 0;
+  };
+  Aim fly_v_slot(const hal::LocalizationFix& fix, const NeighbourView& others,
+                 const SwarmState& swarm, const AgentConfig& cfg) const;
+  Aim fly_queue(const hal::LocalizationFix& fix, const NeighbourView& others,
+                const Membership& members, const SwarmState& swarm, const AgentConfig& cfg);
+  Aim fly_turn_back_slot(const hal::LocalizationFix& fix, const NeighbourView& others,
+                         const SwarmState& swarm, const AgentConfig& cfg) const;
+  bool trail_point(const NeighbourState& tl, const AgentConfig& cfg, Point& aim, Point& tangent);
+
+  bool had_reference_ = false;         // a leader state was ever available
+  bool emerged_ = false;               // out of this passage once, in Turn-Back
+  std::uint32_t emerged_passage_ = 0;  // the passage (SwarmState::passage) emerged_ is of
+  QueueTrail trail_;                   // the temporary leader's path (in the queue)
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,91 @@
+#pragma once
+// The leader's gap passage (part of its planner, leader_planner.hpp): the gap it latches and
+// flies through, the gaps it has found too narrow, and the exit line where it left the
+// obstacles. World frame throughout.
+//
+// Memory between steps: the latched gap (GapTrack, 32 bytes), NarrowGapMemory (4 gaps, 136
+// bytes) and the exit line (20 bytes).
+#include <array>
+#include <cstdint>
+
+#include "firmware/agent_config.hpp"
+#include "firmware/link.hpp"
+#include "firmware/navigation.hpp"
+#include "firmware/obstacle_detection.hpp"
+#include "hal/localization.hpp"
+#include "hal/range_sensor.hpp"
+
+namespace swarm::fw {
+
+// The gap the leader is flying through, world frame.
+struct GapTrack {
+  bool latched = false;
+  Point centre;
+  Point axis{1.0f, 0.0f};  // unit, direction of passage
+  float width_m = 0.0f;
+  bool passed = false;  // the leader is through
+};
+
+// Gaps the leader has found narrower than Safe_dist (world frame): a later, coarser look at
+// one of them (from farther, or another angle) never makes it wide enough again. The world
+// is static, so they are kept for the mission; when all slots are used the oldest goes.
+struct NarrowGapMemory {
+  static constexpr std::size_t kCapacity = 4;
+  std::array<GapTrack, kCapacity> gaps{};  // `latched`: the slot is in use
+  std::uint8_t next = 0;                   // the slot the next one takes
+  std::uint32_t overwritten = 0;           // gaps forgotten to make room (reported, not silent)
+};
+
+// Where the leader left the obstacles: Turn-Back starts there.
+struct ExitLine {
+  bool known = false;
+  Point point;
+  Point axis{1.0f, 0.0f};
+};
+
+class GapPassage {
+ public:
+  // Another episode: no gap latched, no exit line (the narrow gaps are kept).
+  void restart() {
+    gap_ = GapTrack{};
+    exit_ = ExitLine{};
+  }
+
+  // Latches the gap of the current detection, follows it while it stays the same passage, and
+  // moves on to the next one once the leader is through (two gaps in a row). The latched width
+  // is the narrowest any look at the passage has shown (each look is an upper bound of the true
+  // width, docs/ALGORITHM.md "Gap width"). False when that has fallen below Safe_dist: the gap
+  // is then forgotten as a passage and remembered as too narrow.
+  bool track(const Detection& detection, const hal::LocalizationFix& fix,
+             const hal::RangeScan& scan, const AgentConfig& cfg);
+  // What the leader knows of the gaps in view: one it found too narrow stays too narrow (a look
+  // from farther or from another angle can only show it wider than it is). Then
+  // Detection::gap is chosen again.
+  void apply_memory(Detection& detection, const hal::LocalizationFix& fix,
+                    const AgentConfig& cfg) const;
+  // The exit line: where the leader is once through the gap, or once no obstacle is ahead of
+  // it in the avoidance cases.
+  void track_exit(const ReshapeDecision& decision, const Detection& detection,
+                  const hal::LocalizationFix& fix);
+  // Pure pursuit of a point on the gap's axis a little ahead of the leader: aligned with the
+  // passage before it reaches it, at cruise speed (the swarm does not slow down). `target`:
+  // the point pursued.
+  Point velocity(const hal::LocalizationFix& fix, const AgentConfig& cfg, Point& target) const;
+  // Some follower is not yet out of the gap latched last (by the exit margin past its centre,
+  // as the followers judge it), or not known: the queue is still in the passage.
+  bool queue_in_passage(const NeighbourView& others, const Membership& members, can::NodeId leader,
+                        const AgentConfig& cfg) const;
+
+  const GapTrack& gap() const { return gap_; }
+  const NarrowGapMemory& narrow_gaps() const { return narrow_gaps_; }
+  const ExitLine& exit_line() const { return exit_; }
+
+ private:
+  void remember_narrow_gap(const GapTrack& g);
+
+  GapTrack gap_;
+  NarrowGapMemory narrow_gaps_;
+  ExitLine exit_;
+};
+
+}  // namespace swarm::fw

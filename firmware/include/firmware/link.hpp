@@ -1,0 +1,69 @@
+#pragma once
+// Link, the stage that takes the bus in: every frame received this step decoded, checked
+// (sender, rolling counter per sender and message type) and put where it belongs: the
+// others' broadcast state into the neighbour table, the leader's words (ReshapeCommand,
+// SlotAssignment, GapReport from the agent SwarmState names leader) to SwarmState, the only
+// writer of what they change. Then membership: who has been heard within the timeout.
+//
+// Memory between steps: the neighbour table (per agent: latest pose and motion, the ticks
+// they came, rolling-counter state per message type) and the membership sets:
+// sizeof(Link), about 60 bytes per agent of kMaxAgents.
+#include <cstdint>
+
+#include "firmware/agent_config.hpp"
+#include "firmware/diagnostics.hpp"
+#include "firmware/membership.hpp"
+#include "firmware/neighbour_table.hpp"
+#include "firmware/shape.hpp"
+#include "firmware/swarm_state.hpp"
+#include "hal/can_port.hpp"
+#include "hal/localization.hpp"
+
+namespace swarm::fw {
+
+// The table as one step sees it: every neighbour's state at this step's tick, unusable once
+// older than the configured age. What the stages after the link read of the others.
+struct NeighbourView {
+  const NeighbourTable& table;
+  hal::Tick now;
+  std::uint16_t stale_after;
+  float dt_s;
+  bool state(can::NodeId id, NeighbourState& out) const {
+    return table.state(id, now, stale_after, dt_s, out);
+  }
+};
+
+// CShape: this agent's own fix and the state of every neighbour known now.
+Shape current_shape(const hal::LocalizationFix& fix, const NeighbourView& others, can::NodeId self,
+                    std::uint8_t agent_count);
+
+class Link {
+ public:
+  explicit Link(std::uint8_t agent_count) { members_.reset(agent_count); }
+
+  // Reads the port until it is empty or kMaxRxFramesPerStep frames were taken.
+  void receive(hal::CanPort& can, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
+               Diagnostics& diag);
+  // Once per step, after receive().
+  void update_membership(can::NodeId self, can::NodeId leader, hal::Tick now, hal::Tick boot,
+                         std::uint16_t offline_after) {
+    members_.update(table_, self, leader, now, boot, offline_after);
+  }
+  // The leader's Turn-Back starts: the members now are the agents it places and waits for.
+  void freeze_registered() { members_.freeze_registered(); }
+
+  NeighbourView view(hal::Tick now, std::uint16_t stale_after, float dt_s) const {
+    return NeighbourView{table_, now, stale_after, dt_s};
+  }
+  const NeighbourTable& neighbours() const { return table_; }
+  const Membership& membership() const { return members_; }
+
+ private:
+  void dispatch(const can::Message& m, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
+                Diagnostics& diag);
+
+  NeighbourTable table_;
+  Membership members_;  // who is in the swarm, and in this episode (membership.hpp)
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,94 @@
+#pragma once
+// Swarm state: what this agent knows of the swarm as a whole, and the ONLY writer of it: the
+// phase, the reshape episode (epoch), whether this epoch's Turn-Back slots are in force, who
+// the leader is, the slot tables and Algorithm 1's flags and decision (Navigation). On a
+// follower it changes by the leader's words (the link hands them over: ReshapeCommand,
+// SlotAssignment, GapReport); on the leader by its planner's calls (leader_planner.hpp), each a
+// named transition of docs/ALGORITHM.md:
+//
+//   Formation --begin_episode--> Reshape --begin_turn_back--> TurnBack --formation_regained-->
+//   Formation; TurnBack --continue_episode--> Reshape (obstacles again before the queue is out)
+//
+// The role is data: this agent leads while its ID is leader(), which starts as kFirstLeader
+// (agent_config.hpp) and is the one place to change it.
+//
+// Memory between steps: all of it (about 2 * (kMaxAgents + 1) * 2 bytes of slot tables, the
+// collector's 2 * (kMaxAgents + 1), Navigation's two shapes of 9 * kMaxAgents bytes, a few
+// flags): see sizeof(SwarmState).
+#include <cstdint>
+
+#include "can_protocol/messages.hpp"
+#include "firmware/agent_config.hpp"
+#include "firmware/navigation.hpp"
+#include "firmware/slot_table.hpp"
+
+namespace swarm::fw {
+
+class SwarmState {
+ public:
+  SwarmState(const AgentConfig& cfg);
+
+  // --- the role ----------------------------------------------------------------------------
+  can::NodeId leader() const { return leader_; }
+  bool leads(can::NodeId id) const { return id == leader_; }
+
+  // --- the leader's words, as the link receives them (followers) ----------------------------
+  // The leader's word on the swarm's phase. Followers start reshaping on it before their own
+  // sensors see the obstacle.
+  void on_reshape_command(const can::ReshapeCommand& m, const AgentConfig& cfg);
+  void on_slot_assignment(const can::SlotAssignment& m, const AgentConfig& cfg);
+  void on_gap_report(const can::GapReport& m);
+
+  // --- the leader's transitions (leader_planner.cpp) ----------------------------------------
+  void begin_episode();     // epoch + 1, Reshape, no Turn-Back slots
+  void continue_episode();  // TurnBack -> Reshape in the same episode (another gap)
+  void begin_turn_back() { phase_ = can::Phase::TurnBack; }
+  // Turn-Back's table in force; false (table unchanged, still in force) if it is no
+  // permutation with the leader in slot 1.
+  bool apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of, std::uint8_t n);
+  void assignment_in_force() { assignment_applied_ = true; }
+  void formation_regained() { phase_ = can::Phase::Formation; }
+  // Reshape&Avoidance decided again (the leader): PSR <- false, then the new decision.
+  void redecide(const ReshapeDecision& d) {
+    nav_.finish();
+    nav_.adopt(d);
+  }
+
+  // One pass of Algorithm 1 (Navigation::step) on this state's slot table.
+  void navigate(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+                const Shape& current, const AgentConfig& cfg, bool decide, bool turn_back,
+                const AgentSet* counted = nullptr) {
+    nav_.step(detection, own_heading_rad, leader, current, slots_, cfg, decide, turn_back, counted);
+  }
+
+  // --- reading -----------------------------------------------------------------------------
+  can::Phase phase() const { return phase_; }
+  std::uint8_t epoch() const { return epoch_; }
+  bool assignment_applied() const { return assignment_applied_; }
+  const SlotTable& slots() const { return slots_; }
+  // The table when the episode began: the queue's order (followers).
+  const SlotTable& queue_slots() const { return queue_slots_; }
+  const Navigation& navigation() const { return nav_; }
+  const ReshapeDecision& decision() const { return nav_.decision(); }
+  // The leader's GapReport (followers).
+  bool has_gap_centre() const { return has_gap_centre_; }
+  Point gap_centre() const { return gap_centre_; }
+  // Counts the passages of the episodes: a new episode and a Turn-Back sent back into the
+  // queue each start one (a follower's "out of the passage" holds within one).
+  std::uint32_t passage() const { return passage_; }
+
+ private:
+  can::NodeId leader_;
+  can::Phase phase_ = can::Phase::Formation;
+  std::uint8_t epoch_ = 0;
+  bool assignment_applied_ = false;  // Turn-Back slots of this epoch in force
+  SlotTable slots_;
+  SlotTable queue_slots_;
+  SlotAssignmentCollector collector_;
+  Navigation nav_;
+  bool has_gap_centre_ = false;
+  Point gap_centre_;
+  std::uint32_t passage_ = 0;
+};
+
+}  // namespace swarm::fw

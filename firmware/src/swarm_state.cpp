@@ -1,0 +1,71 @@
+#include "firmware/swarm_state.hpp"
+
+#include "firmware/fmath.hpp"
+
+namespace swarm::fw {
+
+SwarmState::SwarmState(const AgentConfig& cfg) : leader_(kFirstLeader) {
+  slots_.reset(cfg.agent_count);
+  queue_slots_ = slots_;
+}
+
+void SwarmState::on_reshape_command(const can::ReshapeCommand& m, const AgentConfig& cfg) {
+  if (leads(cfg.id) || cfg.algorithm != Algorithm::Dfrpsr) return;
+  const bool new_episode = m.epoch != epoch_;
+  if (new_episode) {
+    epoch_ = m.epoch;
+    queue_slots_ = slots_;  // a Turn-Back of this episode must not reorder the queue
+    assignment_applied_ = false;
+    has_gap_centre_ = false;
+    ++passage_;
+    nav_.finish();
+  }
+  if (m.phase == can::Phase::Formation) {
+    if (nav_.psr()) nav_.finish();
+    phase_ = can::Phase::Formation;
+    return;
+  }
+  if (!new_episode && phase_ == can::Phase::TurnBack && m.phase == can::Phase::Reshape) {
+    // The episode goes on through another gap: back into the queue, and Turn-Back after it
+    // with the assignment that comes then.
+    assignment_applied_ = false;
+    ++passage_;
+  }
+  nav_.adopt(ReshapeDecision{m.reshape_case, m.merge, m.heading_deg * fm::kRadPerDeg});
+  phase_ = m.phase;
+}
+
+void SwarmState::on_slot_assignment(const can::SlotAssignment& m, const AgentConfig& cfg) {
+  if (leads(cfg.id) || m.epoch != epoch_ || m.agent_count != cfg.agent_count) return;
+  if (collector_.add(m.epoch, m.agent, m.slot, m.agent_count) &&
+      slots_.assign(collector_.slots(), collector_.count(), leader_)) {
+    assignment_applied_ = true;
+  }
+}
+
+void SwarmState::on_gap_report(const can::GapReport& m) {
+  gap_centre_ = {m.centre_x_m, m.centre_y_m};
+  has_gap_centre_ = true;
+}
+
+void SwarmState::begin_episode() {
+  epoch_ = static_cast<std::uint8_t>(epoch_ + 1u);
+  phase_ = can::Phase::Reshape;
+  assignment_applied_ = false;
+  ++passage_;
+}
+
+void SwarmState::continue_episode() {
+  phase_ = can::Phase::Reshape;
+  assignment_applied_ = false;
+  ++passage_;
+}
+
+bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of,
+                                  std::uint8_t n) {
+  const bool ok = slots_.assign(slot_of, n, leader_);
+  assignment_applied_ = true;
+  return ok;
+}
+
+}  // namespace swarm::fw
