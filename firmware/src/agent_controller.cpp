@@ -72,13 +72,7 @@ Announcements AgentController::lead(const SensorFrame& in, const NeighbourView& 
   status_.target_valid = p.target_valid;
   status_.waypoint = leader_.route().waypoint();
   status_.route_done = leader_.route().done();
-  const SafeCommand c =
-      safety_.filter(p.request, in.fix, sense_.scan(), detection_, others, cfg_.id, cfg_);
-  if (c.infeasible) ++diag_.separation_infeasible;
-  status_.setpoint = c.setpoint;
-  status_.avoiding = c.avoiding;
-  const bool dfrpsr = cfg_.algorithm == Algorithm::Dfrpsr;
-  status_.mode = c.avoiding ? (dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid) : p.mode;
+  fly(in, others, p.request, p.mode);
   return p.announce;
 }
 
@@ -97,13 +91,20 @@ void AgentController::follow(const SensorFrame& in, const NeighbourView& others)
   status_.leader = p.leader;
   status_.target = p.target;
   status_.target_valid = true;
+  fly(in, others, p.request, p.mode);
+}
+
+// Safety and the status of a planned step: the velocity the safety filter gives, and the
+// mode the planner asked for unless avoidance changed the velocity.
+void AgentController::fly(const SensorFrame& in, const NeighbourView& others,
+                          const VelocityRequest& request, can::Mode planned) {
   const SafeCommand c =
-      safety_.filter(p.request, in.fix, sense_.scan(), detection_, others, cfg_.id, cfg_);
+      safety_.filter(request, in.fix, sense_.scan(), detection_, others, cfg_.id, cfg_);
   if (c.infeasible) ++diag_.separation_infeasible;
   status_.setpoint = c.setpoint;
   status_.avoiding = c.avoiding;
   const bool dfrpsr = cfg_.algorithm == Algorithm::Dfrpsr;
-  status_.mode = c.avoiding ? (dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid) : p.mode;
+  status_.mode = c.avoiding ? (dfrpsr ? can::Mode::Avoidance : can::Mode::SenseAvoid) : planned;
 }
 
 }  // namespace swarm::fw

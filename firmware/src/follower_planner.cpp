@@ -10,22 +10,25 @@
 namespace swarm::fw {
 namespace {
 
-// Every follower mode ends here: fly to `target`, which moves with `ref`, with its velocity as
-// feed-forward and a proportional pull on the remaining error.
-struct Track {
-  bool ok;
-  Point velocity;
-  float heading_rad;
-  Point target;
-};
+using Aim = FollowerPlanner::Aim;
 
-Track track(Point target, const NeighbourState& ref, const hal::LocalizationFix& fix,
-            const AgentConfig& cfg) {
+// Every follower mode ends here: fly to `target`, which moves with `ref`, with its velocity as
+// feed-forward and a proportional pull on the remaining error; `followed` is reported.
+Aim track(Point target, const NeighbourState& ref, can::NodeId followed,
+          const hal::LocalizationFix& fix, const AgentConfig& cfg) {
   return {true,
           {ref.velocity.x + cfg.slot_gain_per_s * (target.x - fix.x_m),
            ref.velocity.y + cfg.slot_gain_per_s * (target.y - fix.y_m)},
           ref.heading_rad,
-          target};
+          target,
+          followed};
+}
+
+// A slot `offset` from `ref` (in its body frame).
+Aim around(const NeighbourState& ref, Offset offset, can::NodeId followed,
+           const hal::LocalizationFix& fix, const AgentConfig& cfg) {
+  const Point o = BodyToWorld(ref.heading_rad)(offset);
+  return track({ref.position.x + o.x, ref.position.y + o.y}, ref, followed, fix, cfg);
 }
 
 // The chained V's reference: the state of the agent one slot ahead on the leg, when the
@@ -133,9 +136,7 @@ FollowerPlanner::Aim FollowerPlanner::fly_v_slot(const hal::LocalizationFix& fix
     offset = offset_from_immediate_leader(slot, cfg.v);
     if (swarm.leads(ahead) || !others.state(ahead, ref)) return {};
   }
-  const Point o = BodyToWorld(ref.heading_rad)(offset);
-  const Track t = track({ref.position.x + o.x, ref.position.y + o.y}, ref, fix, cfg);
-  return {t.ok, t.velocity, t.heading_rad, t.target, ahead};
+  return around(ref, offset, ahead, fix, cfg);
 }
 
 // The queue: queue spacing behind the temporary leader, along its direction of travel, so
@@ -164,21 +165,18 @@ FollowerPlanner::Aim FollowerPlanner::fly_queue(const hal::LocalizationFix& fix,
   }
   const float speed = fm::hypot(ref.velocity.x, ref.velocity.y);
   Point aim, tangent;
-  Track t;
   if (trail_point(ref, cfg, aim, tangent)) {
     // On its path one spacing back, moving along the path at its speed.
     NeighbourState on_path = ref;
     on_path.velocity = {tangent.x * speed, tangent.y * speed};
-    t = track(aim, on_path, fix, cfg);
-  } else {
-    // Not yet a spacing of path (the episode has just begun): behind it along its velocity.
-    const Point dir = speed > 0.3f ? Point{ref.velocity.x / speed, ref.velocity.y / speed}
-                                   : Point{fm::cos(ref.heading_rad), fm::sin(ref.heading_rad)};
-    t = track({ref.position.x - dir.x * cfg.queue_spacing_m,
-               ref.position.y - dir.y * cfg.queue_spacing_m},
-              ref, fix, cfg);
+    return track(aim, on_path, tl, fix, cfg);
   }
-  return {t.ok, t.velocity, t.heading_rad, t.target, tl};
+  // Not yet a spacing of path (the episode has just begun): behind it along its velocity.
+  const Point dir = speed > 0.3f ? Point{ref.velocity.x / speed, ref.velocity.y / speed}
+                                 : Point{fm::cos(ref.heading_rad), fm::sin(ref.heading_rad)};
+  return track(
+      {ref.position.x - dir.x * cfg.queue_spacing_m, ref.position.y - dir.y * cfg.queue_spacing_m},
+      ref, tl, fix, cfg);
 }
 
 // Adds the temporary leader's position to its path when it has moved on by a sixteenth of
@@ -222,15 +220,11 @@ FollowerPlanner::Aim FollowerPlanner::fly_turn_back_slot(const hal::Localization
   const std::uint8_t slot = slots.slot_of(cfg.id);
   NeighbourState ref;
   if (chained_reference(slot, others, slots, cfg, ref)) {
-    const can::NodeId ahead = slots.agent_of(immediate_leader_slot(slot));
-    const Point o = BodyToWorld(ref.heading_rad)(offset_from_immediate_leader(slot, cfg.v));
-    const Track t = track({ref.position.x + o.x, ref.position.y + o.y}, ref, fix, cfg);
-    return {t.ok, t.velocity, t.heading_rad, t.target, ahead};
+    return around(ref, offset_from_immediate_leader(slot, cfg.v),
+                  slots.agent_of(immediate_leader_slot(slot)), fix, cfg);
   }
   if (!others.state(swarm.leader(), ref)) return {};
-  const Point o = BodyToWorld(ref.heading_rad)(slot_offset(slot, cfg.v));
-  const Track t = track({ref.position.x + o.x, ref.position.y + o.y}, ref, fix, cfg);
-  return {t.ok, t.velocity, t.heading_rad, t.target, swarm.leader()};
+  return around(ref, slot_offset(slot, cfg.v), swarm.leader(), fix, cfg);
 }
 
 }  // namespace swarm::fw

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "firmware/queue.hpp"
+#include "firmware/slot_table.hpp"
 
 using namespace swarm;
 using namespace swarm::fw;
@@ -58,6 +59,34 @@ TEST(Membership, TheRegisteredSetIsFrozenAndOnlyShrinks) {
   EXPECT_FALSE(m.registered()[3]);
   m.update(t, 2, 1, 260 + 150, 0, 150);  // 4 silent again: out of the registered set too
   EXPECT_FALSE(m.registered()[4]);
+}
+
+// The leader is whoever the swarm state names (the role is data): that agent, not ID 1, is
+// always a member, and the slot table wants it, not ID 1, in slot 1.
+TEST(Membership, TheLeaderNamedIsAlwaysAMember) {
+  NeighbourTable t;
+  Membership m;
+  m.reset(4);
+  m.update(t, 2, 3, 150, 0, 150);  // nobody heard, past the boot grace; leader 3
+  EXPECT_FALSE(m.member(1));
+  EXPECT_TRUE(m.member(2));  // itself
+  EXPECT_TRUE(m.member(3));  // the leader
+  EXPECT_FALSE(m.member(4));
+}
+
+TEST(Membership, TheSlotTableWantsTheNamedLeaderInSlotOne) {
+  SlotTable s;
+  s.reset(3);
+  std::array<std::uint8_t, kMaxAgents + 1> slot_of{};
+  slot_of[1] = 2;
+  slot_of[2] = 3;
+  slot_of[3] = 1;
+  EXPECT_FALSE(s.assign(slot_of, 3, 1));  // leader 1 not in slot 1: refused
+  EXPECT_EQ(s.slot_of(3), 3);
+  EXPECT_TRUE(s.assign(slot_of, 3, 3));
+  EXPECT_EQ(s.slot_of(3), 1);
+  EXPECT_EQ(s.agent_of(1), 3);
+  EXPECT_FALSE(s.assign(slot_of, 3, 4));  // a leader outside the swarm
 }
 
 // fly_queue's rule: past a temporary leader that is out, to the one ahead of it.

@@ -69,6 +69,8 @@ class AgentController {
   // must announce.
   Announcements lead(const SensorFrame& in, const NeighbourView& others);
   void follow(const SensorFrame& in, const NeighbourView& others);
+  void fly(const SensorFrame& in, const NeighbourView& others, const VelocityRequest& request,
+           can::Mode planned);
   float dt_s() const { return static_cast<float>(hal_.clock.tick_period_us()) * 1.0e-6f; }
 
   AgentConfig cfg_;
@@ -82,7 +84,7 @@ class AgentController {
   Link link_;
   Sense sense_;
   SwarmState swarm_;
-  Detection detection_{};  // this step's (kept out of the stack: about 1.5 KB)
+  Detection detection_{};  // this step's (kept off the stack: 776 bytes at 64 agents)
   LeaderPlanner leader_;
   FollowerPlanner follower_;
   SafetyFilter safety_;

@@ -4,9 +4,9 @@
 // velocity it wants flown (the safety filter has the last word), the point aimed at and the
 // agent followed; without any reference it says so (the controller hovers).
 //
-// Memory between steps: whether a leader state was ever available (1 byte), whether this
-// passage is behind it (1 byte + the passage it was judged in, 4 bytes) and the temporary
-// leader's path in the queue (QueueTrail, 40 points: 324 bytes).
+// Memory between steps: whether a leader state was ever available, whether this passage is
+// behind it (and the passage it was judged in) and the temporary leader's path in the queue
+// (QueueTrail, 40 points: 324 bytes); 332 bytes.
 #include <array>
 #include <cstdint>
 
@@ -44,15 +44,16 @@ class FollowerPlanner {
                     const NeighbourView& others, const Membership& members, SwarmState& swarm,
                     const AgentConfig& cfg);
 
- private:
   // What one way of flying gives: the velocity towards its target, or nothing.
   struct Aim {
     bool ok = false;
     Point velocity;
     float heading_rad = 0.0f;
     Point target;
-    can::NodeId leader = 0;
+    can::NodeId leader = 0;  // the agent followed
   };
+
+ private:
   Aim fly_v_slot(const hal::LocalizationFix& fix, const NeighbourView& others,
                  const SwarmState& swarm, const AgentConfig& cfg) const;
   Aim fly_queue(const hal::LocalizationFix& fix, const NeighbourView& others,

@@ -3,8 +3,8 @@
 // flies through, the gaps it has found too narrow, and the exit line where it left the
 // obstacles. World frame throughout.
 //
-// Memory between steps: the latched gap (GapTrack, 32 bytes), NarrowGapMemory (4 gaps, 136
-// bytes) and the exit line (20 bytes).
+// Memory between steps: the latched gap (GapTrack), the narrow gaps (NarrowGapMemory, 4 of
+// them) and the exit line: 168 bytes.
 #include <array>
 #include <cstdint>
 

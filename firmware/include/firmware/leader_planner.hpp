@@ -6,9 +6,8 @@
 // safety filter has the last word) and what the step's broadcast must announce.
 //
 // Memory between steps: the route (leg origin, waypoint index: 12 bytes), the gap passage
-// (about 190 bytes), the registration's working set (Registration, the largest: sizeof
-// Registration, O(kMaxAgents^2) floats), the agents it registered (kMaxAgents bytes) and two
-// flags.
+// (168 bytes), the registration's working set (Registration, O(kMaxAgents^2) floats: 38852
+// bytes at kMaxAgents = 64), the agents it registered (kMaxAgents bytes) and two flags.
 #include <array>
 #include <cstdint>
 

@@ -7,7 +7,7 @@
 //
 // Memory between steps: the neighbour table (per agent: latest pose and motion, the ticks
 // they came, rolling-counter state per message type) and the membership sets:
-// sizeof(Link), about 60 bytes per agent of kMaxAgents.
+// about 62 bytes per agent of kMaxAgents (4036 bytes at 64).
 #include <cstdint>
 
 #include "firmware/agent_config.hpp"

@@ -4,8 +4,8 @@
 // scan buffer, which the later stages read (detection, the leader's gap passage) and the
 // safety filter closes narrow gaps in (safety_filter.hpp).
 //
-// Memory between steps: the FixFilter (a few floats, 36 bytes); the scan buffer is rewritten
-// every step (1448 bytes) and kept only so that it is not on the stack.
+// Memory between steps: the FixFilter (40 bytes); the scan buffer is rewritten every step
+// (1448 bytes) and kept only so that it is not on the stack.
 #include "firmware/fix_filter.hpp"
 #include "hal/hal.hpp"
 

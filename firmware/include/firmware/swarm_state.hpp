@@ -12,9 +12,9 @@
 // The role is data: this agent leads while its ID is leader(), which starts as kFirstLeader
 // (agent_config.hpp) and is the one place to change it.
 //
-// Memory between steps: all of it (about 2 * (kMaxAgents + 1) * 2 bytes of slot tables, the
-// collector's 2 * (kMaxAgents + 1), Navigation's two shapes of 9 * kMaxAgents bytes, a few
-// flags): see sizeof(SwarmState).
+// Memory between steps: all of it: two slot tables and the SlotAssignment collector (about
+// 6 * kMaxAgents bytes), Navigation (its two shapes, 18 * kMaxAgents bytes), a few flags;
+// 1588 bytes at kMaxAgents = 64 (docs/ARCHITECTURE.md).
 #include <cstdint>
 
 #include "can_protocol/messages.hpp"
