@@ -4,6 +4,7 @@ swarm_gtest(firmware_test unit
   rate_group_test.cpp
   neighbour_table_test.cpp
   membership_test.cpp
+  swarm_state_test.cpp
   obstacle_detection_test.cpp
   navigation_test.cpp
   agent_controller_test.cpp
