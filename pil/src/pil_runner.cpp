@@ -21,6 +21,7 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
   const bool header_ok = read_trace_header(r, header_, config_);
   ResultHeader rh;
   rh.agent_id = header_ok ? config_.id : std::uint8_t{0};
+  rh.config_digest = header_ok ? agent_config_digest(config_) : 0u;
   rh.tick_count = header_ok ? header_.tick_count : 0u;
   rh.tick_period_us = header_ok ? header_.tick_period_us : 0u;
   rh.meter_hz = platform.meter_hz();

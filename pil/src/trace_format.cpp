@@ -57,121 +57,6 @@ void read_counters(Reader& r, hal::CanCounters& c) {
 
 }  // namespace
 
-// --- AgentConfig ------------------------------------------------------------------------------
-
-// Every field, in declaration order. A field added to AgentConfig must be added here and in
-// read_agent_config() (tests/mcu/pil_replay_test.cpp guards the struct's size).
-void write_agent_config(Writer& w, const fw::AgentConfig& c) {
-  w.u8(c.id);
-  w.u8(c.agent_count);
-  w.u8(static_cast<std::uint8_t>(c.algorithm));
-  w.f32(c.v.spacing_m);
-  w.f32(c.v.v_angle_rad);
-  w.u8(static_cast<std::uint8_t>(c.v.reference));
-  w.f32(c.cruise_speed_mps);
-  w.f32(c.max_speed_mps);
-  w.f32(c.max_accel_mps2);
-  w.u8(c.route_length);
-  for (std::size_t i = 0; i < c.route_length && i < c.route.size(); ++i) {
-    w.f32(c.route[i].x);
-    w.f32(c.route[i].y);
-  }
-  w.f32(c.waypoint_radius_m);
-  w.f32(c.fix_sigma_m);
-  w.f32(c.fix_velocity_sigma_mps);
-  w.f32(c.slot_gain_per_s);
-  w.f32(c.separation_m);
-  w.f32(c.separation_gain_per_s);
-  w.f32(c.avoid_half_width_m);
-  w.f32(c.gap_lookahead_m);
-  w.f32(c.exit_margin_m);
-  w.f32(c.safe_dist_m);
-  w.f32(c.queue_spacing_m);
-  w.f32(c.slot_tolerance_m);
-  w.f32(c.detection_range_m);
-  w.f32(c.obstacle_split_m);
-  w.f32(c.same_gap_lateral_m);
-  w.f32(c.same_gap_along_m);
-  w.f32(c.neighbour_reach_m);
-  w.f32(c.queue_arrived_m);
-  w.u16(c.state_period_ticks);
-  w.u16(c.heartbeat_period_ticks);
-  w.u16(c.offline_after_ticks);
-  w.u16(c.state_stale_after_ticks);
-  w.u32(c.registration_work_per_step);
-  w.u8(c.slot_frames_per_tick);
-  w.u8(c.slot_repeats);
-}
-
-namespace {
-class CountingSink final : public ByteSink {
- public:
-  bool write(const std::uint8_t*, std::size_t n) override {
-    count += n;
-    return true;
-  }
-  std::size_t count = 0;
-};
-}  // namespace
-
-std::uint16_t agent_config_bytes(const fw::AgentConfig& c) {
-  CountingSink sink;
-  std::uint8_t buf[16];
-  Writer w(sink, buf, sizeof buf);
-  write_agent_config(w, c);
-  w.flush();
-  return static_cast<std::uint16_t>(sink.count);
-}
-
-bool read_agent_config(Reader& r, fw::AgentConfig& c) {
-  c = fw::AgentConfig{};
-  c.id = r.u8();
-  c.agent_count = r.u8();
-  const std::uint8_t algorithm = r.u8();
-  if (algorithm > static_cast<std::uint8_t>(fw::Algorithm::SenseAvoid)) return false;
-  c.algorithm = static_cast<fw::Algorithm>(algorithm);
-  c.v.spacing_m = r.f32();
-  c.v.v_angle_rad = r.f32();
-  const std::uint8_t reference = r.u8();
-  if (reference > static_cast<std::uint8_t>(fw::SlotReference::Chained)) return false;
-  c.v.reference = static_cast<fw::SlotReference>(reference);
-  c.cruise_speed_mps = r.f32();
-  c.max_speed_mps = r.f32();
-  c.max_accel_mps2 = r.f32();
-  c.route_length = r.u8();
-  if (c.route_length > c.route.size()) return false;
-  for (std::size_t i = 0; i < c.route_length; ++i) {
-    c.route[i].x = r.f32();
-    c.route[i].y = r.f32();
-  }
-  c.waypoint_radius_m = r.f32();
-  c.fix_sigma_m = r.f32();
-  c.fix_velocity_sigma_mps = r.f32();
-  c.slot_gain_per_s = r.f32();
-  c.separation_m = r.f32();
-  c.separation_gain_per_s = r.f32();
-  c.avoid_half_width_m = r.f32();
-  c.gap_lookahead_m = r.f32();
-  c.exit_margin_m = r.f32();
-  c.safe_dist_m = r.f32();
-  c.queue_spacing_m = r.f32();
-  c.slot_tolerance_m = r.f32();
-  c.detection_range_m = r.f32();
-  c.obstacle_split_m = r.f32();
-  c.same_gap_lateral_m = r.f32();
-  c.same_gap_along_m = r.f32();
-  c.neighbour_reach_m = r.f32();
-  c.queue_arrived_m = r.f32();
-  c.state_period_ticks = r.u16();
-  c.heartbeat_period_ticks = r.u16();
-  c.offline_after_ticks = r.u16();
-  c.state_stale_after_ticks = r.u16();
-  c.registration_work_per_step = r.u32();
-  c.slot_frames_per_tick = r.u8();
-  c.slot_repeats = r.u8();
-  return r.ok() && c.id >= 1 && c.id <= c.agent_count;
-}
-
 // --- trace ------------------------------------------------------------------------------------
 
 void write_trace_header(Writer& w, const TraceHeader& h, const fw::AgentConfig& c) {
@@ -181,7 +66,6 @@ void write_trace_header(Writer& w, const TraceHeader& h, const fw::AgentConfig& 
   w.u32(h.tick_count);
   w.u16(h.range_beams);
   w.u8(h.host_max_agents);
-  w.u16(agent_config_bytes(c));
   write_agent_config(w, c);
 }
 
@@ -192,10 +76,8 @@ bool read_trace_header(Reader& r, TraceHeader& h, fw::AgentConfig& c) {
   h.tick_count = r.u32();
   h.range_beams = r.u16();
   h.host_max_agents = r.u8();
-  const std::uint16_t config_bytes = r.u16();
-  const std::size_t start = r.offset();
   if (!read_agent_config(r, c)) return false;
-  return r.ok() && r.offset() - start == config_bytes && h.tick_period_us > 0;
+  return r.ok() && h.tick_period_us > 0;
 }
 
 bool supported(const TraceHeader& h, const fw::AgentConfig& c) {
@@ -276,6 +158,7 @@ void write_result_header(Writer& w, const ResultHeader& h) {
   write_magic(w, kResultMagic);
   w.u16(kFormatVersion);
   w.u8(h.agent_id);
+  w.u64(h.config_digest);
   w.u32(h.tick_count);
   w.u32(h.tick_period_us);
   w.u32(h.meter_hz);
@@ -285,6 +168,7 @@ bool read_result_header(Reader& r, ResultHeader& h) {
   if (!read_magic(r, kResultMagic)) return false;
   if (r.u16() != kFormatVersion) return false;
   h.agent_id = r.u8();
+  h.config_digest = r.u64();
   h.tick_count = r.u32();
   h.tick_period_us = r.u32();
   h.meter_hz = r.u32();

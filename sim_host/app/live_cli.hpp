@@ -83,8 +83,8 @@ inline void add_live_options(CLI::App& app, LiveCli& c) {
       ->group(group);
 }
 
-// Runs the live mode the options ask for; throws ScenarioError when the scenario file cannot
-// be read again for the nodes' configuration digest.
+// Runs the live mode the options ask for; throws ScenarioError when the scenario's faults
+// cannot be flown in hosted-nodes mode.
 inline LiveOutcome run_live_cli(const LiveCli& c, const Scenario& scenario,
                                 const std::string& scenario_path, const SimulationOptions& options,
                                 const RecorderOptions& outputs, const TickObserver& observer) {
@@ -103,11 +103,7 @@ inline LiveOutcome run_live_cli(const LiveCli& c, const Scenario& scenario,
         !problem.empty()) {
       throw ScenarioError(problem);
     }
-    std::ifstream in(scenario_path, std::ios::binary);
-    if (!in) throw ScenarioError(scenario_path + ": cannot open");
-    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     const std::string algorithm = to_string(scenario.algorithm);
-    live.config_digest = hosted::config_digest(bytes, "algorithm=" + algorithm);
     // A node waits for its next tick longer than the simulator waits for the slowest node.
     const double paced_ms =
         c.realtime > 0 ? 3.0 * static_cast<double>(scenario.step_ms) / c.realtime : 0.0;

@@ -49,12 +49,6 @@ extern "C" void on_signal(int) {
   g_stop = 1;
 }
 
-std::string read_file(const std::string& path, bool& ok) {
-  std::ifstream in(path, std::ios::binary);
-  ok = static_cast<bool>(in);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 struct Outcome {
   int code = kExitOk;
   std::string how = "end_of_run";
@@ -164,7 +158,6 @@ int main(int argc, char** argv) {
 
   swarm::sim::Scenario scenario;
   swarm::fw::AgentConfig config;
-  std::string bytes;
   try {
     std::vector<swarm::sim::ScenarioOverride> overrides;
     if (alg_opt->count() > 0) overrides.push_back({"--algorithm", "run.algorithm", algorithm});
@@ -176,8 +169,6 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
     config = swarm::sim::agent_config(scenario, id - 1u);
-    bool ok = false;
-    bytes = read_file(scenario_path, ok);
   } catch (const swarm::sim::ScenarioError& e) {
     std::fprintf(stderr, "swarm_node: %s\n", e.what());
     return kExitUsage;
@@ -209,14 +200,8 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
 
   NodeRuntime rt(config, static_cast<std::uint8_t>(scenario.step_ms));
-  plant::Hello hello;
-  hello.node = node;
-  hello.agent_count = static_cast<std::uint8_t>(scenario.agents);
-  hello.step_ms = static_cast<std::uint16_t>(scenario.step_ms);
-  hello.pid = static_cast<std::uint32_t>(getpid());
-  hello.config_digest = swarm::sim::hosted::config_digest(
-      bytes, std::string("algorithm=") + swarm::sim::to_string(scenario.algorithm));
-  hello.layout = plant::this_build_layout();
+  const plant::Hello hello = swarm::sim::hosted::hello_of(
+      config, static_cast<std::uint16_t>(scenario.step_ms), static_cast<std::uint32_t>(getpid()));
   std::vector<plant::PlantFrame> hello_frames, out_frames;
   std::vector<sc::FdFrame> fd_out;
   plant::encode(hello, hello_frames);

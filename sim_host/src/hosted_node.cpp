@@ -1,7 +1,8 @@
 #include "sim_host/hosted_node.hpp"
 
 #include <cstring>
-#include <span>
+
+#include "pil/agent_config_codec.hpp"
 
 namespace swarm::sim::hosted {
 
@@ -74,20 +75,24 @@ bool NodeRuntime::step(const plant::TickInput& in, plant::Done& out, std::string
   return true;
 }
 
+plant::Hello hello_of(const fw::AgentConfig& config, std::uint16_t step_ms, std::uint32_t pid) {
+  plant::Hello h;
+  h.node = config.id;
+  h.agent_count = config.agent_count;
+  h.step_ms = step_ms;
+  h.pid = pid;
+  h.config_version = pil::kAgentConfigVersion;
+  h.config_digest = pil::agent_config_digest(config);
+  h.layout = plant::this_build_layout();
+  return h;
+}
+
 nlohmann::json counters_json(const hal::CanCounters& c) {
   return {{"tx_frames", c.tx_frames},
           {"rx_frames", c.rx_frames},
           {"tx_dropped", c.tx_dropped},
           {"rx_dropped", c.rx_dropped},
           {"bus_errors", c.bus_errors}};
-}
-
-std::uint64_t config_digest(const std::string& scenario_bytes, const std::string& overrides) {
-  const auto bytes = [](const std::string& s) {
-    return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
-  };
-  const std::uint64_t h = plant::fnv1a64(bytes(scenario_bytes));
-  return plant::fnv1a64(bytes("|" + overrides), h);
 }
 
 }  // namespace swarm::sim::hosted

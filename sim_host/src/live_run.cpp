@@ -88,7 +88,7 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
   if (!lockstep.log) {
     lockstep.log = [](const std::string& s) { std::fprintf(stderr, "swarm_sim: %s\n", s.c_str()); };
   }
-  LockstepMaster master(scenario, live.config_digest, link, &gateway, lockstep);
+  LockstepMaster master(scenario, link, &gateway, lockstep);
   // hosted.json, then the manifest over every output, the node processes' files included.
   const auto report = [&](bool completed, const nlohmann::json& run, bool recorded) {
     nlohmann::json j = master.json();

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "can_protocol/messages.hpp"
+#include "pil/agent_config_codec.hpp"
 #include "sim_host/agent_setup.hpp"
 #include "sim_host/interrupt.hpp"
 
@@ -118,10 +119,9 @@ bool MirrorHooks::after_tick(Simulation& sim, const std::vector<DeliveredFrame>&
 
 // --- LockstepMaster --------------------------------------------------------------------------
 
-LockstepMaster::LockstepMaster(const Scenario& scenario, std::uint64_t config_digest,
-                               NodeLink& link, BusGateway* gateway, LockstepOptions options)
+LockstepMaster::LockstepMaster(const Scenario& scenario, NodeLink& link, BusGateway* gateway,
+                               LockstepOptions options)
     : scenario_(scenario),
-      digest_(config_digest),
       link_(link),
       gateway_(gateway),
       options_(options),
@@ -129,6 +129,9 @@ LockstepMaster::LockstepMaster(const Scenario& scenario, std::uint64_t config_di
       nodes_(scenario.agents),
       fates_(scenario.agents) {
   if (gateway_ != nullptr) pump_ = std::make_unique<GatewayPump>(*gateway_);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    nodes_[i].config_digest = ::swarm::pil::agent_config_digest(agent_config(scenario_, i));
+  }
 }
 
 bool LockstepMaster::fail(std::string message) {
@@ -205,8 +208,15 @@ bool LockstepMaster::handshake() {
       if (!(h.layout == plant::this_build_layout())) {
         return fail(who + " is another build (firmware structure sizes differ)");
       }
-      if (h.config_digest != digest_) {
-        return fail(who + " has another configuration (scenario file or overrides differ)");
+      if (h.config_version != ::swarm::pil::kAgentConfigVersion) {
+        return fail(who + " is another build (AgentConfig block version " +
+                    std::to_string(h.config_version) + ", the simulator's " +
+                    std::to_string(::swarm::pil::kAgentConfigVersion) + ")");
+      }
+      if (h.config_digest != n.config_digest) {
+        return fail(who +
+                    " has another configuration (its AgentConfig differs from the simulator's "
+                    "for this agent: scenario file, overrides or defaults differ)");
       }
       if (!n.hello_seen) ++seen;
       n.hello_seen = true;
@@ -456,7 +466,7 @@ nlohmann::json LockstepMaster::json() const {
 
 // --- LoopbackLink ----------------------------------------------------------------------------
 
-LoopbackLink::LoopbackLink(const Scenario& scenario, std::uint64_t config_digest)
+LoopbackLink::LoopbackLink(const Scenario& scenario)
     : down_(scenario.agents),
       have_input_(scenario.agents, false),
       input_(scenario.agents),
@@ -464,17 +474,13 @@ LoopbackLink::LoopbackLink(const Scenario& scenario, std::uint64_t config_digest
       exit_from_(scenario.agents, UINT64_MAX) {
   std::vector<plant::PlantFrame> frames;
   for (std::size_t i = 0; i < scenario.agents; ++i) {
-    nodes_.push_back(std::make_unique<hosted::NodeRuntime>(
-        agent_config(scenario, i), static_cast<std::uint8_t>(scenario.step_ms)));
-    plant::Hello h;
-    h.node = static_cast<can::NodeId>(i + 1);
-    h.agent_count = static_cast<std::uint8_t>(scenario.agents);
-    h.step_ms = static_cast<std::uint16_t>(scenario.step_ms);
-    h.pid = static_cast<std::uint32_t>(1000 + i);
-    h.config_digest = config_digest;
-    h.layout = plant::this_build_layout();
+    const fw::AgentConfig config = agent_config(scenario, i);
+    nodes_.push_back(
+        std::make_unique<hosted::NodeRuntime>(config, static_cast<std::uint8_t>(scenario.step_ms)));
     frames.clear();
-    plant::encode(h, frames);
+    plant::encode(hosted::hello_of(config, static_cast<std::uint16_t>(scenario.step_ms),
+                                   static_cast<std::uint32_t>(1000 + i)),
+                  frames);
     up_.insert(up_.end(), frames.begin(), frames.end());
   }
 }

@@ -309,6 +309,12 @@ Comparison compare(const TraceFile& trace, const ResultFile& result) {
                 ", trace of agent " + std::to_string(trace.config.id);
     return c;
   }
+  if (result.header.config_digest != replay::agent_config_digest(trace.config)) {
+    c.problem =
+        "the result's controller was built from another configuration than the trace's "
+        "(AgentConfig digests differ)";
+    return c;
+  }
   if (result.trailer.status != replay::RunStatus::Ok) {
     c.problem = "the replay stopped with status " +
                 std::to_string(static_cast<int>(result.trailer.status)) + " after " +

@@ -14,7 +14,6 @@ namespace codec = ::swarm::pil;  // the one little-endian byte codec (pil/byte_s
 static_assert(std::is_trivially_copyable_v<fw::ControllerStatus>);
 static_assert(std::is_trivially_copyable_v<fw::Diagnostics>);
 static_assert(std::is_trivially_copyable_v<fw::SlotTable>);
-static_assert(std::is_trivially_copyable_v<fw::AgentConfig>);
 static_assert(sizeof(float) == 4);
 
 constexpr std::uint32_t kExtendedBit = 0x80000000u;
@@ -163,8 +162,7 @@ const char* to_string(EndReason r) {
 Layout this_build_layout() {
   return {static_cast<std::uint16_t>(sizeof(fw::ControllerStatus)),
           static_cast<std::uint16_t>(sizeof(fw::Diagnostics)),
-          static_cast<std::uint16_t>(sizeof(fw::SlotTable)),
-          static_cast<std::uint16_t>(sizeof(fw::AgentConfig))};
+          static_cast<std::uint16_t>(sizeof(fw::SlotTable))};
 }
 
 std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
@@ -174,15 +172,6 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
     for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
   }
   return ~crc;
-}
-
-std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t seed) {
-  std::uint64_t h = seed;
-  for (const std::uint8_t b : bytes) {
-    h ^= b;
-    h *= 0x100000001b3u;
-  }
-  return h;
 }
 
 void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out) {
@@ -231,11 +220,11 @@ void encode(const Hello& m, std::vector<PlantFrame>& out) {
   w.u8(m.agent_count);
   w.u16(m.step_ms);
   w.u32(m.pid);
+  w.u16(m.config_version);
   w.u64(m.config_digest);
   w.u16(m.layout.status);
   w.u16(m.layout.diagnostics);
   w.u16(m.layout.slots);
-  w.u16(m.layout.config);
   fragment(hello_id(m.node), Kind::Hello, 0, body, out);
 }
 
@@ -302,11 +291,11 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
       h.agent_count = r.u8();
       h.step_ms = r.u16();
       h.pid = r.u32();
+      h.config_version = r.u16();
       h.config_digest = r.u64();
       h.layout.status = r.u16();
       h.layout.diagnostics = r.u16();
       h.layout.slots = r.u16();
-      h.layout.config = r.u16();
       break;
     }
     case Kind::Tick: {

@@ -136,6 +136,17 @@ TEST_F(PilReplay, AChangedInputChangesTheReplay) {
   EXPECT_GE(*c.first_index, 100u);
 }
 
+TEST_F(PilReplay, AResultOfAnotherConfigurationIsRefused) {
+  const pil::TraceFile trace = parse_trace((*traces_)[1]);
+  pil::ResultFile result = pil::replay_on_host((*traces_)[1]);
+  ASSERT_TRUE(pil::compare(trace, result).identical());
+  EXPECT_EQ(result.header.config_digest, replay::agent_config_digest(trace.config));
+  result.header.config_digest ^= 1u;
+  const pil::Comparison c = pil::compare(trace, result);
+  EXPECT_FALSE(c.identical());
+  EXPECT_NE(c.problem.find("another configuration"), std::string::npos) << c.problem;
+}
+
 TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   replay::TickOutputs a;
   a.motion_commands = 1;
@@ -262,11 +273,50 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
 }
 
 TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
-  // The trace serialises AgentConfig field by field (pil/src/trace_format.cpp). A new
-  // field changes the struct's size: add it to write_agent_config() and read_agent_config()
+  // AgentConfig travels field by field (pil/src/agent_config_codec.cpp). A new field
+  // changes the struct's size: add it to write_fields() and read_fields(), raise
+  // kAgentConfigVersion
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
   EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 248u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
+}
+
+// The block is versioned and sized, and its digest (what a hosted node's Hello and the
+// image's result carry) is FNV-1a 64 of exactly the block's bytes: one serialisation, one
+// fingerprint of it.
+TEST(TraceFormat, AgentConfigBlockIsVersionedAndItsDigestIsOfItsBytes) {
+  swarm::fw::AgentConfig c;
+  c.id = 2;
+  c.agent_count = 5;
+  pil::MemorySink sink;
+  replay::Writer w(sink, nullptr, 0);
+  replay::write_agent_config(w, c);
+  const std::vector<std::uint8_t> block = sink.bytes;
+  ASSERT_EQ(block.size(), replay::agent_config_bytes(c));
+  EXPECT_EQ(block[0] | (block[1] << 8), replay::kAgentConfigVersion);
+  EXPECT_EQ(static_cast<std::size_t>(block[2] | (block[3] << 8)), block.size() - 4);
+  EXPECT_EQ(replay::agent_config_digest(c), replay::fnv1a64(block.data(), block.size()));
+
+  const auto reads = [](std::vector<std::uint8_t> bytes) {
+    replay::Reader r(bytes.data(), bytes.size());
+    swarm::fw::AgentConfig d;
+    return replay::read_agent_config(r, d);
+  };
+  EXPECT_TRUE(reads(block));
+  std::vector<std::uint8_t> bad = block;
+  bad[0] ^= 0x01;  // another version
+  EXPECT_FALSE(reads(bad));
+  bad = block;
+  bad[2] = static_cast<std::uint8_t>(bad[2] + 1);  // a length the fields do not fill
+  EXPECT_FALSE(reads(bad));
+
+  // Every field counts: the slot repeats (the last field) and the chained V reference.
+  swarm::fw::AgentConfig d = c;
+  d.slot_repeats = static_cast<std::uint8_t>(c.slot_repeats + 1);
+  EXPECT_NE(replay::agent_config_digest(d), replay::agent_config_digest(c));
+  d = c;
+  d.v.reference = swarm::fw::SlotReference::Chained;
+  EXPECT_NE(replay::agent_config_digest(d), replay::agent_config_digest(c));
 }
 
 TEST(TraceFormat, RefusesDamagedFiles) {

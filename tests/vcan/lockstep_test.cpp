@@ -52,12 +52,9 @@ Outputs in_process(const Scenario& s, const std::string& name) {
   return read_outputs(o.out_dir);
 }
 
-constexpr std::uint64_t kDigest = 0x5eed;
-
 class Hosted {
  public:
-  Hosted(const Scenario& s, LockstepOptions o)
-      : link(s, kDigest), master(s, kDigest, link, nullptr, o) {}
+  Hosted(const Scenario& s, LockstepOptions o) : link(s), master(s, link, nullptr, o) {}
   nlohmann::json run(const Scenario& s, const std::string& name) {
     RecorderOptions o;
     o.out_dir = out_dir(name);
@@ -186,21 +183,33 @@ TEST(HostedLockstep, WithNodeLossAllowedTheOthersFlyOnAndSeeItOffline) {
 }
 
 TEST(HostedLockstep, HandshakeRefusesAnotherConfiguration) {
+  // Nodes flying one parameter other than the simulator's: each node's AgentConfig is
+  // compared (its digest), not the scenario file.
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
-  LoopbackLink link(s, kDigest + 1);
-  LockstepOptions o;
-  LockstepMaster master(s, kDigest, link, nullptr, o);
-  EXPECT_FALSE(master.handshake());
-  EXPECT_NE(master.error().find("node 1 (pid 1000) has another configuration"), std::string::npos)
-      << master.error();
+  Scenario other = s;
+  other.queue_spacing_m = s.queue_spacing_m + 0.5;
+  {
+    LoopbackLink link(other);
+    LockstepMaster master(s, link, nullptr, {});
+    EXPECT_FALSE(master.handshake());
+    EXPECT_NE(master.error().find("(pid 1000) has another configuration"), std::string::npos)
+        << master.error();
+  }
+  {  // the same configuration from another scenario object (durations differ): accepted
+    Scenario longer = s;
+    longer.duration_s = 5.0;
+    LoopbackLink link(longer);
+    LockstepMaster master(s, link, nullptr, {});
+    EXPECT_TRUE(master.handshake()) << master.error();
+  }
 }
 
 TEST(HostedLockstep, HandshakeRefusesAnotherSwarmSize) {
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
   Scenario four = s;
   four.agents = 4;
-  LoopbackLink link(four, kDigest);
-  LockstepMaster master(s, kDigest, link, nullptr, {});
+  LoopbackLink link(four);
+  LockstepMaster master(s, link, nullptr, {});
   EXPECT_FALSE(master.handshake());
   EXPECT_NE(master.error().find("node 1 (pid 1000) runs 4 agents at 20 ms, the simulator 5"),
             std::string::npos)
@@ -209,12 +218,12 @@ TEST(HostedLockstep, HandshakeRefusesAnotherSwarmSize) {
 
 TEST(HostedLockstep, HandshakeTimesOutNamingTheMissingNodes) {
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
-  LoopbackLink link(s, kDigest);
+  LoopbackLink link(s);
   link.drop_hello(2);
   link.drop_hello(4);
   LockstepOptions o;
   o.start_timeout_ms = 50;
-  LockstepMaster master(s, kDigest, link, nullptr, o);
+  LockstepMaster master(s, link, nullptr, o);
   EXPECT_FALSE(master.handshake());
   EXPECT_EQ(master.error(),
             "no Hello from node(s) 2, 4 within 50 ms (are they running, on the same plant "

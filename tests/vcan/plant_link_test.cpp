@@ -11,9 +11,12 @@
 #include <vector>
 
 #include "can_protocol/messages.hpp"
+#include "pil/agent_config_codec.hpp"
 
 namespace swarm::sim::plant {
 namespace {
+
+namespace pil = ::swarm::pil;
 
 bool same_bits(float a, float b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
@@ -197,7 +200,7 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   EXPECT_LT(shorter.size() * kFragmentPayload, frames.size() * kFragmentPayload + 1);
   EXPECT_EQ(reassemble(shorter).done.unchanged, kSameSlots | kSameStatus);
 
-  Hello h{5, 5, 20, 4242, 0x0123456789ABCDEFu, this_build_layout()};
+  Hello h{5, 5, 20, 4242, 1, 0x0123456789ABCDEFu, this_build_layout()};
   frames.clear();
   encode(h, frames);
   ASSERT_EQ(frames.size(), 1u);
@@ -218,15 +221,16 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
 // The bytes of one message exactly as plant_link.hpp documents them, written out by hand: the
 // little-endian codec (pil/byte_stream.hpp) must produce this layout and no other.
 TEST(PlantLink, HelloBytesAreTheDocumentedLayout) {
-  Hello h{5, 7, 20, 0x01020304u, 0x1122334455667788u, Layout{0x0A0B, 0x0C0D, 0x0E0F, 0x1011}};
+  Hello h{5, 7, 20, 0x01020304u, 0x0201, 0x1122334455667788u, Layout{0x0A0B, 0x0C0D, 0x0E0F}};
   std::vector<PlantFrame> frames;
   encode(h, frames);
   ASSERT_EQ(frames.size(), 1u);
-  const std::vector<std::uint8_t> body = {
-      5,    7,    20,   0,                              // node, agents, step_ms
-      0x04, 0x03, 0x02, 0x01,                           // pid
-      0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,   // config digest
-      0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E, 0x11, 0x10};  // layout
+  const std::vector<std::uint8_t> body = {5,    7,    20,   0,     // node, agents, step_ms
+                                          0x04, 0x03, 0x02, 0x01,  // pid
+                                          0x01, 0x02,              // AgentConfig block version
+                                          0x88, 0x77, 0x66, 0x55, 0x44, 0x33,
+                                          0x22, 0x11,                           // its digest
+                                          0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E};  // layout
   const std::uint32_t crc = crc32(body);
   std::vector<std::uint8_t> want = {0,  0,
                                     0,  0,  // tick 0
@@ -307,8 +311,8 @@ TEST(PlantLink, Crc32AndFnvReferenceValues) {
   const std::string check = "123456789";
   const std::span<const std::uint8_t> b(reinterpret_cast<const std::uint8_t*>(check.data()),
                                         check.size());
-  EXPECT_EQ(crc32(b), 0xCBF43926u);            // CRC-32/ISO-HDLC check value
-  EXPECT_EQ(fnv1a64(b), 0x06d5573923c6cdfcu);  // FNV-1a 64 of "123456789"
+  EXPECT_EQ(crc32(b), 0xCBF43926u);                                  // CRC-32/ISO-HDLC check value
+  EXPECT_EQ(pil::fnv1a64(b.data(), b.size()), 0x06d5573923c6cdfcu);  // of "123456789"
 }
 
 }  // namespace

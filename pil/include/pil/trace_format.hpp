@@ -7,10 +7,9 @@
 //
 // TRACE (host -> target): what one agent's controller saw and did, tick by tick.
 //   header   magic "SWPILTRC", u16 version, u32 tick_period_us, u32 tick_count, u16 range
-//            beams (kRangeBeams), u8 the recorder's SWARM_MAX_AGENTS, u16 length of the
-//            config block that follows, then the AgentConfig field by field
-//            (write_agent_config(): id, agent_count, algorithm, V shape, speeds, route_length
-//            and that many route points, gains, distances, periods).
+//            beams (kRangeBeams), u8 the recorder's SWARM_MAX_AGENTS, then the agent's
+//            AgentConfig block (agent_config_codec.hpp: its own version and length, the
+//            fields one by one).
 //   tick_count records, each:
 //     inputs   u32 tick (the clock during the step);
 //              LocalizationFix: f32 x, y, vx, vy, heading, u8 valid;
@@ -29,9 +28,10 @@
 //   frame    u32 id, u8 dlc, u8 extended, 8 data bytes (all 8, used or not).
 //
 // RESULT (target -> host): what the image's controller did with the same inputs.
-//   header   magic "SWPILRES", u16 version, u8 agent id, u32 tick_count and u32
-//            tick_period_us (of the trace), u32 meter_hz (rate of the step meter's counts: the
-//            processor clock on the image).
+//   header   magic "SWPILRES", u16 version, u8 agent id, u64 digest of the AgentConfig block
+//            the image built its controller from (agent_config_digest()), u32 tick_count and
+//            u32 tick_period_us (of the trace), u32 meter_hz (rate of the step meter's counts:
+//            the processor clock on the image).
 //   one record per tick replayed (tick_count unless the run stopped early): u32 tick,
 //            outputs (as above), u32 step_counts (meter counts spent in AgentController::step()).
 //   trailer  u32 ticks replayed, u32 max step_counts, u32 stack bytes used (0: not measured),
@@ -47,6 +47,7 @@
 #include "hal/localization.hpp"
 #include "hal/motion.hpp"
 #include "hal/range_sensor.hpp"
+#include "pil/agent_config_codec.hpp"
 #include "pil/byte_stream.hpp"
 
 namespace swarm::pil {
@@ -56,7 +57,9 @@ inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
                                                              'L', 'R', 'E', 'S'};
 // 5: AgentConfig carries the V slot reference (VShape::reference) and the [firmware]
 //    tuning parameters (4 had one or the other, on two branches).
-inline constexpr std::uint16_t kFormatVersion = 5;
+// 6: the AgentConfig block of agent_config_codec.hpp (the one serialisation, with its own
+//    version), the result header names the digest of the block the image flew.
+inline constexpr std::uint16_t kFormatVersion = 6;
 
 // Per-step bounds of the replay port: the simulator's mailbox capacities (hal/sim), which a
 // recorder must not exceed (it checks).
@@ -97,6 +100,7 @@ enum class RunStatus : std::uint8_t {
 
 struct ResultHeader {
   std::uint8_t agent_id = 0;
+  std::uint64_t config_digest = 0;
   std::uint32_t tick_count = 0;
   std::uint32_t tick_period_us = 0;
   std::uint32_t meter_hz = 0;
@@ -110,13 +114,6 @@ struct ResultTrailer {
   std::uint32_t first_mismatch_tick = 0;
   RunStatus status = RunStatus::Ok;
 };
-
-// --- AgentConfig, field by field -------------------------------------------------------------
-void write_agent_config(Writer& w, const fw::AgentConfig& c);
-// False on a malformed block (bad enum, route longer than kMaxWaypoints, IDs out of range).
-bool read_agent_config(Reader& r, fw::AgentConfig& c);
-// Bytes write_agent_config() produces for c (the header's length field).
-std::uint16_t agent_config_bytes(const fw::AgentConfig& c);
 
 // --- trace -----------------------------------------------------------------------------------
 void write_trace_header(Writer& w, const TraceHeader& h, const fw::AgentConfig& c);

@@ -68,11 +68,11 @@ class NodeRuntime {
   bool reported_ = false;
 };
 
+// The Hello of the node flying `config` (node config.id of config.agent_count): its
+// configuration's digest (pil/agent_config_codec.hpp) and this build's report layout.
+plant::Hello hello_of(const fw::AgentConfig& config, std::uint16_t step_ms, std::uint32_t pid);
+
 // The port's counters as JSON (the firmware's: sim_host/diagnostics_json.hpp).
 nlohmann::json counters_json(const hal::CanCounters& c);
-
-// Digest of what a node's configuration is made from: the scenario file's bytes and the
-// command-line overrides that change agent_config() (written "key=value;").
-std::uint64_t config_digest(const std::string& scenario_bytes, const std::string& overrides);
 
 }  // namespace swarm::sim::hosted

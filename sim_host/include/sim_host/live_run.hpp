@@ -22,7 +22,6 @@ struct LiveOptions {
   std::string plant = "vcan1";
   std::string spawn;  // swarm_node to start once per agent; empty: user starts them
   std::vector<std::string> node_args;  // passed to every spawned node
-  std::uint64_t config_digest = 0;     // what every node's Hello must carry (hosted)
   LockstepOptions lockstep;
 };
 

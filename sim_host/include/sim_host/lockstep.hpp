@@ -151,8 +151,9 @@ struct NodeFate {
 class LockstepMaster final : public TickHooks {
  public:
   // `gateway` may be null (no swarm-bus interface: the link carries SYNC itself).
-  LockstepMaster(const Scenario& scenario, std::uint64_t config_digest, NodeLink& link,
-                 BusGateway* gateway, LockstepOptions options);
+  // Every node's Hello must carry the digest of agent_config(scenario, node index).
+  LockstepMaster(const Scenario& scenario, NodeLink& link, BusGateway* gateway,
+                 LockstepOptions options);
 
   // Waits for every node's Hello and checks it; false with error().
   bool handshake();
@@ -179,6 +180,7 @@ class LockstepMaster final : public TickHooks {
     plant::Reassembler hello, done;
     bool hello_seen = false;
     plant::Hello hello_msg;
+    std::uint64_t config_digest = 0;  // the simulator's: what this node's Hello must carry
     bool answered = false;
     plant::Done answer;
     Pending pending;
@@ -197,7 +199,6 @@ class LockstepMaster final : public TickHooks {
   bool apply(Simulation& sim, std::size_t i);
 
   Scenario scenario_;
-  std::uint64_t digest_;
   NodeLink& link_;
   BusGateway* gateway_;
   std::unique_ptr<GatewayPump> pump_;
@@ -220,7 +221,8 @@ class LockstepMaster final : public TickHooks {
 // to fall silent from a given tick on.
 class LoopbackLink final : public NodeLink {
  public:
-  explicit LoopbackLink(const Scenario& scenario, std::uint64_t config_digest);
+  // The nodes' configurations are agent_config(scenario, i).
+  explicit LoopbackLink(const Scenario& scenario);
   bool send(std::span<const plant::PlantFrame> frames) override;
   void receive(std::vector<plant::PlantFrame>& out, int timeout_ms) override;
   bool send_sync(const can::Frame& frame) override;

@@ -25,8 +25,10 @@
 //
 // Message bodies (before the CRC):
 //
-//   Hello  u8 node, u8 agent_count, u16 step_ms, u32 pid, u64 config digest,
-//          u16 x4 sizeof(ControllerStatus, Diagnostics, SlotTable, AgentConfig)
+//   Hello  u8 node, u8 agent_count, u16 step_ms, u32 pid, u16 AgentConfig block version and
+//          u64 digest of the node's AgentConfig block (pil/agent_config_codec.hpp: the one
+//          serialisation of the configuration, also the PIL trace's), u16 x3
+//          sizeof(ControllerStatus, Diagnostics, SlotTable) (the report blocks of Done)
 //   Tick   fix: f32 x, y, vx, vy, heading, u8 valid
 //          scan: f32 max_range, u8 valid, u16 beams, then runs (see encode_beams)
 //          port, the bus side of the tick before: u16 tx_pops, u32 bus_errors to add,
@@ -76,7 +78,9 @@ constexpr can::NodeId node_of(std::uint32_t id) {
   return can::sender_of(id);
 }
 
-inline constexpr std::uint8_t kFormatVersion = 1;
+// 2: Hello carries the digest of the node's AgentConfig block instead of a digest of the
+//    scenario file and sizeof(AgentConfig).
+inline constexpr std::uint8_t kFormatVersion = 2;
 inline constexpr std::size_t kFrameBytes = 64;
 inline constexpr std::size_t kHeaderBytes = 12;
 inline constexpr std::size_t kFragmentPayload = kFrameBytes - kHeaderBytes;  // 52
@@ -100,7 +104,7 @@ struct PlantFrame {
 
 // sizeof of the structures Done carries as memory images: the build fingerprint Hello checks.
 struct Layout {
-  std::uint16_t status = 0, diagnostics = 0, slots = 0, config = 0;
+  std::uint16_t status = 0, diagnostics = 0, slots = 0;
   friend bool operator==(const Layout&, const Layout&) = default;
 };
 Layout this_build_layout();
@@ -110,7 +114,8 @@ struct Hello {
   std::uint8_t agent_count = 0;
   std::uint16_t step_ms = 0;
   std::uint32_t pid = 0;
-  std::uint64_t config_digest = 0;
+  std::uint16_t config_version = 0;  // pil::kAgentConfigVersion of the node's build
+  std::uint64_t config_digest = 0;   // pil::agent_config_digest() of the node's AgentConfig
   Layout layout;
 };
 
@@ -168,10 +173,6 @@ void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out);
 bool decode_beams(std::span<const std::uint8_t> in, std::size_t& pos, std::span<float> beams);
 
 std::uint32_t crc32(std::span<const std::uint8_t> bytes);
-
-// FNV-1a 64 of bytes (the configuration digest of Hello).
-std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes,
-                      std::uint64_t seed = 0xcbf29ce484222325u);
 
 // --- reassembly --------------------------------------------------------------------------------
 
