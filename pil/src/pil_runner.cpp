@@ -1,7 +1,5 @@
 #include "pil/pil_runner.hpp"
 
-#include <new>
-
 namespace swarm::pil {
 
 RunStatus PilRunner::finish(Writer& w, const Platform& platform, RunStatus status) {
@@ -29,8 +27,7 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
   if (!header_ok) return finish(w, platform, RunStatus::BadTrace);
   if (!supported(header_, config_)) return finish(w, platform, RunStatus::UnsupportedTrace);
 
-  hal_.emplace(header_.tick_period_us);
-  fw::AgentController* controller = new (storage.bytes) fw::AgentController(config_, hal_->hal());
+  runner_.emplace(config_, header_.tick_period_us, storage);
 
   RunStatus status = RunStatus::Ok;
   for (std::uint32_t t = 0; t < header_.tick_count; ++t) {
@@ -38,11 +35,7 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
       status = RunStatus::BadTrace;
       break;
     }
-    hal_->load(inputs_);
-    platform.begin_step();
-    controller->step();
-    const std::uint32_t counts = platform.end_step();
-    hal_->collect(actual_);
+    const std::uint32_t counts = runner_->step(inputs_, actual_, &platform);
 
     if (!same_outputs(actual_, expected_)) {
       if (trailer_.mismatched_ticks == 0) trailer_.first_mismatch_tick = inputs_.tick;
@@ -56,7 +49,7 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
       break;
     }
   }
-  controller->~AgentController();
+  runner_.reset();
   return finish(w, platform, status);
 }
 

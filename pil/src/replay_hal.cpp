@@ -33,6 +33,7 @@ bool ReplayCanPort::send(const can::Frame& frame) {
 }
 
 void ReplayCanPort::collect(TickOutputs& out) const {
+  out.rx_taken = static_cast<std::uint16_t>(next_rx_);
   out.tx_count = static_cast<std::uint16_t>(tx_count_);
   for (std::size_t i = 0; i < tx_count_; ++i) out.tx[i] = tx_[i];
   out.tx_refused = static_cast<std::uint16_t>(tx_refused_);

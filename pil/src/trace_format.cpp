@@ -1,7 +1,5 @@
 #include "pil/trace_format.hpp"
 
-#include <bit>
-
 #include "firmware/capacities.hpp"
 
 namespace swarm::pil {
@@ -15,44 +13,6 @@ bool read_magic(Reader& r, const std::array<std::uint8_t, 8>& magic) {
   std::array<std::uint8_t, 8> got{};
   r.bytes(got.data(), got.size());
   return r.ok() && got == magic;
-}
-
-bool same_bits(float a, float b) {
-  return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
-}
-
-void write_fix(Writer& w, const hal::LocalizationFix& f) {
-  w.f32(f.x_m);
-  w.f32(f.y_m);
-  w.f32(f.vx_mps);
-  w.f32(f.vy_mps);
-  w.f32(f.heading_rad);
-  w.flag(f.valid);
-}
-
-void read_fix(Reader& r, hal::LocalizationFix& f) {
-  f.x_m = r.f32();
-  f.y_m = r.f32();
-  f.vx_mps = r.f32();
-  f.vy_mps = r.f32();
-  f.heading_rad = r.f32();
-  f.valid = r.flag();
-}
-
-void write_counters(Writer& w, const hal::CanCounters& c) {
-  w.u32(c.tx_frames);
-  w.u32(c.rx_frames);
-  w.u32(c.tx_dropped);
-  w.u32(c.rx_dropped);
-  w.u32(c.bus_errors);
-}
-
-void read_counters(Reader& r, hal::CanCounters& c) {
-  c.tx_frames = r.u32();
-  c.rx_frames = r.u32();
-  c.tx_dropped = r.u32();
-  c.rx_dropped = r.u32();
-  c.bus_errors = r.u32();
 }
 
 }  // namespace
@@ -83,73 +43,6 @@ bool read_trace_header(Reader& r, TraceHeader& h, fw::AgentConfig& c) {
 bool supported(const TraceHeader& h, const fw::AgentConfig& c) {
   return h.range_beams == hal::kRangeBeams && c.agent_count <= fw::kMaxAgents &&
          c.route_length <= fw::kMaxWaypoints;
-}
-
-void write_frame(Writer& w, const can::Frame& f) {
-  w.u32(f.id);
-  w.u8(f.dlc);
-  w.flag(f.extended);
-  w.bytes(f.data.data(), f.data.size());
-}
-
-bool read_frame(Reader& r, can::Frame& f) {
-  f.id = r.u32();
-  f.dlc = r.u8();
-  f.extended = r.flag();
-  r.bytes(f.data.data(), f.data.size());
-  return r.ok() && f.dlc <= can::kMaxDlc;
-}
-
-void write_inputs(Writer& w, const TickInputs& in) {
-  w.u32(in.tick);
-  write_fix(w, in.fix);
-  w.f32(in.scan.max_range_m);
-  w.flag(in.scan.valid);
-  for (float b : in.scan.range_m) w.f32(b);
-  write_counters(w, in.counters);
-  w.u8(in.tx_free);
-  w.u16(in.rx_count);
-  for (std::size_t i = 0; i < in.rx_count && i < in.rx.size(); ++i) write_frame(w, in.rx[i]);
-}
-
-bool read_inputs(Reader& r, TickInputs& in) {
-  in.tick = r.u32();
-  read_fix(r, in.fix);
-  in.scan.max_range_m = r.f32();
-  in.scan.valid = r.flag();
-  for (float& b : in.scan.range_m) b = r.f32();
-  read_counters(r, in.counters);
-  in.tx_free = r.u8();
-  in.rx_count = r.u16();
-  if (in.rx_count > in.rx.size() || in.tx_free > kMaxTxFramesPerTick) return false;
-  for (std::size_t i = 0; i < in.rx_count; ++i) {
-    if (!read_frame(r, in.rx[i])) return false;
-  }
-  return r.ok();
-}
-
-void write_outputs(Writer& w, const TickOutputs& out) {
-  w.u8(out.motion_commands);
-  w.f32(out.setpoint.vx_mps);
-  w.f32(out.setpoint.vy_mps);
-  w.f32(out.setpoint.heading_rad);
-  w.u16(out.tx_count);
-  for (std::size_t i = 0; i < out.tx_count && i < out.tx.size(); ++i) write_frame(w, out.tx[i]);
-  w.u16(out.tx_refused);
-}
-
-bool read_outputs(Reader& r, TickOutputs& out) {
-  out.motion_commands = r.u8();
-  out.setpoint.vx_mps = r.f32();
-  out.setpoint.vy_mps = r.f32();
-  out.setpoint.heading_rad = r.f32();
-  out.tx_count = r.u16();
-  if (out.tx_count > out.tx.size()) return false;
-  for (std::size_t i = 0; i < out.tx_count; ++i) {
-    if (!read_frame(r, out.tx[i])) return false;
-  }
-  out.tx_refused = r.u16();
-  return r.ok();
 }
 
 // --- result -----------------------------------------------------------------------------------
@@ -208,19 +101,6 @@ bool read_result_trailer(Reader& r, ResultTrailer& t) {
   if (status > static_cast<std::uint8_t>(RunStatus::WriteFailed)) return false;
   t.status = static_cast<RunStatus>(status);
   return r.ok();
-}
-
-bool same_outputs(const TickOutputs& a, const TickOutputs& b) {
-  if (a.motion_commands != b.motion_commands || a.tx_count != b.tx_count ||
-      a.tx_refused != b.tx_refused || !same_bits(a.setpoint.vx_mps, b.setpoint.vx_mps) ||
-      !same_bits(a.setpoint.vy_mps, b.setpoint.vy_mps) ||
-      !same_bits(a.setpoint.heading_rad, b.setpoint.heading_rad)) {
-    return false;
-  }
-  for (std::size_t i = 0; i < a.tx_count && i < a.tx.size(); ++i) {
-    if (!(a.tx[i] == b.tx[i])) return false;
-  }
-  return true;
 }
 
 }  // namespace swarm::pil

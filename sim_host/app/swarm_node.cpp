@@ -90,7 +90,7 @@ bool write_diagnostics(const std::string& path, const NodeRuntime& rt, const Out
             {"neighbours_online", online},
             {"neighbours_offline", offline},
             {"firmware", swarm::sim::diagnostics_json(c.diagnostics())},
-            {"port", swarm::sim::hosted::counters_json(rt.port().counters())},
+            {"port", swarm::sim::hosted::counters_json(rt.port_counters())},
             {"sync", sync},
             {"sync_socket", swarm::sim::hosted::counters_json(bus.counters())},
             {"plant",
@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
 
   const sc::LinuxMonotonicClock ms(1000);  // 1 ms ticks for the timeouts
   plant::Reassembler reassembler;
-  plant::TickInput input;
+  swarm::pil::TickInputs input;
   bool have_input = false, started = false;
   std::int64_t last_stepped = -1;
   std::uint64_t plant_frames_out = 0;

@@ -31,11 +31,12 @@ std::vector<std::uint8_t> read_bytes(const std::string& path) {
 
 void print_outputs(const char* who, const swarm::pil::TickOutputs& o) {
   std::printf(
-      "  %s: %u command(s), setpoint vx %.9g vy %.9g heading %.9g; %u frame(s) sent, %u "
-      "refused\n",
-      who, static_cast<unsigned>(o.motion_commands), static_cast<double>(o.setpoint.vx_mps),
-      static_cast<double>(o.setpoint.vy_mps), static_cast<double>(o.setpoint.heading_rad),
-      static_cast<unsigned>(o.tx_count), static_cast<unsigned>(o.tx_refused));
+      "  %s: %u frame(s) taken, %u command(s), setpoint vx %.9g vy %.9g heading %.9g; %u "
+      "frame(s) sent, %u refused\n",
+      who, static_cast<unsigned>(o.rx_taken), static_cast<unsigned>(o.motion_commands),
+      static_cast<double>(o.setpoint.vx_mps), static_cast<double>(o.setpoint.vy_mps),
+      static_cast<double>(o.setpoint.heading_rad), static_cast<unsigned>(o.tx_count),
+      static_cast<unsigned>(o.tx_refused));
   for (std::size_t i = 0; i < o.tx_count; ++i) {
     const swarm::can::Frame& f = o.tx[i];
     std::printf("    %08X#", static_cast<unsigned>(f.id));

@@ -6,58 +6,26 @@
 
 namespace swarm::sim::hosted {
 
-bool ReplicaPort::send(const can::Frame& frame) {
-  sent_.push_back(frame);
-  return port_.send(frame);
-}
-
-bool ReplicaPort::receive(can::Frame& frame) {
-  if (!port_.receive(frame)) return false;
-  ++received_;
-  return true;
-}
-
-void ReplicaPort::begin_step() {
-  sent_.clear();
-  received_ = 0;
-}
-
 NodeRuntime::NodeRuntime(const fw::AgentConfig& config, std::uint8_t step_ms)
     : clock_(step_ms),
-      controller_(config, hal::Hal{clock_, can_, localization_, range_, motion_}) {}
+      storage_(std::make_unique<::swarm::pil::ControllerStorage>()),
+      runner_(
+          std::make_unique<::swarm::pil::TickRunner>(config, clock_.tick_period_us(), *storage_)) {}
 
-bool NodeRuntime::step(const plant::TickInput& in, plant::Done& out, std::string& error) {
+bool NodeRuntime::step(const ::swarm::pil::TickInputs& in, plant::Done& out, std::string& error) {
   if (!synced_to(in.tick)) {
     error = "tick " + std::to_string(in.tick) + ": the SYNC clock reads " +
             (clock_.started() ? std::to_string(clock_.now()) : std::string("nothing yet"));
     return false;
   }
-  hal::sim::SimCanPort& p = can_.port();
-  if (in.tx_pops > p.tx_depth()) {
-    error = "tick " + std::to_string(in.tick) + ": the bus took " + std::to_string(in.tx_pops) +
-            " frames but only " + std::to_string(p.tx_depth()) + " are queued (replica diverged)";
-    return false;
-  }
-  for (std::uint16_t i = 0; i < in.tx_pops; ++i) p.pop_tx_head();
-  for (const can::Frame& f : in.rx) p.deliver(f);
-  for (std::uint32_t i = 0; i < in.bus_errors; ++i) p.count_bus_error();
-  localization_.set(in.fix);
-  range_.scan() = in.scan;
-
-  can_.begin_step();
-  const std::uint32_t commands_before = motion_.commands();
-  controller_.step();
+  runner_->step(in, out.outputs);
   ++steps_;
 
+  const fw::AgentController& c = runner_->controller();
   out.tick = in.tick;
-  out.setpoint = motion_.setpoint();
-  out.commands = motion_.commands() - commands_before;
-  out.received = can_.received();
-  out.sent = can_.sent();
-  out.counters = can_.counters();
-  out.report.status = controller_.status();
-  out.report.diagnostics = controller_.diagnostics();
-  out.report.slots = controller_.slots();
+  out.report.status = c.status();
+  out.report.diagnostics = c.diagnostics();
+  out.report.slots = c.slots();
   // Blocks equal to the previous report's stay off the link (bytewise: a difference in
   // padding only sends a block that was not needed, never drops one that was).
   out.unchanged = 0;
@@ -81,8 +49,8 @@ plant::Hello hello_of(const fw::AgentConfig& config, std::uint16_t step_ms, std:
   h.agent_count = config.agent_count;
   h.step_ms = step_ms;
   h.pid = pid;
-  h.config_version = pil::kAgentConfigVersion;
-  h.config_digest = pil::agent_config_digest(config);
+  h.config_version = ::swarm::pil::kAgentConfigVersion;
+  h.config_digest = ::swarm::pil::agent_config_digest(config);
   h.layout = plant::this_build_layout();
   return h;
 }

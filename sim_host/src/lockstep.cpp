@@ -5,6 +5,7 @@
 
 #include "can_protocol/messages.hpp"
 #include "pil/agent_config_codec.hpp"
+#include "pil/sim_hal_record.hpp"
 #include "sim_host/agent_setup.hpp"
 #include "sim_host/interrupt.hpp"
 
@@ -240,20 +241,10 @@ bool LockstepMaster::send_inputs(Simulation& sim) {
       can::Frame f;
       while (hal.can.receive(f)) {
       }
-      n.pending.rx.clear();
       continue;
     }
-    plant::TickInput in;
-    in.tick = static_cast<hal::Tick>(k);
-    in.fix = hal.localization.read();
-    hal.range.read(in.scan);
-    in.tx_pops = n.pending.tx_pops;
-    in.rx = std::move(n.pending.rx);
-    n.pending = {};
-    const std::uint32_t errors = hal.can.counters().bus_errors;
-    in.bus_errors = errors - n.bus_errors_sent;
-    n.bus_errors_sent = errors;
-    plant::encode(static_cast<can::NodeId>(i + 1), in, frames_);
+    ::swarm::pil::inputs_from(hal, *inputs_);
+    plant::encode(static_cast<can::NodeId>(i + 1), *inputs_, frames_);
   }
   // Every node's inputs in one go, then SYNC: a node that wakes on SYNC finds them waiting.
   if (!frames_.empty() && !link_.send(frames_)) return fail("plant link: " + link_.error());
@@ -360,26 +351,14 @@ bool LockstepMaster::apply(Simulation& sim, std::size_t i) {
   NodeState& n = nodes_[i];
   hal::sim::SimHal& hal = sim.node_hal(i);
   const plant::Done& d = n.answer;
-  const std::string who = "node " + std::to_string(i + 1) + " tick " + std::to_string(d.tick);
-  can::Frame f;
-  for (std::uint32_t r = 0; r < d.received; ++r) {
-    if (!hal.can.receive(f)) {
-      return fail(who + ": it read " + std::to_string(d.received) +
-                  " frames, more than the simulator delivered (replica diverged)");
-    }
+  const ::swarm::pil::TickOutputs& o = d.outputs;
+  if (!::swarm::pil::apply_outputs(o, hal)) {
+    return fail("node " + std::to_string(i + 1) + " tick " + std::to_string(d.tick) +
+                ": its step does not fit the simulator's port (it took " +
+                std::to_string(o.rx_taken) + " frames, sent " + std::to_string(o.tx_count) +
+                ", had " + std::to_string(o.tx_refused) + " refused): node and simulator disagree");
   }
-  for (const can::Frame& s : d.sent) hal.can.send(s);
-  for (std::uint32_t c = 0; c < d.commands; ++c) hal.motion.command(d.setpoint);
-  const hal::CanCounters mine = hal.can.counters();
-  const hal::CanCounters& theirs = d.counters;
-  if (mine.tx_frames != theirs.tx_frames || mine.rx_frames != theirs.rx_frames ||
-      mine.tx_dropped != theirs.tx_dropped || mine.rx_dropped != theirs.rx_dropped ||
-      mine.bus_errors != theirs.bus_errors) {
-    return fail(who +
-                ": its CAN port counters differ from the simulator's copy (replica diverged)");
-  }
-  n.hover_heading = d.setpoint.heading_rad;
-  n.tx_depth_before = hal.can.tx_depth();
+  n.hover_heading = o.setpoint.heading_rad;
   sim.set_report(i, d.report);
   return true;
 }
@@ -388,29 +367,13 @@ bool LockstepMaster::step_controllers(Simulation& sim) {
   if (!send_inputs(sim)) return false;
   if (!collect(sim.tick())) return false;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    if (fates_[i].lost) {
-      nodes_[i].tx_depth_before = sim.node_hal(i).can.tx_depth();
-      continue;
-    }
-    if (!apply(sim, i)) return false;
+    if (!fates_[i].lost && !apply(sim, i)) return false;
   }
   ++ticks_;
   return true;
 }
 
 bool LockstepMaster::after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) {
-  for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    NodeState& n = nodes_[i];
-    n.pending.tx_pops =
-        static_cast<std::uint16_t>(n.tx_depth_before - sim.node_hal(i).can.tx_depth());
-    n.pending.rx.clear();
-    if (fates_[i].lost) continue;
-    // Exactly the deliver() calls the bus made on this node's port: every completed frame
-    // but its own, in bus order.
-    for (const DeliveredFrame& d : delivered) {
-      if (d.sender != i) n.pending.rx.push_back(d.frame);
-    }
-  }
   if (pump_) {
     std::string e;
     if (!pump_->pump(sim, delivered, e)) return fail("swarm bus: " + e);

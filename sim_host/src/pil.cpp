@@ -8,15 +8,11 @@
 #include "can_protocol/messages.hpp"
 #include "hal/sim/sim_can_port.hpp"
 #include "pil/pil_runner.hpp"
+#include "pil/sim_hal_record.hpp"
 
 namespace swarm::sim::pil {
 
 namespace replay = ::swarm::pil;
-
-static_assert(replay::kMaxRxFramesPerTick >= hal::sim::kRxQueueCapacity,
-              "a trace must hold every frame the simulator's port can queue");
-static_assert(replay::kMaxTxFramesPerTick >= hal::sim::kTxQueueCapacity,
-              "a trace must hold every frame the simulator's port can accept in a step");
 
 // --- byte streams ----------------------------------------------------------------------------
 
@@ -80,15 +76,7 @@ TraceRecorder::TraceRecorder(const Simulation& sim, std::size_t agent_index, rep
 
 void TraceRecorder::before_step(const Simulation& sim) {
   const hal::sim::SimHal& h = sim.node_hal(index_);
-  replay::TickInputs& in = *in_;
-  in.tick = h.clock.now();
-  in.fix = h.localization.fix();
-  in.scan = h.range.scan();
-  in.counters = h.can.counters();
-  in.tx_free = static_cast<std::uint8_t>(hal::sim::kTxQueueCapacity - h.can.tx_depth());
-  const std::size_t pending = h.can.rx_depth();
-  for (std::size_t k = 0; k < pending; ++k) in.rx[k] = h.can.rx_frame(k);
-  in.rx_count = static_cast<std::uint16_t>(pending);  // trimmed to what was taken, after the step
+  replay::inputs_from(h, *in_);  // rx trimmed to what was taken, after the step
   tx_before_.clear();
   for (std::size_t k = 0; k < h.can.tx_depth(); ++k) tx_before_.push_back(h.can.tx_frame(k));
   commands_before_ = h.motion.commands();
@@ -104,6 +92,7 @@ void TraceRecorder::after_step(const Simulation& sim) {
   in.rx_count = static_cast<std::uint16_t>(taken);
 
   out = replay::TickOutputs{};
+  out.rx_taken = in.rx_count;
   const std::uint32_t commands = h.motion.commands() - commands_before_;
   out.motion_commands = static_cast<std::uint8_t>(std::min<std::uint32_t>(commands, 255u));
   out.setpoint = h.motion.setpoint();
@@ -267,6 +256,7 @@ std::string float_text(float v) {
 std::optional<Difference> first_difference(const replay::TickOutputs& e,
                                            const replay::TickOutputs& a) {
   auto num = [](std::uint64_t v) { return std::to_string(v); };
+  if (e.rx_taken != a.rx_taken) return Difference{"rx_taken", num(e.rx_taken), num(a.rx_taken)};
   if (e.motion_commands != a.motion_commands) {
     return Difference{"motion_commands", num(e.motion_commands), num(a.motion_commands)};
   }

@@ -9,15 +9,14 @@
 namespace swarm::sim::plant {
 namespace {
 
-namespace codec = ::swarm::pil;  // the one little-endian byte codec (pil/byte_stream.hpp)
+namespace codec = ::swarm::pil;  // the byte codec and the tick record (pil/)
 
 static_assert(std::is_trivially_copyable_v<fw::ControllerStatus>);
 static_assert(std::is_trivially_copyable_v<fw::Diagnostics>);
 static_assert(std::is_trivially_copyable_v<fw::SlotTable>);
 static_assert(sizeof(float) == 4);
 
-constexpr std::uint32_t kExtendedBit = 0x80000000u;
-constexpr std::size_t kWireFrameBytes = 13;
+constexpr std::size_t kWireFrameBytes = codec::kFrameBytes;
 
 // --- the byte codec: pil/byte_stream.hpp, straight into a growing body, in place from a span ---
 
@@ -42,22 +41,6 @@ struct BodyWriter {
 
 codec::Reader reader(std::span<const std::uint8_t> in) {
   return codec::Reader(in.data(), in.size());
-}
-
-void write_frame(codec::Writer& w, const can::Frame& f) {
-  w.u32((f.id & can::kExtendedIdMask) | (f.extended ? kExtendedBit : 0u));
-  w.u8(f.dlc);
-  w.bytes(f.data.data(), f.data.size());
-}
-
-bool read_frame(codec::Reader& r, can::Frame& f) {
-  const std::uint32_t id = r.u32();
-  f.extended = (id & kExtendedBit) != 0;
-  f.id = id & can::kExtendedIdMask;
-  f.dlc = r.u8();
-  r.bytes(f.data.data(), 8);
-  if (f.dlc > can::kMaxDlc) r.fail();
-  return r.ok();
 }
 
 // A structure as it is in memory (both ends are the same build: Hello checks the sizes);
@@ -85,25 +68,6 @@ bool read_image(codec::Reader& r, T& v, bool& omitted) {
     return false;
   }
   std::memcpy(&v, bytes.data(), sizeof(T));
-  return true;
-}
-
-bool read_beams(codec::Reader& r, std::span<float> beams) {
-  std::size_t i = 0;
-  while (i < beams.size()) {
-    const std::uint16_t token = r.u16();
-    if (!r.ok()) return false;
-    const std::size_t count = token & 0x7FFFu;
-    if (count == 0 || count > beams.size() - i) return false;
-    if ((token & 0x8000u) != 0) {
-      const float v = r.f32();
-      for (std::size_t k = 0; k < count; ++k) beams[i + k] = v;
-    } else {
-      for (std::size_t k = 0; k < count; ++k) beams[i + k] = r.f32();
-    }
-    if (!r.ok()) return false;
-    i += count;
-  }
   return true;
 }
 
@@ -174,44 +138,6 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
   return ~crc;
 }
 
-void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out) {
-  BodyWriter bw(out);
-  codec::Writer& w = bw.w;
-  const auto same = [&](std::size_t a, std::size_t b) {
-    return std::memcmp(&beams[a], &beams[b], sizeof(float)) == 0;
-  };
-  std::size_t i = 0;
-  const std::size_t n = beams.size();
-  while (i < n) {
-    std::size_t run = 1;
-    while (i + run < n && run < 0x7FFF && same(i, i + run)) ++run;
-    if (run >= 3) {
-      w.u16(static_cast<std::uint16_t>(0x8000u | run));
-      w.f32(beams[i]);
-      i += run;
-      continue;
-    }
-    // Literal: up to the next run of three.
-    std::size_t lit = 0;
-    while (i + lit < n && lit < 0x7FFF) {
-      const std::size_t j = i + lit;
-      if (j + 2 < n && same(j, j + 1) && same(j, j + 2)) break;
-      ++lit;
-    }
-    w.u16(static_cast<std::uint16_t>(lit));
-    for (std::size_t k = 0; k < lit; ++k) w.f32(beams[i + k]);
-    i += lit;
-  }
-}
-
-bool decode_beams(std::span<const std::uint8_t> in, std::size_t& pos, std::span<float> beams) {
-  if (pos > in.size()) return false;
-  codec::Reader r = reader(in.subspan(pos));
-  if (!read_beams(r, beams)) return false;
-  pos += r.offset();
-  return true;
-}
-
 void encode(const Hello& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
   BodyWriter bw(body);
@@ -228,25 +154,11 @@ void encode(const Hello& m, std::vector<PlantFrame>& out) {
   fragment(hello_id(m.node), Kind::Hello, 0, body, out);
 }
 
-void encode(can::NodeId node, const TickInput& m, std::vector<PlantFrame>& out) {
+void encode(can::NodeId node, const pil::TickInputs& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
-  body.reserve(64 + m.rx.size() * kWireFrameBytes);
+  body.reserve(128 + m.rx_count * kWireFrameBytes);
   BodyWriter bw(body);
-  codec::Writer& w = bw.w;
-  w.f32(m.fix.x_m);
-  w.f32(m.fix.y_m);
-  w.f32(m.fix.vx_mps);
-  w.f32(m.fix.vy_mps);
-  w.f32(m.fix.heading_rad);
-  w.u8(m.fix.valid ? 1 : 0);
-  w.f32(m.scan.max_range_m);
-  w.u8(m.scan.valid ? 1 : 0);
-  w.u16(static_cast<std::uint16_t>(m.scan.range_m.size()));
-  encode_beams(m.scan.range_m, body);
-  w.u16(m.tx_pops);
-  w.u32(m.bus_errors);
-  w.u32(static_cast<std::uint32_t>(m.rx.size()));
-  for (const can::Frame& f : m.rx) write_frame(w, f);
+  codec::write_inputs(bw.w, m);
   fragment(down_id(node), Kind::Tick, m.tick, body, out);
 }
 
@@ -258,21 +170,10 @@ void encode(can::NodeId node, const End& m, std::vector<PlantFrame>& out) {
 
 void encode(can::NodeId node, const Done& m, std::vector<PlantFrame>& out) {
   std::vector<std::uint8_t> body;
-  body.reserve(256 + m.sent.size() * kWireFrameBytes);
+  body.reserve(256 + m.outputs.tx_count * kWireFrameBytes);
   BodyWriter bw(body);
   codec::Writer& w = bw.w;
-  w.f32(m.setpoint.vx_mps);
-  w.f32(m.setpoint.vy_mps);
-  w.f32(m.setpoint.heading_rad);
-  w.u32(m.commands);
-  w.u32(m.received);
-  w.u16(static_cast<std::uint16_t>(m.sent.size()));
-  for (const can::Frame& f : m.sent) write_frame(w, f);
-  w.u32(m.counters.tx_frames);
-  w.u32(m.counters.rx_frames);
-  w.u32(m.counters.tx_dropped);
-  w.u32(m.counters.rx_dropped);
-  w.u32(m.counters.bus_errors);
+  codec::write_outputs(w, m.outputs);
   write_image(w, m.report.status, (m.unchanged & kSameStatus) != 0);
   write_image(w, m.report.diagnostics, (m.unchanged & kSameDiagnostics) != 0);
   write_image(w, m.report.slots, (m.unchanged & kSameSlots) != 0);
@@ -299,33 +200,14 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
       break;
     }
     case Kind::Tick: {
-      TickInput& t = out.input;
-      t.tick = tick;
-      t.fix.x_m = r.f32();
-      t.fix.y_m = r.f32();
-      t.fix.vx_mps = r.f32();
-      t.fix.vy_mps = r.f32();
-      t.fix.heading_rad = r.f32();
-      t.fix.valid = r.u8() != 0;
-      t.scan.max_range_m = r.f32();
-      t.scan.valid = r.u8() != 0;
-      if (r.u16() != t.scan.range_m.size()) {
-        error = "tick input: wrong number of range beams";
+      if (!codec::read_inputs(r, out.input)) {
+        error = "tick input: malformed record";
         return false;
       }
-      if (!r.ok() || !read_beams(r, t.scan.range_m)) {
-        error = "tick input: malformed range beams";
+      if (out.input.tick != tick) {
+        error = "tick input: the record is of tick " + std::to_string(out.input.tick);
         return false;
       }
-      t.tx_pops = r.u16();
-      t.bus_errors = r.u32();
-      const std::uint32_t n = r.u32();
-      if (!r.ok() || n > body.size() / kWireFrameBytes) {
-        error = "tick input: bad frame count";
-        return false;
-      }
-      t.rx.resize(n);
-      for (can::Frame& f : t.rx) read_frame(r, f);
       break;
     }
     case Kind::End: {
@@ -337,23 +219,10 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
     case Kind::Done: {
       Done& d = out.done;
       d.tick = tick;
-      d.setpoint.vx_mps = r.f32();
-      d.setpoint.vy_mps = r.f32();
-      d.setpoint.heading_rad = r.f32();
-      d.commands = r.u32();
-      d.received = r.u32();
-      const std::uint16_t n = r.u16();
-      if (!r.ok() || n > body.size() / kWireFrameBytes) {
-        error = "done: bad frame count";
+      if (!codec::read_outputs(r, d.outputs)) {
+        error = "done: malformed record";
         return false;
       }
-      d.sent.resize(n);
-      for (can::Frame& f : d.sent) read_frame(r, f);
-      d.counters.tx_frames = r.u32();
-      d.counters.rx_frames = r.u32();
-      d.counters.tx_dropped = r.u32();
-      d.counters.rx_dropped = r.u32();
-      d.counters.bus_errors = r.u32();
       bool same_status = false, same_diag = false, same_slots = false;
       if (!read_image(r, d.report.status, same_status) ||
           !read_image(r, d.report.diagnostics, same_diag) ||

@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "firmware/capacities.hpp"
+#include "hal/sim/sim_hal.hpp"
+#include "pil/sim_hal_record.hpp"
 #include "pil/trace_format.hpp"
 #include "sim_host/pil.hpp"
 #include "sim_host/scenario.hpp"
@@ -147,6 +149,52 @@ TEST_F(PilReplay, AResultOfAnotherConfigurationIsRefused) {
   EXPECT_NE(c.problem.find("another configuration"), std::string::npos) << c.problem;
 }
 
+// The simulator's side of a hosted node's step (pil/sim_hal_record.hpp): a record's outputs
+// applied to the simulator's HAL leave it as the step itself would have, and outputs that do
+// not fit its port are refused rather than half applied silently.
+TEST(SimHalRecord, OutputsApplyAsTheStepWouldAndThoseThatDoNotFitAreRefused) {
+  swarm::hal::sim::SimHal node(20000);
+  swarm::can::Frame f;
+  f.id = 0x0C800002;
+  f.dlc = 8;
+  node.can.deliver(f);
+  node.can.deliver(f);
+  auto in = std::make_unique<replay::TickInputs>();
+  replay::inputs_from(node, *in);
+  EXPECT_EQ(in->rx_count, 2u);
+  EXPECT_EQ(in->tx_free, swarm::hal::sim::kTxQueueCapacity);
+
+  replay::TickOutputs out;
+  out.rx_taken = 2;
+  out.motion_commands = 1;
+  out.setpoint = {1.0f, -0.5f, 0.25f};
+  out.tx_count = 2;
+  out.tx[0].id = 0x0C800001;
+  out.tx[1].id = 0x10C00001;
+  ASSERT_TRUE(replay::apply_outputs(out, node));
+  EXPECT_EQ(node.can.rx_depth(), 0u);
+  EXPECT_EQ(node.can.tx_depth(), 2u);
+  EXPECT_EQ(node.can.tx_frame(1).id, 0x10C00001u);
+  EXPECT_EQ(node.can.counters().rx_frames, 2u);
+  EXPECT_EQ(node.can.counters().tx_frames, 2u);
+  EXPECT_EQ(node.motion.commands(), 1u);
+  EXPECT_EQ(node.motion.setpoint().vy_mps, -0.5f);
+
+  replay::TickOutputs more = out;  // takes frames that are not there
+  more.tx_count = 0;
+  EXPECT_FALSE(replay::apply_outputs(more, node));
+  replay::TickOutputs refused;  // a refusal while the port has room
+  refused.tx_refused = 1;
+  EXPECT_FALSE(replay::apply_outputs(refused, node));
+  // Filled up, the port refuses and counts as the node's did.
+  swarm::hal::sim::SimHal full(20000);
+  replay::TickOutputs fill;
+  fill.tx_count = static_cast<std::uint16_t>(swarm::hal::sim::kTxQueueCapacity);
+  fill.tx_refused = 2;
+  ASSERT_TRUE(replay::apply_outputs(fill, full));
+  EXPECT_EQ(full.can.counters().tx_dropped, 2u);
+}
+
 TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   replay::TickOutputs a;
   a.motion_commands = 1;
@@ -173,6 +221,9 @@ TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   b = a;
   b.tx_refused = 1;
   EXPECT_EQ(pil::first_difference(a, b)->field, "tx_refused");
+  b = a;
+  b.rx_taken = 3;  // the controller took other frames than the recorded one
+  EXPECT_EQ(pil::first_difference(a, b)->field, "rx_taken");
 }
 
 TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {

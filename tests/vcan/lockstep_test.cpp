@@ -1,8 +1,8 @@
 // Hosted-nodes lockstep without a kernel: LockstepMaster drives NodeRuntimes through the
 // in-process LoopbackLink, i.e. through the full plant-link encoding, fragmenting and
-// reassembly and the replica CAN ports. The run must give the in-process run's bytes; a node
-// that falls silent or exits must stop the run naming it, or, with node loss allowed, be
-// dropped while the others see it go offline.
+// reassembly and the tick records (pil/tick_record.hpp) fed to each node's TickRunner. The run must
+// give the in-process run's bytes; a node that falls silent or exits must stop the run naming it,
+// or, with node loss allowed, be dropped while the others see it go offline.
 #include "sim_host/lockstep.hpp"
 
 #include <gtest/gtest.h>

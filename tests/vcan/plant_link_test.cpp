@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -17,6 +19,18 @@ namespace swarm::sim::plant {
 namespace {
 
 namespace pil = ::swarm::pil;
+
+// The codec's writer into a fixed test buffer (full: the write fails).
+struct BufferSink final : pil::ByteSink {
+  std::array<std::uint8_t, 4096> bytes{};
+  std::size_t used = 0;
+  bool write(const std::uint8_t* src, std::size_t n) override {
+    if (n > bytes.size() - used) return false;
+    std::copy(src, src + n, bytes.begin() + static_cast<std::ptrdiff_t>(used));
+    used += n;
+    return true;
+  }
+};
 
 bool same_bits(float a, float b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
@@ -42,8 +56,8 @@ Message reassemble(const std::vector<PlantFrame>& frames) {
   return r.message();
 }
 
-TickInput sample_input() {
-  TickInput in;
+pil::TickInputs sample_input() {
+  pil::TickInputs in;
   in.tick = 123456;
   in.fix = {12.5f, -3.25f, 1.0f / 3.0f, -0.0f, 3.1f, true};
   in.scan.max_range_m = 40.0f;
@@ -54,9 +68,12 @@ TickInput sample_input() {
   in.scan.range_m[7] = std::numeric_limits<float>::quiet_NaN();
   in.scan.range_m[8] = std::numeric_limits<float>::infinity();
   in.scan.range_m[300] = -0.0f;
-  in.tx_pops = 3;
-  in.bus_errors = 2;
-  in.rx = {frame(0x0C800002, 8, 1), frame(0x123, 2, 9, false), frame(0x1FFFFFFF, 0, 0)};
+  in.counters = {10, 20, 1, 2, 3};
+  in.tx_free = 29;
+  in.rx_count = 3;
+  in.rx[0] = frame(0x0C800002, 8, 1);
+  in.rx[1] = frame(0x123, 2, 9, false);
+  in.rx[2] = frame(0x1FFFFFFF, 0, 0);
   return in;
 }
 
@@ -73,13 +90,13 @@ TEST(PlantLink, IdentifiersStayOutOfTheSwarmSpace) {
 }
 
 TEST(PlantLink, TickInputRoundTripsBitForBit) {
-  const TickInput in = sample_input();
+  const pil::TickInputs in = sample_input();
   std::vector<PlantFrame> frames;
   encode(7, in, frames);
   ASSERT_GT(frames.size(), 1u);
   const Message m = reassemble(frames);
   ASSERT_EQ(m.kind, Kind::Tick);
-  const TickInput& out = m.input;
+  const pil::TickInputs& out = m.input;
   EXPECT_EQ(out.tick, in.tick);
   EXPECT_TRUE(same_bits(out.fix.x_m, in.fix.x_m));
   EXPECT_TRUE(same_bits(out.fix.vx_mps, in.fix.vx_mps));
@@ -89,9 +106,11 @@ TEST(PlantLink, TickInputRoundTripsBitForBit) {
   for (std::size_t i = 0; i < in.scan.range_m.size(); ++i) {
     EXPECT_TRUE(same_bits(out.scan.range_m[i], in.scan.range_m[i])) << "beam " << i;
   }
-  EXPECT_EQ(out.tx_pops, in.tx_pops);
-  EXPECT_EQ(out.bus_errors, in.bus_errors);
-  EXPECT_EQ(out.rx, in.rx);
+  EXPECT_EQ(out.counters.tx_frames, in.counters.tx_frames);
+  EXPECT_EQ(out.counters.bus_errors, in.counters.bus_errors);
+  EXPECT_EQ(out.tx_free, in.tx_free);
+  ASSERT_EQ(out.rx_count, in.rx_count);
+  for (std::size_t i = 0; i < in.rx_count; ++i) EXPECT_EQ(out.rx[i], in.rx[i]) << i;
 }
 
 TEST(PlantLink, FragmentsAreValidFdFramesWithTheDocumentedHeader) {
@@ -121,12 +140,34 @@ TEST(PlantLink, FragmentsAreValidFdFramesWithTheDocumentedHeader) {
   EXPECT_EQ(frames.size(), (total + kFragmentPayload - 1) / kFragmentPayload);
 }
 
+// A record whose tick is not the message's is refused (one tick, stated twice, must agree).
+TEST(PlantLink, ATickRecordOfAnotherTickIsRefused) {
+  std::vector<PlantFrame> frames;
+  encode(7, sample_input(), frames);
+  std::vector<std::uint8_t> body;
+  for (const PlantFrame& f : frames) {
+    body.insert(body.end(), f.data.begin() + kHeaderBytes, f.data.begin() + f.len);
+  }
+  Message m;
+  std::string error;
+  const std::span<const std::uint8_t> all(body);
+  // The record without CRC and padding: decode it as tick 123456 (its own) and as another.
+  std::size_t len = 0;
+  std::memcpy(&len, &frames[0].data[8], 4);
+  const auto record = all.first(len - 4);
+  EXPECT_TRUE(decode_body(Kind::Tick, 123456, record, m, error)) << error;
+  EXPECT_FALSE(decode_body(Kind::Tick, 123457, record, m, error));
+  EXPECT_NE(error.find("record is of tick 123456"), std::string::npos) << error;
+}
+
 TEST(PlantLink, EmptyScanOfAnOpenSkyIsOneRun) {
-  TickInput in;
+  pil::TickInputs in;
   in.scan.range_m.fill(40.0f);
   std::vector<PlantFrame> frames;
   encode(1, in, frames);
-  EXPECT_EQ(frames.size(), 1u);  // header fields + one run + CRC fit in one frame
+  // The record's fixed fields (tick, fix, scan header, one run of beams, counters, free
+  // mailboxes, no frame: 61 bytes) and the CRC: two fragments, not the 360 raw beams' 28.
+  EXPECT_EQ(frames.size(), 2u);
 }
 
 TEST(PlantLink, BeamsRoundTripForEveryRunShape) {
@@ -154,12 +195,17 @@ TEST(PlantLink, BeamsRoundTripForEveryRunShape) {
           break;
       }
     }
-    std::vector<std::uint8_t> bytes;
-    encode_beams(beams, bytes);
+    BufferSink sink;
+    pil::Writer w(sink, nullptr, 0);
+    pil::write_beams(w, beams);
+    ASSERT_TRUE(w.ok());
+    const std::vector<std::uint8_t> bytes(
+        sink.bytes.begin(), sink.bytes.begin() + static_cast<std::ptrdiff_t>(sink.used));
     EXPECT_LE(bytes.size(), 2 + 4 * beams.size() + 2) << "pattern " << pattern;
     std::vector<float> back(beams.size(), -1.0f);
-    std::size_t pos = 0;
-    ASSERT_TRUE(decode_beams(bytes, pos, back)) << "pattern " << pattern;
+    pil::Reader r(bytes.data(), bytes.size());
+    ASSERT_TRUE(pil::read_beams(r, back)) << "pattern " << pattern;
+    const std::size_t pos = r.offset();
     EXPECT_EQ(pos, bytes.size());
     EXPECT_EQ(back, beams) << "pattern " << pattern;
   }
@@ -168,11 +214,13 @@ TEST(PlantLink, BeamsRoundTripForEveryRunShape) {
 TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   Done d;
   d.tick = 99;
-  d.setpoint = {1.5f, -2.0f, 0.25f};
-  d.commands = 1;
-  d.received = 4;
-  d.sent = {frame(0x0C800003, 8, 3), frame(0x10C00003, 8, 5)};
-  d.counters = {10, 20, 1, 2, 3};
+  d.outputs.rx_taken = 4;
+  d.outputs.motion_commands = 1;
+  d.outputs.setpoint = {1.5f, -2.0f, 0.25f};
+  d.outputs.tx_count = 2;
+  d.outputs.tx[0] = frame(0x0C800003, 8, 3);
+  d.outputs.tx[1] = frame(0x10C00003, 8, 5);
+  d.outputs.tx_refused = 3;
   d.report.status.slot = 3;
   d.report.status.leader = 1;
   d.report.diagnostics.steps = 42;
@@ -183,11 +231,10 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   const Message m = reassemble(frames);
   ASSERT_EQ(m.kind, Kind::Done);
   EXPECT_EQ(m.tick, 99u);
-  EXPECT_TRUE(same_bits(m.done.setpoint.vy_mps, -2.0f));
-  EXPECT_EQ(m.done.commands, 1u);
-  EXPECT_EQ(m.done.received, 4u);
-  EXPECT_EQ(m.done.sent, d.sent);
-  EXPECT_EQ(m.done.counters.bus_errors, 3u);
+  EXPECT_TRUE(pil::same_outputs(m.done.outputs, d.outputs));
+  EXPECT_TRUE(same_bits(m.done.outputs.setpoint.vy_mps, -2.0f));
+  EXPECT_EQ(m.done.outputs.rx_taken, 4u);
+  EXPECT_EQ(m.done.outputs.tx_refused, 3u);
   EXPECT_EQ(m.done.report.status.slot, 3);
   EXPECT_EQ(m.done.report.diagnostics.steps, 42u);
   EXPECT_EQ(m.done.report.diagnostics.rx_rejected[2], 7u);

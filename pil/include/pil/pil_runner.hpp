@@ -1,37 +1,28 @@
 #pragma once
 // The processor-in-the-loop replay loop, the same code on the host (tests) and in the
-// Cortex-M image: read a trace header, build the agent's controller from the AgentConfig it
-// carries, then for every tick load the recorded inputs into a ReplayHal, run one
-// AgentController::step() under the platform's step meter, and write the outputs and the
-// meter count to the result stream. Freestanding; everything lives in the runner object and
-// the caller's controller storage, nothing on the heap.
+// Cortex-M image: read a trace header, build the agent's controller (a TickRunner) from the
+// AgentConfig it carries, then for every tick record run the recorded inputs through it under
+// the platform's step meter, and write the outputs and the meter count to the result stream.
+// Freestanding; everything lives in the runner object and the caller's controller storage,
+// nothing on the heap.
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 
-#include "firmware/agent_controller.hpp"
 #include "pil/byte_stream.hpp"
-#include "pil/replay_hal.hpp"
+#include "pil/tick_runner.hpp"
 #include "pil/trace_format.hpp"
 
 namespace swarm::pil {
 
-// What the runner needs from the machine it runs on.
-class Platform {
+// What the runner needs from the machine it runs on: a step meter and what it measures.
+class Platform : public StepMeter {
  public:
-  virtual void begin_step() = 0;
-  virtual std::uint32_t end_step() = 0;  // meter counts since begin_step()
   virtual std::uint32_t meter_hz() const = 0;
   virtual std::uint32_t stack_used_bytes() const = 0;  // 0: not measured
 
  protected:
   ~Platform() = default;
-};
-
-// Room for the one controller a run builds; the caller decides where it lives (a static
-// object on the target, so that the image's size report accounts for it).
-struct ControllerStorage {
-  alignas(fw::AgentController) std::byte bytes[sizeof(fw::AgentController)];
 };
 
 class PilRunner {
@@ -42,6 +33,7 @@ class PilRunner {
 
   // Replays the whole trace; the result stream always ends with a trailer carrying the status
   // (unless the result itself cannot be written).
+  // The controller is built in `storage`.
   RunStatus run(ByteSource& trace, ByteSink& result, Platform& platform,
                 ControllerStorage& storage);
 
@@ -59,7 +51,7 @@ class PilRunner {
   TickInputs inputs_{};
   TickOutputs expected_{};
   TickOutputs actual_{};
-  std::optional<ReplayHal> hal_;
+  std::optional<TickRunner> runner_;
   ResultTrailer trailer_{};
 };
 

@@ -1,15 +1,15 @@
 #pragma once
-// The replay backend: a HAL whose inputs come from one tick record of a trace and whose
-// outputs are collected into the record's output block. Clock, localization, range sensor
-// and motion are the simulator's mailboxes (hal/sim); the CAN port replays the frames the
-// recorded controller received, refuses sends beyond the recorded free mailboxes, and keeps
-// what was sent in the order the simulator's port presents it (identifier order, first come
-// first among equal identifiers), so both sides produce the same output block.
+// The replay backend: a HAL whose inputs come from one tick record (tick_record.hpp) and
+// whose outputs are collected into the record's output block. Clock, localization, range
+// sensor and motion are the simulator's mailboxes (hal/sim); the CAN port hands out the
+// record's waiting frames, oldest first, refuses sends beyond the record's free mailboxes,
+// and keeps what was sent in the order the simulator's port presents it (identifier order,
+// first come first among equal identifiers), so both sides produce the same output block.
 #include <cstdint>
 
 #include "hal/hal.hpp"
 #include "hal/sim/sim_hal.hpp"
-#include "pil/trace_format.hpp"
+#include "pil/tick_record.hpp"
 
 namespace swarm::pil {
 
@@ -22,7 +22,8 @@ class ReplayCanPort final : public hal::CanPort {
   // Before a step: the frames to hand out, the counters and the free mailboxes of the tick.
   // `in` must outlive the step.
   void load(const TickInputs& in);
-  // After a step: the sends of the step into out.tx / tx_count / tx_refused.
+  // After a step: the frames taken and the sends of the step into out.rx_taken, tx,
+  // tx_count and tx_refused.
   void collect(TickOutputs& out) const;
 
  private:

@@ -10,22 +10,9 @@
 //            beams (kRangeBeams), u8 the recorder's SWARM_MAX_AGENTS, then the agent's
 //            AgentConfig block (agent_config_codec.hpp: its own version and length, the
 //            fields one by one).
-//   tick_count records, each:
-//     inputs   u32 tick (the clock during the step);
-//              LocalizationFix: f32 x, y, vx, vy, heading, u8 valid;
-//              RangeScan: f32 max_range, u8 valid, kRangeBeams x f32 range;
-//              CanCounters before the step: u32 tx_frames, rx_frames, tx_dropped, rx_dropped,
-//                bus_errors;
-//              u8 tx_free: sends the port accepts in this step (free transmit mailboxes);
-//              u16 rx_count, then rx_count frames: the frames the controller took from the
-//                port during the step, oldest first.
-//     outputs  u8 motion_commands (MotionCommand::command() calls in the step), then the
-//              last MotionSetpoint commanded: f32 vx, vy, heading;
-//              u16 tx_count, then tx_count frames: every frame the port accepted in the step,
-//                in the order the transmit mailboxes present them to arbitration (identifier
-//                order, first come first among equal identifiers);
-//              u16 tx_refused: sends refused (no free mailbox).
-//   frame    u32 id, u8 dlc, u8 extended, 8 data bytes (all 8, used or not).
+//   tick_count records, each the tick record of tick_record.hpp (inputs, then outputs), as
+//            the recorder saw it: the received frames are those the controller took during
+//            the step (rx_count == rx_taken).
 //
 // RESULT (target -> host): what the image's controller did with the same inputs.
 //   header   magic "SWPILRES", u16 version, u8 agent id, u64 digest of the AgentConfig block
@@ -40,15 +27,12 @@
 #include <array>
 #include <cstdint>
 
-#include "can_protocol/frame.hpp"
 #include "firmware/agent_config.hpp"
-#include "hal/can_port.hpp"
 #include "hal/clock.hpp"
-#include "hal/localization.hpp"
-#include "hal/motion.hpp"
 #include "hal/range_sensor.hpp"
 #include "pil/agent_config_codec.hpp"
 #include "pil/byte_stream.hpp"
+#include "pil/tick_record.hpp"
 
 namespace swarm::pil {
 
@@ -59,36 +43,15 @@ inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
 //    tuning parameters (4 had one or the other, on two branches).
 // 6: the AgentConfig block of agent_config_codec.hpp (the one serialisation, with its own
 //    version), the result header names the digest of the block the image flew.
-inline constexpr std::uint16_t kFormatVersion = 6;
-
-// Per-step bounds of the replay port: the simulator's mailbox capacities (hal/sim), which a
-// recorder must not exceed (it checks).
-inline constexpr std::size_t kMaxRxFramesPerTick = 256;
-inline constexpr std::size_t kMaxTxFramesPerTick = 32;
+// 7: the tick record of tick_record.hpp, the hosted nodes' plant link's too (13-byte frames,
+//    run-length coded beams, the frames the controller took among the outputs).
+inline constexpr std::uint16_t kFormatVersion = 7;
 
 struct TraceHeader {
   std::uint32_t tick_period_us = 0;
   std::uint32_t tick_count = 0;
   std::uint16_t range_beams = static_cast<std::uint16_t>(hal::kRangeBeams);
   std::uint8_t host_max_agents = 0;
-};
-
-struct TickInputs {
-  hal::Tick tick = 0;
-  hal::LocalizationFix fix{};
-  hal::RangeScan scan{};
-  hal::CanCounters counters{};
-  std::uint8_t tx_free = 0;
-  std::uint16_t rx_count = 0;
-  std::array<can::Frame, kMaxRxFramesPerTick> rx{};
-};
-
-struct TickOutputs {
-  std::uint8_t motion_commands = 0;
-  hal::MotionSetpoint setpoint{};
-  std::uint16_t tx_count = 0;
-  std::array<can::Frame, kMaxTxFramesPerTick> tx{};
-  std::uint16_t tx_refused = 0;
 };
 
 enum class RunStatus : std::uint8_t {
@@ -122,13 +85,6 @@ void write_trace_header(Writer& w, const TraceHeader& h, const fw::AgentConfig& 
 bool read_trace_header(Reader& r, TraceHeader& h, fw::AgentConfig& c);
 bool supported(const TraceHeader& h, const fw::AgentConfig& c);
 
-void write_frame(Writer& w, const can::Frame& f);
-bool read_frame(Reader& r, can::Frame& f);
-void write_inputs(Writer& w, const TickInputs& in);
-bool read_inputs(Reader& r, TickInputs& in);
-void write_outputs(Writer& w, const TickOutputs& out);
-bool read_outputs(Reader& r, TickOutputs& out);
-
 // --- result ----------------------------------------------------------------------------------
 void write_result_header(Writer& w, const ResultHeader& h);
 bool read_result_header(Reader& r, ResultHeader& h);
@@ -137,9 +93,5 @@ void write_result_record(Writer& w, hal::Tick tick, const TickOutputs& out,
 bool read_result_record(Reader& r, hal::Tick& tick, TickOutputs& out, std::uint32_t& step_counts);
 void write_result_trailer(Writer& w, const ResultTrailer& t);
 bool read_result_trailer(Reader& r, ResultTrailer& t);
-
-// Bitwise equality (floats by their bit patterns, frames by all 8 data bytes, only the
-// first tx_count frames).
-bool same_outputs(const TickOutputs& a, const TickOutputs& b);
 
 }  // namespace swarm::pil

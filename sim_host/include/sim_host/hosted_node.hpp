@@ -1,39 +1,21 @@
 #pragma once
 // One node of hosted-nodes mode without its sockets (docs/HOSTED_NODES.md): a firmware
-// instance behind a HAL whose clock is the SYNC tick and whose CAN port is an exact replica of
-// the port the simulator's bus model serves for this node. swarm_node wraps it in SocketCAN;
-// the tests run it through an in-process link.
+// instance stepped by the SYNC clock, fed each tick's record (pil/tick_record.hpp) through
+// the TickRunner the processor-in-the-loop replay uses (pil/tick_runner.hpp): the record's
+// inputs are what the simulator's copy of this node's HAL holds before the step (its port
+// included), the outputs what the step did. swarm_node wraps it in SocketCAN; the tests run
+// it through an in-process link.
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <vector>
 
 #include "firmware/agent_controller.hpp"
 #include "hal/linux/clocks.hpp"
-#include "hal/sim/sim_hal.hpp"
+#include "pil/tick_runner.hpp"
 #include "sim_host/plant_link.hpp"
 
 namespace swarm::sim::hosted {
-
-// The port the node's firmware sees: a hal::sim::SimCanPort (the class the simulator uses for
-// every node, so both copies evolve identically), recording what the firmware did in a step.
-class ReplicaPort final : public hal::CanPort {
- public:
-  bool send(const can::Frame& frame) override;
-  bool receive(can::Frame& frame) override;
-  hal::CanCounters counters() const override { return port_.counters(); }
-
-  hal::sim::SimCanPort& port() { return port_; }
-  const hal::sim::SimCanPort& port() const { return port_; }
-  void begin_step();
-  const std::vector<can::Frame>& sent() const { return sent_; }
-  std::uint32_t received() const { return received_; }
-
- private:
-  hal::sim::SimCanPort port_;
-  std::vector<can::Frame> sent_;
-  std::uint32_t received_ = 0;
-};
 
 class NodeRuntime {
  public:
@@ -46,23 +28,21 @@ class NodeRuntime {
   // True once the SYNC clock reads `tick` (the node may step it).
   bool synced_to(hal::Tick tick) const { return clock_.started() && clock_.now() == tick; }
 
-  // Runs one tick: the bus side of the port (what the bus did since the last step), the plant
-  // inputs, one controller step; `out` is what the node reports. False (with `error`) when
-  // the clock does not read in.tick or the input contradicts the replica.
-  bool step(const plant::TickInput& in, plant::Done& out, std::string& error);
+  // Runs one tick: one controller step on the record's inputs (the controller's clock reads
+  // in.tick, which the SYNC clock must read too); `out` is what the node reports. False (with
+  // `error`) when the SYNC clock does not read in.tick.
+  bool step(const ::swarm::pil::TickInputs& in, plant::Done& out, std::string& error);
 
-  const fw::AgentController& controller() const { return controller_; }
+  const fw::AgentController& controller() const { return runner_->controller(); }
   const hal::socketcan::SyncClock& clock() const { return clock_; }
-  const hal::sim::SimCanPort& port() const { return can_.port(); }
+  // The port's counters after the last step (the simulator's copy, as the controller saw it).
+  hal::CanCounters port_counters() const { return runner_->port_counters(); }
   std::uint64_t steps() const { return steps_; }
 
  private:
   hal::socketcan::SyncClock clock_;
-  ReplicaPort can_;
-  hal::sim::SimLocalization localization_;
-  hal::sim::SimRangeSensor range_;
-  hal::sim::SimMotion motion_;
-  fw::AgentController controller_;
+  std::unique_ptr<::swarm::pil::ControllerStorage> storage_;
+  std::unique_ptr<::swarm::pil::TickRunner> runner_;
   std::uint64_t steps_ = 0;
   AgentReport last_report_;  // as sent in the previous Done
   bool reported_ = false;

@@ -172,10 +172,6 @@ class LockstepMaster final : public TickHooks {
   nlohmann::json json() const;  // OUT/hosted.json
 
  private:
-  struct Pending {
-    std::uint16_t tx_pops = 0;
-    std::vector<can::Frame> rx;
-  };
   struct NodeState {
     plant::Reassembler hello, done;
     bool hello_seen = false;
@@ -183,9 +179,6 @@ class LockstepMaster final : public TickHooks {
     std::uint64_t config_digest = 0;  // the simulator's: what this node's Hello must carry
     bool answered = false;
     plant::Done answer;
-    Pending pending;
-    std::size_t tx_depth_before = 0;
-    std::uint32_t bus_errors_sent = 0;
     float hover_heading = 0.0f;
     std::uint64_t late_answers = 0;  // Done for an older tick (after the node was lost)
     std::uint64_t plant_frames_in = 0;
@@ -207,6 +200,7 @@ class LockstepMaster final : public TickHooks {
   std::vector<NodeState> nodes_;
   std::vector<NodeFate> fates_;
   std::vector<plant::PlantFrame> frames_;
+  std::unique_ptr<::swarm::pil::TickInputs> inputs_ = std::make_unique<::swarm::pil::TickInputs>();
   std::uint8_t sync_counter_ = 0;
   std::uint64_t ticks_ = 0;
   std::uint64_t unexpected_frames_ = 0;
@@ -241,7 +235,7 @@ class LoopbackLink final : public NodeLink {
   std::vector<std::unique_ptr<hosted::NodeRuntime>> nodes_;
   std::vector<plant::Reassembler> down_;
   std::vector<bool> have_input_;
-  std::vector<plant::TickInput> input_;
+  std::vector<::swarm::pil::TickInputs> input_;
   std::vector<std::uint64_t> silent_from_, exit_from_;
   std::deque<plant::PlantFrame> up_;
   std::uint64_t tick_ = 0;

@@ -29,19 +29,16 @@
 //          u64 digest of the node's AgentConfig block (pil/agent_config_codec.hpp: the one
 //          serialisation of the configuration, also the PIL trace's), u16 x3
 //          sizeof(ControllerStatus, Diagnostics, SlotTable) (the report blocks of Done)
-//   Tick   fix: f32 x, y, vx, vy, heading, u8 valid
-//          scan: f32 max_range, u8 valid, u16 beams, then runs (see encode_beams)
-//          port, the bus side of the tick before: u16 tx_pops, u32 bus_errors to add,
-//          u32 n, n frames delivered to this node in bus order
+//   Tick   the inputs of the tick record (pil/tick_record.hpp, the PIL trace's record too):
+//          the clock's tick (equal to the header's), fix, range scan, the node's port as the
+//          simulator's copy has it before the step (counters, free transmit mailboxes, the
+//          frames waiting in its receive queue)
 //   End    u8 reason (EndReason)
-//   Done   f32 setpoint vx, vy, heading, u32 command() calls,
-//          u32 frames taken with receive(), u16 n, n frames passed to send() in call order,
-//          u32 x5 port counters after the step (tx_frames, rx_frames, tx_dropped, rx_dropped,
-//          bus_errors), then three blocks u16 length + bytes: ControllerStatus, Diagnostics,
-//          SlotTable as they are in memory (both ends are the same build: Hello checks sizes);
-//          length 0 = unchanged since this node's previous Done
-//
-//   frame  13 bytes: u32 identifier (bit 31 set = extended), u8 dlc, 8 data bytes
+//   Done   the outputs of the tick record (frames taken, motion commands and setpoint, the
+//          frames the port accepted in transmit order, sends refused), then three blocks
+//          u16 length + bytes: ControllerStatus, Diagnostics, SlotTable as they are in memory
+//          (both ends are the same build: Hello checks sizes); length 0 = unchanged since
+//          this node's previous Done
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -56,6 +53,7 @@
 #include "hal/localization.hpp"
 #include "hal/motion.hpp"
 #include "hal/range_sensor.hpp"
+#include "pil/tick_record.hpp"
 #include "sim_host/simulation.hpp"
 
 namespace swarm::sim::plant {
@@ -80,7 +78,9 @@ constexpr can::NodeId node_of(std::uint32_t id) {
 
 // 2: Hello carries the digest of the node's AgentConfig block instead of a digest of the
 //    scenario file and sizeof(AgentConfig).
-inline constexpr std::uint8_t kFormatVersion = 2;
+// 3: Tick and Done carry the tick record of pil/tick_record.hpp (the node's port is the
+//    simulator's, sent each tick, instead of a replica kept in step by bus-side events).
+inline constexpr std::uint8_t kFormatVersion = 3;
 inline constexpr std::size_t kFrameBytes = 64;
 inline constexpr std::size_t kHeaderBytes = 12;
 inline constexpr std::size_t kFragmentPayload = kFrameBytes - kHeaderBytes;  // 52
@@ -119,15 +119,6 @@ struct Hello {
   Layout layout;
 };
 
-struct TickInput {
-  hal::Tick tick = 0;
-  hal::LocalizationFix fix;
-  hal::RangeScan scan;
-  std::uint16_t tx_pops = 0;     // transmit-queue heads the bus took since the last step
-  std::uint32_t bus_errors = 0;  // error events to count on the node's port
-  std::vector<can::Frame> rx;    // deliveries to the node's port, in bus order
-};
-
 struct End {
   hal::Tick tick = 0;
   EndReason reason = EndReason::Complete;
@@ -135,11 +126,7 @@ struct End {
 
 struct Done {
   hal::Tick tick = 0;
-  hal::MotionSetpoint setpoint;
-  std::uint32_t commands = 0;
-  std::uint32_t received = 0;
-  std::vector<can::Frame> sent;  // every send() call, accepted or refused
-  hal::CanCounters counters;
+  ::swarm::pil::TickOutputs outputs;  // what the step did through the HAL
   AgentReport report;
   // Report blocks left out because they equal the previous Done's (kSame* bits).
   std::uint8_t unchanged = 0;
@@ -153,7 +140,7 @@ struct Message {
   Kind kind = Kind::Hello;
   hal::Tick tick = 0;
   Hello hello;
-  TickInput input;
+  ::swarm::pil::TickInputs input;
   End end;
   Done done;
 };
@@ -162,15 +149,9 @@ struct Message {
 
 // Appends the fragments of one message to `out`.
 void encode(const Hello& m, std::vector<PlantFrame>& out);
-void encode(can::NodeId node, const TickInput& m, std::vector<PlantFrame>& out);
+void encode(can::NodeId node, const ::swarm::pil::TickInputs& m, std::vector<PlantFrame>& out);
 void encode(can::NodeId node, const End& m, std::vector<PlantFrame>& out);
 void encode(can::NodeId node, const Done& m, std::vector<PlantFrame>& out);
-
-// Range beams, lossless: runs of >= 3 equal beams (bit-identical) are u16 (0x8000 | count)
-// followed by the value; everything else is u16 count followed by that many values.
-void encode_beams(std::span<const float> beams, std::vector<std::uint8_t>& out);
-// Decodes exactly beams.size() beams; false when the data are malformed or too short.
-bool decode_beams(std::span<const std::uint8_t> in, std::size_t& pos, std::span<float> beams);
 
 std::uint32_t crc32(std::span<const std::uint8_t> bytes);
 
