@@ -99,31 +99,17 @@ const char* to_string(FaultKind k) {
 }
 
 bool supported_in_hosted_mode(FaultKind k) {
-  switch (k) {
-    case FaultKind::TxSilent:
-    case FaultKind::Babble:
-    case FaultKind::RangeDropout:
-    case FaultKind::FixDropout:
-    case FaultKind::FixBias:
-      return true;
-    default:
-      return false;
-  }
+  return k != FaultKind::Crash;
 }
 
 std::string hosted_mode_problem(const std::vector<Fault>& faults, const std::string& path) {
   for (std::size_t k = 0; k < faults.size(); ++k) {
     const Fault& f = faults[k];
     if (supported_in_hosted_mode(f.kind)) continue;
-    const std::string why =
-        f.kind == FaultKind::Crash
-            ? "a crash would stop the node's process; kill it instead (kill -9, with "
-              "--allow-node-loss)"
-            : "each node process receives every frame the bus completed and keeps its own "
-              "port counters, so per-receiver loss and error counters are not replicated";
     return path + ":" + std::to_string(f.line) + ": fault[" + std::to_string(k) + "].kind: \"" +
-           to_string(f.kind) + "\" is not supported with --hosted (" + why +
-           "); supported there: tx_silent, babble, range_dropout, fix_dropout, fix_bias";
+           to_string(f.kind) +
+           "\" is not supported with --hosted (a crash would stop the node's process; kill it "
+           "instead: kill -9, with --allow-node-loss); every other fault kind is";
   }
   return {};
 }

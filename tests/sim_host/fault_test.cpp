@@ -554,9 +554,9 @@ TEST(FaultScenario, ErrorsNameTheFileLineAndKey) {
 }
 
 TEST(FaultScenario, HostedModeRefusesWhatItCannotApply) {
-  const Scenario ok =
-      parse(with_faults(doc({"[[fault]]", "kind = \"tx_silent\"", "nodes = [1]", "[[fault]]",
-                             "kind = \"fix_bias\"", "nodes = [1]", "bias_m = [1, 0]"})));
+  const Scenario ok = parse(with_faults(
+      doc({"[[fault]]", "kind = \"tx_silent\"", "nodes = [1]", "[[fault]]", "kind = \"fix_bias\"",
+           "nodes = [1]", "bias_m = [1, 0]", "[[fault]]", "kind = \"bus_off\"", "nodes = [2]"})));
   EXPECT_EQ(hosted_mode_problem(ok.faults, "t.toml"), "");
   const Scenario bad = parse(with_faults(doc({"[[fault]]", "kind = \"tx_silent\"", "nodes = [1]",
                                               "[[fault]]", "kind = \"crash\"", "nodes = [1]"})));

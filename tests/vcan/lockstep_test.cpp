@@ -96,8 +96,8 @@ TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
 }
 
 // The faults hosted mode applies (sim_host/fault.hpp, supported_in_hosted_mode()) act in the
-// simulator's bus model and sensors: the node processes' replicas follow, and the run gives
-// the in-process bytes.
+// simulator's bus model and sensors, which the nodes' tick records carry: the run gives the
+// in-process bytes.
 TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
   Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
   const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
@@ -124,6 +124,39 @@ TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
   ASSERT_TRUE(m.contains("faults"));
   EXPECT_GT(m["faults"][1]["by_node"][0]["frames"].get<int>(), 300);
   expect_same(in_process(s, "inproc_faults"), read_outputs(h.dir));
+}
+
+// The faults on a receiver's port (frame loss, bus errors with their counters, bus-off) act on
+// the simulator's port of the node, which every tick record carries to the node: the hosted
+// run gives the in-process bytes with them too.
+TEST(HostedLockstep, PortFaultsGiveTheInProcessBytes) {
+  Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
+  const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
+    Fault f;
+    f.kind = kind;
+    f.nodes = {node};
+    f.from_s = from;
+    f.until_s = until;
+    s.faults.push_back(f);
+    return &s.faults.back();
+  };
+  add(FaultKind::FrameLoss, 2, 2.0, 20.0)->loss = 0.3;
+  Fault* burst = add(FaultKind::FrameLoss, 5, 4.0, 25.0);
+  burst->model = LossModel::Burst;
+  burst->p_enter_burst = 0.05;
+  burst->p_leave_burst = 0.2;
+  add(FaultKind::BusErrors, 3, 5.0, 15.0)->error_rate = 0.5;
+  add(FaultKind::BusOff, 4, 10.0, 12.0);
+  for (const Fault& f : s.faults) ASSERT_TRUE(supported_in_hosted_mode(f.kind));
+  Hosted h(s, {});
+  const nlohmann::json m = h.run(s, "loop_port_faults");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  const Outputs faulty = in_process(s, "inproc_port_faults");
+  expect_same(faulty, read_outputs(h.dir));
+  // Not vacuous: the faults changed the run.
+  Scenario clean = s;
+  clean.faults.clear();
+  EXPECT_FALSE(in_process(clean, "inproc_no_port_faults").log == faulty.log);
 }
 
 TEST(HostedLockstep, ASilentNodeStopsTheRunNamingIt) {

@@ -68,11 +68,9 @@ struct Fault {
 const char* to_string(FaultKind k);
 
 // Whether hosted-nodes mode (swarm_sim --hosted, docs/HOSTED_NODES.md) can apply the fault:
-// there the bus model and the sensors stay in the simulator, but each node's firmware and its
-// copy of its CAN port live in the node's process, which receives every frame the bus
-// completed. So tx_silent, babble and the sensor faults work; frame_loss, bus_errors and
-// bus_off (what a node receives, its error counters) and crash (the process would have to
-// stop) are refused.
+// there the bus model, the sensors and every node's CAN port stay in the simulator (each
+// tick's record carries the port to the node's firmware), so every fault applies as
+// in-process but crash (the node's process would have to stop: kill it instead).
 bool supported_in_hosted_mode(FaultKind k);
 // "" or the error for the first fault hosted mode cannot apply:
 // "x.toml:41: fault[0].kind: \"crash\" is not supported with --hosted (...)".
