@@ -4,6 +4,8 @@
 #include <thread>
 
 #include "can_protocol/messages.hpp"
+#include "pil/agent_config_codec.hpp"
+#include "pil/sim_hal_record.hpp"
 #include "sim_host/agent_setup.hpp"
 #include "sim_host/interrupt.hpp"
 
@@ -118,10 +120,9 @@ bool MirrorHooks::after_tick(Simulation& sim, const std::vector<DeliveredFrame>&
 
 // --- LockstepMaster --------------------------------------------------------------------------
 
-LockstepMaster::LockstepMaster(const Scenario& scenario, std::uint64_t config_digest,
-                               NodeLink& link, BusGateway* gateway, LockstepOptions options)
+LockstepMaster::LockstepMaster(const Scenario& scenario, NodeLink& link, BusGateway* gateway,
+                               LockstepOptions options)
     : scenario_(scenario),
-      digest_(config_digest),
       link_(link),
       gateway_(gateway),
       options_(options),
@@ -129,6 +130,9 @@ LockstepMaster::LockstepMaster(const Scenario& scenario, std::uint64_t config_di
       nodes_(scenario.agents),
       fates_(scenario.agents) {
   if (gateway_ != nullptr) pump_ = std::make_unique<GatewayPump>(*gateway_);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    nodes_[i].config_digest = ::swarm::pil::agent_config_digest(agent_config(scenario_, i));
+  }
 }
 
 bool LockstepMaster::fail(std::string message) {
@@ -205,8 +209,15 @@ bool LockstepMaster::handshake() {
       if (!(h.layout == plant::this_build_layout())) {
         return fail(who + " is another build (firmware structure sizes differ)");
       }
-      if (h.config_digest != digest_) {
-        return fail(who + " has another configuration (scenario file or overrides differ)");
+      if (h.config_version != ::swarm::pil::kAgentConfigVersion) {
+        return fail(who + " is another build (AgentConfig block version " +
+                    std::to_string(h.config_version) + ", the simulator's " +
+                    std::to_string(::swarm::pil::kAgentConfigVersion) + ")");
+      }
+      if (h.config_digest != n.config_digest) {
+        return fail(who +
+                    " has another configuration (its AgentConfig differs from the simulator's "
+                    "for this agent: scenario file, overrides or defaults differ)");
       }
       if (!n.hello_seen) ++seen;
       n.hello_seen = true;
@@ -230,20 +241,10 @@ bool LockstepMaster::send_inputs(Simulation& sim) {
       can::Frame f;
       while (hal.can.receive(f)) {
       }
-      n.pending.rx.clear();
       continue;
     }
-    plant::TickInput in;
-    in.tick = static_cast<hal::Tick>(k);
-    in.fix = hal.localization.read();
-    hal.range.read(in.scan);
-    in.tx_pops = n.pending.tx_pops;
-    in.rx = std::move(n.pending.rx);
-    n.pending = {};
-    const std::uint32_t errors = hal.can.counters().bus_errors;
-    in.bus_errors = errors - n.bus_errors_sent;
-    n.bus_errors_sent = errors;
-    plant::encode(static_cast<can::NodeId>(i + 1), in, frames_);
+    ::swarm::pil::inputs_from(hal, *inputs_);
+    plant::encode(static_cast<can::NodeId>(i + 1), *inputs_, frames_);
   }
   // Every node's inputs in one go, then SYNC: a node that wakes on SYNC finds them waiting.
   if (!frames_.empty() && !link_.send(frames_)) return fail("plant link: " + link_.error());
@@ -350,26 +351,14 @@ bool LockstepMaster::apply(Simulation& sim, std::size_t i) {
   NodeState& n = nodes_[i];
   hal::sim::SimHal& hal = sim.node_hal(i);
   const plant::Done& d = n.answer;
-  const std::string who = "node " + std::to_string(i + 1) + " tick " + std::to_string(d.tick);
-  can::Frame f;
-  for (std::uint32_t r = 0; r < d.received; ++r) {
-    if (!hal.can.receive(f)) {
-      return fail(who + ": it read " + std::to_string(d.received) +
-                  " frames, more than the simulator delivered (replica diverged)");
-    }
+  const ::swarm::pil::TickOutputs& o = d.outputs;
+  if (!::swarm::pil::apply_outputs(o, hal)) {
+    return fail("node " + std::to_string(i + 1) + " tick " + std::to_string(d.tick) +
+                ": its step does not fit the simulator's port (it took " +
+                std::to_string(o.rx_taken) + " frames, sent " + std::to_string(o.tx_count) +
+                ", had " + std::to_string(o.tx_refused) + " refused): node and simulator disagree");
   }
-  for (const can::Frame& s : d.sent) hal.can.send(s);
-  for (std::uint32_t c = 0; c < d.commands; ++c) hal.motion.command(d.setpoint);
-  const hal::CanCounters mine = hal.can.counters();
-  const hal::CanCounters& theirs = d.counters;
-  if (mine.tx_frames != theirs.tx_frames || mine.rx_frames != theirs.rx_frames ||
-      mine.tx_dropped != theirs.tx_dropped || mine.rx_dropped != theirs.rx_dropped ||
-      mine.bus_errors != theirs.bus_errors) {
-    return fail(who +
-                ": its CAN port counters differ from the simulator's copy (replica diverged)");
-  }
-  n.hover_heading = d.setpoint.heading_rad;
-  n.tx_depth_before = hal.can.tx_depth();
+  n.hover_heading = o.setpoint.heading_rad;
   sim.set_report(i, d.report);
   return true;
 }
@@ -378,29 +367,13 @@ bool LockstepMaster::step_controllers(Simulation& sim) {
   if (!send_inputs(sim)) return false;
   if (!collect(sim.tick())) return false;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    if (fates_[i].lost) {
-      nodes_[i].tx_depth_before = sim.node_hal(i).can.tx_depth();
-      continue;
-    }
-    if (!apply(sim, i)) return false;
+    if (!fates_[i].lost && !apply(sim, i)) return false;
   }
   ++ticks_;
   return true;
 }
 
 bool LockstepMaster::after_tick(Simulation& sim, const std::vector<DeliveredFrame>& delivered) {
-  for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    NodeState& n = nodes_[i];
-    n.pending.tx_pops =
-        static_cast<std::uint16_t>(n.tx_depth_before - sim.node_hal(i).can.tx_depth());
-    n.pending.rx.clear();
-    if (fates_[i].lost) continue;
-    // Exactly the deliver() calls the bus made on this node's port: every completed frame
-    // but its own, in bus order.
-    for (const DeliveredFrame& d : delivered) {
-      if (d.sender != i) n.pending.rx.push_back(d.frame);
-    }
-  }
   if (pump_) {
     std::string e;
     if (!pump_->pump(sim, delivered, e)) return fail("swarm bus: " + e);
@@ -456,7 +429,7 @@ nlohmann::json LockstepMaster::json() const {
 
 // --- LoopbackLink ----------------------------------------------------------------------------
 
-LoopbackLink::LoopbackLink(const Scenario& scenario, std::uint64_t config_digest)
+LoopbackLink::LoopbackLink(const Scenario& scenario)
     : down_(scenario.agents),
       have_input_(scenario.agents, false),
       input_(scenario.agents),
@@ -464,17 +437,13 @@ LoopbackLink::LoopbackLink(const Scenario& scenario, std::uint64_t config_digest
       exit_from_(scenario.agents, UINT64_MAX) {
   std::vector<plant::PlantFrame> frames;
   for (std::size_t i = 0; i < scenario.agents; ++i) {
-    nodes_.push_back(std::make_unique<hosted::NodeRuntime>(
-        agent_config(scenario, i), static_cast<std::uint8_t>(scenario.step_ms)));
-    plant::Hello h;
-    h.node = static_cast<can::NodeId>(i + 1);
-    h.agent_count = static_cast<std::uint8_t>(scenario.agents);
-    h.step_ms = static_cast<std::uint16_t>(scenario.step_ms);
-    h.pid = static_cast<std::uint32_t>(1000 + i);
-    h.config_digest = config_digest;
-    h.layout = plant::this_build_layout();
+    const fw::AgentConfig config = agent_config(scenario, i);
+    nodes_.push_back(
+        std::make_unique<hosted::NodeRuntime>(config, static_cast<std::uint8_t>(scenario.step_ms)));
     frames.clear();
-    plant::encode(h, frames);
+    plant::encode(hosted::hello_of(config, static_cast<std::uint16_t>(scenario.step_ms),
+                                   static_cast<std::uint32_t>(1000 + i)),
+                  frames);
     up_.insert(up_.end(), frames.begin(), frames.end());
   }
 }

@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "firmware/capacities.hpp"
+#include "hal/sim/sim_hal.hpp"
+#include "pil/sim_hal_record.hpp"
 #include "pil/trace_format.hpp"
 #include "sim_host/pil.hpp"
 #include "sim_host/scenario.hpp"
@@ -136,6 +138,63 @@ TEST_F(PilReplay, AChangedInputChangesTheReplay) {
   EXPECT_GE(*c.first_index, 100u);
 }
 
+TEST_F(PilReplay, AResultOfAnotherConfigurationIsRefused) {
+  const pil::TraceFile trace = parse_trace((*traces_)[1]);
+  pil::ResultFile result = pil::replay_on_host((*traces_)[1]);
+  ASSERT_TRUE(pil::compare(trace, result).identical());
+  EXPECT_EQ(result.header.config_digest, replay::agent_config_digest(trace.config));
+  result.header.config_digest ^= 1u;
+  const pil::Comparison c = pil::compare(trace, result);
+  EXPECT_FALSE(c.identical());
+  EXPECT_NE(c.problem.find("another configuration"), std::string::npos) << c.problem;
+}
+
+// The simulator's side of a hosted node's step (pil/sim_hal_record.hpp): a record's outputs
+// applied to the simulator's HAL leave it as the step itself would have, and outputs that do
+// not fit its port are refused rather than half applied silently.
+TEST(SimHalRecord, OutputsApplyAsTheStepWouldAndThoseThatDoNotFitAreRefused) {
+  swarm::hal::sim::SimHal node(20000);
+  swarm::can::Frame f;
+  f.id = 0x0C800002;
+  f.dlc = 8;
+  node.can.deliver(f);
+  node.can.deliver(f);
+  auto in = std::make_unique<replay::TickInputs>();
+  replay::inputs_from(node, *in);
+  EXPECT_EQ(in->rx_count, 2u);
+  EXPECT_EQ(in->tx_free, swarm::hal::sim::kTxQueueCapacity);
+
+  replay::TickOutputs out;
+  out.rx_taken = 2;
+  out.motion_commands = 1;
+  out.setpoint = {1.0f, -0.5f, 0.25f};
+  out.tx_count = 2;
+  out.tx[0].id = 0x0C800001;
+  out.tx[1].id = 0x10C00001;
+  ASSERT_TRUE(replay::apply_outputs(out, node));
+  EXPECT_EQ(node.can.rx_depth(), 0u);
+  EXPECT_EQ(node.can.tx_depth(), 2u);
+  EXPECT_EQ(node.can.tx_frame(1).id, 0x10C00001u);
+  EXPECT_EQ(node.can.counters().rx_frames, 2u);
+  EXPECT_EQ(node.can.counters().tx_frames, 2u);
+  EXPECT_EQ(node.motion.commands(), 1u);
+  EXPECT_EQ(node.motion.setpoint().vy_mps, -0.5f);
+
+  replay::TickOutputs more = out;  // takes frames that are not there
+  more.tx_count = 0;
+  EXPECT_FALSE(replay::apply_outputs(more, node));
+  replay::TickOutputs refused;  // a refusal while the port has room
+  refused.tx_refused = 1;
+  EXPECT_FALSE(replay::apply_outputs(refused, node));
+  // Filled up, the port refuses and counts as the node's did.
+  swarm::hal::sim::SimHal full(20000);
+  replay::TickOutputs fill;
+  fill.tx_count = static_cast<std::uint16_t>(swarm::hal::sim::kTxQueueCapacity);
+  fill.tx_refused = 2;
+  ASSERT_TRUE(replay::apply_outputs(fill, full));
+  EXPECT_EQ(full.can.counters().tx_dropped, 2u);
+}
+
 TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   replay::TickOutputs a;
   a.motion_commands = 1;
@@ -162,6 +221,9 @@ TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   b = a;
   b.tx_refused = 1;
   EXPECT_EQ(pil::first_difference(a, b)->field, "tx_refused");
+  b = a;
+  b.rx_taken = 3;  // the controller took other frames than the recorded one
+  EXPECT_EQ(pil::first_difference(a, b)->field, "rx_taken");
 }
 
 TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
@@ -262,11 +324,50 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
 }
 
 TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
-  // The trace serialises AgentConfig field by field (pil/src/trace_format.cpp). A new
-  // field changes the struct's size: add it to write_agent_config() and read_agent_config()
+  // AgentConfig travels field by field (pil/src/agent_config_codec.cpp). A new field
+  // changes the struct's size: add it to write_fields() and read_fields(), raise
+  // kAgentConfigVersion
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
   EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 248u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
+}
+
+// The block is versioned and sized, and its digest (what a hosted node's Hello and the
+// image's result carry) is FNV-1a 64 of exactly the block's bytes: one serialisation, one
+// fingerprint of it.
+TEST(TraceFormat, AgentConfigBlockIsVersionedAndItsDigestIsOfItsBytes) {
+  swarm::fw::AgentConfig c;
+  c.id = 2;
+  c.agent_count = 5;
+  pil::MemorySink sink;
+  replay::Writer w(sink, nullptr, 0);
+  replay::write_agent_config(w, c);
+  const std::vector<std::uint8_t> block = sink.bytes;
+  ASSERT_EQ(block.size(), replay::agent_config_bytes(c));
+  EXPECT_EQ(block[0] | (block[1] << 8), replay::kAgentConfigVersion);
+  EXPECT_EQ(static_cast<std::size_t>(block[2] | (block[3] << 8)), block.size() - 4);
+  EXPECT_EQ(replay::agent_config_digest(c), replay::fnv1a64(block.data(), block.size()));
+
+  const auto reads = [](std::vector<std::uint8_t> bytes) {
+    replay::Reader r(bytes.data(), bytes.size());
+    swarm::fw::AgentConfig d;
+    return replay::read_agent_config(r, d);
+  };
+  EXPECT_TRUE(reads(block));
+  std::vector<std::uint8_t> bad = block;
+  bad[0] ^= 0x01;  // another version
+  EXPECT_FALSE(reads(bad));
+  bad = block;
+  bad[2] = static_cast<std::uint8_t>(bad[2] + 1);  // a length the fields do not fill
+  EXPECT_FALSE(reads(bad));
+
+  // Every field counts: the slot repeats (the last field) and the chained V reference.
+  swarm::fw::AgentConfig d = c;
+  d.slot_repeats = static_cast<std::uint8_t>(c.slot_repeats + 1);
+  EXPECT_NE(replay::agent_config_digest(d), replay::agent_config_digest(c));
+  d = c;
+  d.v.reference = swarm::fw::SlotReference::Chained;
+  EXPECT_NE(replay::agent_config_digest(d), replay::agent_config_digest(c));
 }
 
 TEST(TraceFormat, RefusesDamagedFiles) {

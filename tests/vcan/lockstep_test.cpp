@@ -1,8 +1,8 @@
 // Hosted-nodes lockstep without a kernel: LockstepMaster drives NodeRuntimes through the
 // in-process LoopbackLink, i.e. through the full plant-link encoding, fragmenting and
-// reassembly and the replica CAN ports. The run must give the in-process run's bytes; a node
-// that falls silent or exits must stop the run naming it, or, with node loss allowed, be
-// dropped while the others see it go offline.
+// reassembly and the tick records (pil/tick_record.hpp) fed to each node's TickRunner. The run must
+// give the in-process run's bytes; a node that falls silent or exits must stop the run naming it,
+// or, with node loss allowed, be dropped while the others see it go offline.
 #include "sim_host/lockstep.hpp"
 
 #include <gtest/gtest.h>
@@ -52,12 +52,9 @@ Outputs in_process(const Scenario& s, const std::string& name) {
   return read_outputs(o.out_dir);
 }
 
-constexpr std::uint64_t kDigest = 0x5eed;
-
 class Hosted {
  public:
-  Hosted(const Scenario& s, LockstepOptions o)
-      : link(s, kDigest), master(s, kDigest, link, nullptr, o) {}
+  Hosted(const Scenario& s, LockstepOptions o) : link(s), master(s, link, nullptr, o) {}
   nlohmann::json run(const Scenario& s, const std::string& name) {
     RecorderOptions o;
     o.out_dir = out_dir(name);
@@ -99,8 +96,8 @@ TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
 }
 
 // The faults hosted mode applies (sim_host/fault.hpp, supported_in_hosted_mode()) act in the
-// simulator's bus model and sensors: the node processes' replicas follow, and the run gives
-// the in-process bytes.
+// simulator's bus model and sensors, which the nodes' tick records carry: the run gives the
+// in-process bytes.
 TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
   Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
   const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
@@ -127,6 +124,39 @@ TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
   ASSERT_TRUE(m.contains("faults"));
   EXPECT_GT(m["faults"][1]["by_node"][0]["frames"].get<int>(), 300);
   expect_same(in_process(s, "inproc_faults"), read_outputs(h.dir));
+}
+
+// The faults on a receiver's port (frame loss, bus errors with their counters, bus-off) act on
+// the simulator's port of the node, which every tick record carries to the node: the hosted
+// run gives the in-process bytes with them too.
+TEST(HostedLockstep, PortFaultsGiveTheInProcessBytes) {
+  Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
+  const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
+    Fault f;
+    f.kind = kind;
+    f.nodes = {node};
+    f.from_s = from;
+    f.until_s = until;
+    s.faults.push_back(f);
+    return &s.faults.back();
+  };
+  add(FaultKind::FrameLoss, 2, 2.0, 20.0)->loss = 0.3;
+  Fault* burst = add(FaultKind::FrameLoss, 5, 4.0, 25.0);
+  burst->model = LossModel::Burst;
+  burst->p_enter_burst = 0.05;
+  burst->p_leave_burst = 0.2;
+  add(FaultKind::BusErrors, 3, 5.0, 15.0)->error_rate = 0.5;
+  add(FaultKind::BusOff, 4, 10.0, 12.0);
+  for (const Fault& f : s.faults) ASSERT_TRUE(supported_in_hosted_mode(f.kind));
+  Hosted h(s, {});
+  const nlohmann::json m = h.run(s, "loop_port_faults");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  const Outputs faulty = in_process(s, "inproc_port_faults");
+  expect_same(faulty, read_outputs(h.dir));
+  // Not vacuous: the faults changed the run.
+  Scenario clean = s;
+  clean.faults.clear();
+  EXPECT_FALSE(in_process(clean, "inproc_no_port_faults").log == faulty.log);
 }
 
 TEST(HostedLockstep, ASilentNodeStopsTheRunNamingIt) {
@@ -186,21 +216,33 @@ TEST(HostedLockstep, WithNodeLossAllowedTheOthersFlyOnAndSeeItOffline) {
 }
 
 TEST(HostedLockstep, HandshakeRefusesAnotherConfiguration) {
+  // Nodes flying one parameter other than the simulator's: each node's AgentConfig is
+  // compared (its digest), not the scenario file.
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
-  LoopbackLink link(s, kDigest + 1);
-  LockstepOptions o;
-  LockstepMaster master(s, kDigest, link, nullptr, o);
-  EXPECT_FALSE(master.handshake());
-  EXPECT_NE(master.error().find("node 1 (pid 1000) has another configuration"), std::string::npos)
-      << master.error();
+  Scenario other = s;
+  other.queue_spacing_m = s.queue_spacing_m + 0.5;
+  {
+    LoopbackLink link(other);
+    LockstepMaster master(s, link, nullptr, {});
+    EXPECT_FALSE(master.handshake());
+    EXPECT_NE(master.error().find("(pid 1000) has another configuration"), std::string::npos)
+        << master.error();
+  }
+  {  // the same configuration from another scenario object (durations differ): accepted
+    Scenario longer = s;
+    longer.duration_s = 5.0;
+    LoopbackLink link(longer);
+    LockstepMaster master(s, link, nullptr, {});
+    EXPECT_TRUE(master.handshake()) << master.error();
+  }
 }
 
 TEST(HostedLockstep, HandshakeRefusesAnotherSwarmSize) {
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
   Scenario four = s;
   four.agents = 4;
-  LoopbackLink link(four, kDigest);
-  LockstepMaster master(s, kDigest, link, nullptr, {});
+  LoopbackLink link(four);
+  LockstepMaster master(s, link, nullptr, {});
   EXPECT_FALSE(master.handshake());
   EXPECT_NE(master.error().find("node 1 (pid 1000) runs 4 agents at 20 ms, the simulator 5"),
             std::string::npos)
@@ -209,12 +251,12 @@ TEST(HostedLockstep, HandshakeRefusesAnotherSwarmSize) {
 
 TEST(HostedLockstep, HandshakeTimesOutNamingTheMissingNodes) {
   const Scenario s = scenario("scenarios/v_flight_5.toml", 1.0);
-  LoopbackLink link(s, kDigest);
+  LoopbackLink link(s);
   link.drop_hello(2);
   link.drop_hello(4);
   LockstepOptions o;
   o.start_timeout_ms = 50;
-  LockstepMaster master(s, kDigest, link, nullptr, o);
+  LockstepMaster master(s, link, nullptr, o);
   EXPECT_FALSE(master.handshake());
   EXPECT_EQ(master.error(),
             "no Hello from node(s) 2, 4 within 50 ms (are they running, on the same plant "
