@@ -26,7 +26,7 @@ namespace swarm::fw {
 
 class SwarmState {
  public:
-  SwarmState(const AgentConfig& cfg);
+  explicit SwarmState(const AgentConfig& cfg);
 
   // --- the role ----------------------------------------------------------------------------
   can::NodeId leader() const { return leader_; }
