@@ -9,6 +9,7 @@ add_library(sim_host STATIC
   src/candump_log.cpp
   src/agent_setup.cpp
   src/simulation.cpp
+  src/worker_pool.cpp
   src/run_recorder.cpp
   src/run.cpp
   src/run_outputs.cpp
@@ -34,7 +35,9 @@ target_include_directories(sim_host PRIVATE ${SWARM_VERSION_DIR})
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+find_package(Threads REQUIRED)
 target_link_libraries(sim_host PUBLIC firmware hal_sim can_protocol nlohmann_json::nlohmann_json
+  Threads::Threads
   PRIVATE candump_format cli_text tomlplusplus::tomlplusplus OpenSSL::Crypto)
 swarm_host(sim_host)
 

@@ -331,10 +331,8 @@ std::string format_candump_frame(const swarm::can::Frame& f) {
   return s;
 }
 
-std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
-                                const swarm::can::Frame& f) {
-  std::string s;
-  s.reserve(48 + iface.size());
+void append_candump_line(std::string& s, std::uint64_t t_us, const std::string& iface,
+                         const swarm::can::Frame& f) {
   s += '(';
   append_decimal(s, t_us / 1000000u, 10);
   s += '.';
@@ -343,6 +341,13 @@ std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
   s += iface;
   s += ' ';
   append_frame(s, f);
+}
+
+std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
+                                const swarm::can::Frame& f) {
+  std::string s;
+  s.reserve(48 + iface.size());
+  append_candump_line(s, t_us, iface, f);
   return s;
 }
 

@@ -52,6 +52,9 @@ struct CandumpRecord {
 // not printed.
 std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
                                 const swarm::can::Frame& f);
+// The same line appended to `out` (a writer reusing one buffer allocates nothing per line).
+void append_candump_line(std::string& out, std::uint64_t t_us, const std::string& iface,
+                         const swarm::can::Frame& f);
 
 // Just the frame token, e.g. `0C800001#0123456789ABCDEF`.
 std::string format_candump_frame(const swarm::can::Frame& f);

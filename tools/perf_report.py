@@ -18,6 +18,8 @@ Sections:
   curve  the cost curve: V flights (no trace) for N = 5 .. 64, the 60 s run minus the 15 s run
          so start-up drops out: time per tick and per agent-step, a linear fit of the per-agent
          cost against N, and docs/perf_cost_curve.png.
+  counts the deterministic counts the tests bound (heap allocations per tick in steady state,
+         bus frames and bits per scenario), from the tests' own output, with their bounds.
   mcu    (with --mcu) runs the QEMU step-budget tests (ctest -L mcu -R step_budget) and embeds
          their reports: deterministic instruction counts, the same numbers the tests bound.
 
@@ -125,18 +127,37 @@ def v_flight(n: int, duration: float, work: Path) -> Path:
 
 
 def timed_run(sim: Path, scenario: Path, out: Path, extra: list[str], repeat: int) -> float:
-    best = float("inf")
+    return measured_run(sim, scenario, out, extra, repeat)[0]
+
+
+def measured_run(sim: Path, scenario: Path, out: Path, extra: list[str], repeat: int) -> tuple[float, float]:
+    """Best wall clock of `repeat` runs and the CPU time (user + system, all threads) of that run."""
+    best, cpu = float("inf"), 0.0
     for _ in range(repeat):
         t0 = time.perf_counter()
-        run([str(sim), "--scenario", str(scenario), "--out", str(out), "--quiet", *extra])
-        best = min(best, time.perf_counter() - t0)
-    return best
+        proc = subprocess.Popen([str(sim), "--scenario", str(scenario), "--out", str(out), "--quiet", *extra],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        err = proc.stderr.read() if proc.stderr else ""
+        if proc.returncode != 0:
+            raise Failure(f"{sim} --scenario {scenario} exited {proc.returncode}:\n{err[-2000:]}")
+        if wall < best:
+            best, cpu = wall, usage.ru_utime + usage.ru_stime
+    return best, cpu
 
 
-def digest(folder: Path, names: tuple[str, ...]) -> str:
+def digest(folder: Path, names: tuple[str, ...], skip_json_keys: tuple[str, ...] = ()) -> str:
     h = hashlib.sha256()
     for name in names:
-        h.update((folder / name).read_bytes())
+        data = (folder / name).read_bytes()
+        if name.endswith(".json") and skip_json_keys:  # e.g. the scenario's path, which differs
+            doc = json.loads(data)
+            for key in skip_json_keys:
+                doc.pop(key, None)
+            data = json.dumps(doc, sort_keys=True).encode()
+        h.update(data)
     return h.hexdigest()
 
 
@@ -149,22 +170,28 @@ def section_runs(build: Path, work: Path, repeat: int) -> str:
     if m:
         simulated = float(m.group(1))
     for label, extra in (("with trace.csv", []), ("without trace (`--no-trace`)", ["--no-trace"])):
-        t = timed_run(sim, paper, work / "paper", extra, repeat)
-        rows.append(f"| `scenarios/paper.toml` (5 agents, {simulated:.0f} s), {label} | 1 | {t:.2f} s | {simulated / t:.0f} |")
+        t, cpu = measured_run(sim, paper, work / "paper", extra, repeat)
+        rows.append(f"| `scenarios/paper.toml` (5 agents, {simulated:.0f} s), {label} | 1 | {t:.2f} s | "
+                    f"{simulated / t:.0f} | {cpu:.2f} s |")
     v64 = v_flight(64, 120.0, work)
-    times = {}
-    digests = {}
+    times, cpus, digests = {}, {}, {}
     for threads in (1, 2):
         out = work / f"v64_t{threads}"
-        times[threads] = timed_run(sim, v64, out, ["--threads", str(threads)], repeat)
-        digests[threads] = digest(out, ("frames.log", "trace.csv"))
-        rows.append(f"| 64-agent V flight, 120 s, with trace | {threads} | {times[threads]:.2f} s | {120.0 / times[threads]:.0f} |")
+        times[threads], cpus[threads] = measured_run(sim, v64, out, ["--threads", str(threads)], repeat)
+        digests[threads] = digest(out, ("frames.log", "trace.csv", "metrics.json"), skip_json_keys=("file",))
+    for threads in (1, 2):
+        rows.append(f"| 64-agent V flight, 120 s, with trace | {threads} | {times[threads]:.2f} s | "
+                    f"{120.0 / times[threads]:.0f} | {cpus[threads]:.2f} s |")
     if digests[1] != digests[2]:
-        raise Failure("64-agent V flight: frames.log/trace.csv differ between --threads 1 and 2")
-    table = "| run | threads | wall clock (best of %d) | real-time factor |\n|---|---:|---:|---:|\n" % repeat
+        raise Failure("64-agent V flight: frames.log/trace.csv/metrics.json differ between --threads 1 and 2")
+    table = ("| run | threads | wall clock (best of %d) | real-time factor | CPU time of that run |\n"
+             "|---|---:|---:|---:|---:|\n" % repeat)
+    load = os.getloadavg()[0]
     return (table + "\n".join(rows) + "\n\n"
-            f"Two threads against one on the 64-agent run: {times[1] / times[2]:.2f}x, "
-            "frames.log and trace.csv byte-identical (checked by the script).\n")
+            f"Two threads against one on the 64-agent run: {times[1] / times[2]:.2f}x in wall clock, "
+            f"with {cpus[2] / cpus[1]:.2f}x the CPU time (load average {load:.1f} at the end of these runs "
+            f"on {os.cpu_count()} cores: with other work on the machine a second thread gets only part of a core); "
+            "frames.log, trace.csv and metrics.json byte-identical (checked by the script).\n")
 
 
 def section_curve(build: Path, work: Path, quick: bool, plot: Path) -> str:
@@ -223,6 +250,33 @@ def section_curve(build: Path, work: Path, quick: bool, plot: Path) -> str:
             f"![cost curve]({plot.name})\n")
 
 
+def grouped(v: int) -> str:
+    return f"{v:,}".replace(",", " ")
+
+
+def section_counts(build: Path) -> str:
+    """The deterministic counts the tests bound, as the tests themselves print them."""
+    bounds = json.loads((ROOT / "tests" / "data" / "perf_counts.json").read_text())
+    alloc = run([str(build / "tests" / "no_heap" / "host_tick_alloc_test")]).stdout
+    bus = run([str(build / "tests" / "integration" / "integration_test"), "--gtest_filter=BusBits.*"]).stdout
+    rows = []
+    for m in re.finditer(r"^(\S+), (\d+) thread\(s\): (\d+) allocations by the simulation, (\d+) by the recorder in (\d+) ticks$",
+                         alloc, re.M):
+        rows.append(f"| heap allocations, `{m.group(1)}`, {m.group(2)} thread(s), {m.group(5)} ticks in steady state | "
+                    f"simulation {m.group(3)}, recorder {m.group(4)} | "
+                    f"{bounds['allocations_per_1000_ticks']['simulation']}, {bounds['allocations_per_1000_ticks']['recorder']} |")
+    for m in re.finditer(r"^(\S+): (\d+) frames, (\d+) bits, load (\S+)$", bus, re.M):
+        b = bounds["bus_bits"][m.group(1)]
+        rows.append(f"| bus, `{m.group(1)}`: frames; bits; load | {grouped(int(m.group(2)))}; "
+                    f"{grouped(int(m.group(3)))}; {float(m.group(4)):.4f} | "
+                    f"{grouped(b['max_frames'])}; {grouped(b['max_bits'])}; {b['max_load']} |")
+    if not rows:
+        raise Failure("the count tests printed nothing the script recognises")
+    return ("What the tests assert (`host_tick_alloc_test`, `integration_test --gtest_filter=BusBits.*`), "
+            "bounds from `tests/data/perf_counts.json`; the same counts on any machine.\n\n"
+            "| count | measured | bound |\n|---|---:|---:|\n" + "\n".join(rows) + "\n")
+
+
 def section_mcu(build: Path) -> str:
     run(["ctest", "--test-dir", str(build), "-R", r"^mcu\.(step_budget|step_budget_max)$",
          "--output-on-failure"], timeout=3600)
@@ -269,6 +323,7 @@ def main() -> int:
             steps = [("host", lambda: section_host(build, args.quick)),
                      ("runs", lambda: section_runs(build, work, repeat)),
                      ("curve", lambda: section_curve(build, work, args.quick, doc_path.parent / "perf_cost_curve.png"))]
+            steps.append(("counts", lambda: section_counts(build)))
             if args.mcu:
                 steps.append(("mcu", lambda: section_mcu(build)))
             for i, (name, make) in enumerate(steps, 1):

@@ -90,21 +90,99 @@ std::uint32_t stuff(std::span<const std::uint8_t> bits, Emit&& emit) {
   return stuffed;
 }
 
-// The arbitration field as the bits a node sends while it can still lose: for a standard
-// frame ID[10:0], RTR, IDE; for an extended one ID[28:18], SRR, IDE, ID[17:0], RTR.
-Bits arbitration_bits(const can::Frame& f) {
-  Bits b;
-  const std::uint32_t id = masked_id(f);
-  if (f.extended) {
-    b.push(id >> 18, 11);
-    b.push(0b11, 2);  // SRR, IDE
-    b.push(id & 0x3FFFFu, 18);
-    b.push(0, 1);  // RTR
-  } else {
-    b.push(id, 11);
-    b.push(0b00, 2);  // RTR, IDE
+// The same stream as stuffable_bits(), packed into one integer, first bit highest: what the
+// bus model needs for every frame it carries (frame_bits()), without a byte per bit.
+// frame_wire_bits() keeps the bit-by-bit form, and the tests compare the two.
+__extension__ typedef unsigned __int128 Packed;
+
+struct PackedBits {
+  Packed value = 0;
+  std::uint32_t size = 0;
+  void push(std::uint32_t v, std::uint32_t count) {
+    value = (value << count) | (v & ((std::uint64_t{1} << count) - 1u));
+    size += count;
   }
+};
+
+// CRC-15/CAN eight bits at a time: entry b is the register after feeding byte b, first bit
+// highest, into a zero register; the same polynomial as can_crc15().
+constexpr std::array<std::uint16_t, 256> make_crc15_table() {
+  std::array<std::uint16_t, 256> table{};
+  for (std::uint32_t b = 0; b < 256; ++b) {
+    std::uint32_t crc = b << 7;
+    for (int k = 0; k < 8; ++k) {
+      crc = (crc & 0x4000u) != 0 ? ((crc << 1) ^ 0x4599u) : (crc << 1);
+      crc &= 0x7FFFu;
+    }
+    table[b] = static_cast<std::uint16_t>(crc);
+  }
+  return table;
+}
+constexpr std::array<std::uint16_t, 256> kCrc15Table = make_crc15_table();
+
+std::uint32_t crc15_packed(const PackedBits& b) {
+  std::uint32_t crc = 0;
+  std::uint32_t left = b.size;
+  for (; left % 8 != 0; --left) {  // the leading bits one by one, then whole bytes
+    const auto bit = static_cast<std::uint32_t>(b.value >> (left - 1)) & 1u;
+    const std::uint32_t next = bit ^ ((crc >> 14) & 1u);
+    crc = (crc << 1) & 0x7FFFu;
+    if (next != 0) crc ^= 0x4599u;
+  }
+  for (; left > 0; left -= 8) {
+    const auto byte = static_cast<std::uint32_t>(b.value >> (left - 8)) & 0xFFu;
+    crc = ((crc << 8) & 0x7FFFu) ^ kCrc15Table[((crc >> 7) ^ byte) & 0xFFu];
+  }
+  return crc;
+}
+
+PackedBits stuffable_packed(const can::Frame& f) {
+  PackedBits b;
+  const std::uint32_t id = masked_id(f);
+  if (f.extended) {  // SOF, base ID, SRR, IDE, ID extension, RTR, r1, r0 (see stuffable_bits)
+    b.push(0, 1);
+    b.push(id >> 18, 11);
+    b.push(0b11, 2);
+    b.push(id & 0x3FFFFu, 18);
+    b.push(0, 3);
+  } else {  // SOF, ID, RTR, IDE, r0
+    b.push(id, 12);
+    b.push(0, 3);
+  }
+  b.push(f.dlc & 0xFu, 4);
+  for (std::uint32_t i = 0; i < data_bytes(f); ++i) b.push(f.data[i], 8);
+  b.push(crc15_packed(b), 15);
   return b;
+}
+
+// stuff() counting only, on the packed stream.
+std::uint32_t stuff_count(const PackedBits& b) {
+  std::uint32_t stuffed = 0;
+  std::uint32_t run_value = 2;  // none yet
+  std::uint32_t run_length = 0;
+  for (std::uint32_t i = b.size; i-- > 0;) {
+    const auto bit = static_cast<std::uint32_t>(b.value >> i) & 1u;
+    if (bit == run_value) {
+      ++run_length;
+    } else {
+      run_value = bit;
+      run_length = 1;
+    }
+    if (run_length == 5) {
+      run_value = bit ^ 1u;
+      run_length = 1;
+      ++stuffed;
+    }
+  }
+  return stuffed;
+}
+
+// The first 13 bits of the arbitration field, the same place in both formats: ID[10:0] (or
+// ID[28:18]), then RTR (or SRR) and IDE. Dominant is 0, so of two differing fields the
+// numerically lower wins; a standard frame has 0 0 where an extended one has 1 1.
+std::uint32_t arbitration_head(const can::Frame& f) {
+  const std::uint32_t id = masked_id(f);
+  return f.extended ? (((id >> 18) << 2) | 0b11u) : (id << 2);
 }
 
 }  // namespace
@@ -120,10 +198,10 @@ std::uint16_t can_crc15(std::span<const std::uint8_t> bits) {
 }
 
 std::uint32_t frame_bits(const can::Frame& frame, std::uint32_t* stuff_bits) {
-  const Bits b = stuffable_bits(frame);
-  const std::uint32_t stuffed = stuff(b.view(), [](std::uint8_t) {});
+  const PackedBits b = stuffable_packed(frame);
+  const std::uint32_t stuffed = stuff_count(b);
   if (stuff_bits != nullptr) *stuff_bits = stuffed;
-  return static_cast<std::uint32_t>(b.size()) + stuffed + kTrailerBits;
+  return b.size + stuffed + kTrailerBits;
 }
 
 std::string frame_wire_bits(const can::Frame& frame) {
@@ -140,17 +218,13 @@ std::uint64_t bits_to_ns(std::uint64_t bits, std::uint32_t bitrate_bps) {
 }
 
 bool wins_arbitration(const can::Frame& a, const can::Frame& b) {
-  const Bits x = arbitration_bits(a);
-  const Bits y = arbitration_bits(b);
-  const auto xs = x.view();
-  const auto ys = y.view();
-  const std::size_t n = std::min(xs.size(), ys.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    if (xs[i] != ys[i]) return xs[i] == 0;  // dominant wins
-  }
-  // A standard and an extended field always differ by the IDE bit, so equal common bits
-  // mean the same format and identifier.
-  return false;
+  const std::uint32_t x = arbitration_head(a);
+  const std::uint32_t y = arbitration_head(b);
+  if (x != y) return x < y;
+  // Equal heads mean the same format (IDE differs otherwise) and the same leading ID bits:
+  // a standard pair ties; an extended pair goes on with ID[17:0] (RTR is 0 in both).
+  if (!a.extended) return false;
+  return (masked_id(a) & 0x3FFFFu) < (masked_id(b) & 0x3FFFFu);
 }
 
 CanBus::CanBus(CanBusConfig config) : config_(config) {

@@ -42,9 +42,10 @@ void CandumpLogWriter::check() const {
 void CandumpLogWriter::write(const can::Frame& frame, std::uint64_t t_ns) {
   // One format for every candump line the project writes or reads (tools/candump_format.hpp);
   // the log's time is the frame's end, cut to whole microseconds.
-  std::string line = tools::format_candump_line(t_ns / 1000, iface_, frame);
-  line.push_back('\n');
-  out_->write(line.data(), static_cast<std::streamsize>(line.size()));
+  line_.clear();  // keeps its capacity: no allocation per line
+  tools::append_candump_line(line_, t_ns / 1000, iface_, frame);
+  line_.push_back('\n');
+  out_->write(line_.data(), static_cast<std::streamsize>(line_.size()));
   check();
   ++lines_;
 }

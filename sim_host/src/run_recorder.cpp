@@ -28,6 +28,9 @@ double round_to(double v, double q) {
 // the largest share of a whole run.
 class CsvLine {
  public:
+  // Appends to `text` (cleared first; its capacity stays, so a reused buffer allocates
+  // nothing once it has held the longest line).
+  explicit CsvLine(std::string& text) : text_(text) { text_.clear(); }
   CsvLine& fixed(double v, int precision) {
     // 309 integer digits (DBL_MAX), sign, point and the precision: every double fits.
     char field[352];
@@ -40,10 +43,7 @@ class CsvLine {
     const auto r = std::to_chars(field, field + sizeof field, v);
     return append(field, r.ptr);
   }
-  const std::string& finish() {
-    text_.push_back('\n');
-    return text_;
-  }
+  void finish() { text_.push_back('\n'); }
 
  private:
   CsvLine& append(const char* first, const char* last) {
@@ -51,7 +51,27 @@ class CsvLine {
     text_.append(first, last);
     return *this;
   }
-  std::string text_;
+  std::string& text_;
+};
+
+// slot_error_m() with the leader's pose and the V read once for all agents.
+struct SlotFrame {
+  explicit SlotFrame(const Simulation& sim)
+      : leader(sim.world().vehicle(0)),
+        shape(formation_shape(sim.scenario())),
+        c(std::cos(leader.heading_rad)),
+        s(std::sin(leader.heading_rad)) {}
+  double error_m(const Simulation& sim, std::size_t i) const {
+    if (i == 0) return 0.0;
+    const fw::Offset o =
+        fw::slot_offset(sim.agent(i).slots().slot_of(static_cast<can::NodeId>(i + 1)), shape);
+    const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
+                    leader.position.y + s * o.forward_m + c * o.left_m};
+    return distance(sim.world().vehicle(i).position, slot);
+  }
+  const VehicleState& leader;
+  fw::VShape shape;
+  double c, s;
 };
 
 }  // namespace
@@ -73,15 +93,7 @@ nlohmann::json RunRecorder::Stat::json() const {
 }
 
 double slot_error_m(const Simulation& sim, std::size_t i) {
-  if (i == 0) return 0.0;
-  const VehicleState& leader = sim.world().vehicle(0);
-  const fw::Offset o =
-      fw::slot_offset(sim.agent(i).slots().slot_of(static_cast<can::NodeId>(i + 1)),
-                      formation_shape(sim.scenario()));
-  const double c = std::cos(leader.heading_rad), s = std::sin(leader.heading_rad);
-  const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
-                  leader.position.y + s * o.forward_m + c * o.left_m};
-  return distance(sim.world().vehicle(i).position, slot);
+  return SlotFrame(sim).error_m(sim, i);
 }
 
 RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
@@ -104,6 +116,7 @@ RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
               "setpoint_vx_mps,setpoint_vy_mps,slot_error_m,rx_rejected,tx_refused\n";
   }
   slot_error_by_agent_.resize(sim.agents());
+  agent_samples_.resize(sim.agents());
   path_length_.assign(sim.agents(), 0.0);
   for (std::size_t i = 0; i < sim.agents(); ++i)
     last_position_.push_back(sim.world().vehicle(i).position);
@@ -115,17 +128,66 @@ void RunRecorder::sample(const Simulation& sim) {
   const double t = sim.time_s();
   const World& w = sim.world();
   const std::size_t n = sim.agents();
+  const SlotFrame slots(sim);
+  // Per agent on the simulation's threads: what depends on agent i alone, and its closest
+  // partner j > i (the first one, as a scan in (i, j) order finds it). Then merged in index
+  // order below, so every sum, minimum and trace row comes out as a serial loop makes it.
+  sim.parallel_for(n, 4, [&](std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      AgentSample& a = agent_samples_[i];
+      const VehicleState& v = w.vehicle(i);
+      const bool crashed = sim.crashed(i);
+      a.slot_error_m = slots.error_m(sim, i);
+      a.clearance_m = w.clearance(v.position);
+      a.min_separation_m = 1e300;
+      a.min_separation_with = 0;
+      a.separation_violations = 0;
+      for (std::size_t j = i + 1; j < n; ++j) {
+        if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
+        const double d = distance(v.position, w.vehicle(j).position);
+        if (d < a.min_separation_m) {
+          a.min_separation_m = d;
+          a.min_separation_with = j;
+        }
+        if (d < sim.scenario().separation_m) ++a.separation_violations;
+      }
+      if (options_.trace) {
+        const AgentView& c = sim.agent(i);
+        const fw::ControllerStatus& st = c.status();
+        CsvLine(a.trace_row)
+            .integer(sim.tick())
+            .fixed(t, 3)
+            .integer(i + 1)
+            .fixed(v.position.x, 4)
+            .fixed(v.position.y, 4)
+            .fixed(v.velocity.x, 4)
+            .fixed(v.velocity.y, 4)
+            .fixed(v.heading_rad * 180.0 / M_PI, 3)
+            .integer(static_cast<unsigned>(st.mode))
+            .integer(static_cast<unsigned>(st.role))
+            .integer(static_cast<unsigned>(st.leader))
+            .integer(static_cast<unsigned>(st.slot))
+            .fixed(static_cast<double>(st.setpoint.vx_mps), 4)
+            .fixed(static_cast<double>(st.setpoint.vy_mps), 4)
+            .fixed(a.slot_error_m, 4)
+            .integer(c.diagnostics().rejected_total())
+            .integer(c.diagnostics().tx_refused)
+            .finish();
+      }
+    }
+  });
   for (std::size_t i = 0; i < n; ++i) {
+    const AgentSample& a = agent_samples_[i];
     const VehicleState& v = w.vehicle(i);
     path_length_[i] += distance(v.position, last_position_[i]);
     last_position_[i] = v.position;
-    const double err = slot_error_m(sim, i);
+    const double err = a.slot_error_m;
     const bool crashed = sim.crashed(i);
     if (i > 0 && t >= options_.settle_s && !crashed) {
       slot_error_.add(err);
       slot_error_by_agent_[i].add(err);
     }
-    const double clear = w.clearance(v.position);
+    const double clear = a.clearance_m;
     if (crashed) {
       // Nobody controls a crashed agent's vehicle: its clearance is recorded, not held to
       // the bound. The others must still keep their separation from it (below).
@@ -136,40 +198,14 @@ void RunRecorder::sample(const Simulation& sim) {
       min_clear_t_ = t;
     }
     if (clear < sim.scenario().clearance_m && !crashed) ++clearance_violation_ticks_;
-    for (std::size_t j = i + 1; j < n; ++j) {
-      if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
-      const double d = distance(v.position, w.vehicle(j).position);
-      if (d < min_separation_) {
-        min_separation_ = d;
-        min_sep_a_ = i;
-        min_sep_b_ = j;
-        min_sep_t_ = t;
-      }
-      if (d < sim.scenario().separation_m) ++separation_violation_ticks_;
+    if (a.min_separation_m < min_separation_) {
+      min_separation_ = a.min_separation_m;
+      min_sep_a_ = i;
+      min_sep_b_ = a.min_separation_with;
+      min_sep_t_ = t;
     }
-    if (options_.trace) {
-      const AgentView& c = sim.agent(i);
-      const fw::ControllerStatus& s = c.status();
-      CsvLine line;
-      line.integer(sim.tick())
-          .fixed(t, 3)
-          .integer(i + 1)
-          .fixed(v.position.x, 4)
-          .fixed(v.position.y, 4)
-          .fixed(v.velocity.x, 4)
-          .fixed(v.velocity.y, 4)
-          .fixed(v.heading_rad * 180.0 / M_PI, 3)
-          .integer(static_cast<unsigned>(s.mode))
-          .integer(static_cast<unsigned>(s.role))
-          .integer(static_cast<unsigned>(s.leader))
-          .integer(static_cast<unsigned>(s.slot))
-          .fixed(static_cast<double>(s.setpoint.vx_mps), 4)
-          .fixed(static_cast<double>(s.setpoint.vy_mps), 4)
-          .fixed(err, 4)
-          .integer(c.diagnostics().rejected_total())
-          .integer(c.diagnostics().tx_refused);
-      trace_ << line.finish();
-    }
+    separation_violation_ticks_ += a.separation_violations;
+    if (options_.trace) trace_ << a.trace_row;
   }
   mission_.sample(sim);
   ++samples_;

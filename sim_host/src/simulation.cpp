@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <numeric>
-#include <thread>
 
 #include "sim_host/agent_setup.hpp"
 
@@ -36,7 +35,8 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
       options_(options),
       world_(scenario),
       bus_(CanBusConfig{scenario.bitrate_bps, 256}),
-      order_rng_(scenario.seed, 0x0de5u) {
+      order_rng_(scenario.seed, 0x0de5u),
+      pool_(std::make_unique<WorkerPool>(options.threads)) {
   tick_ns_ = static_cast<std::uint64_t>(scenario_.step_ms) * 1'000'000u;
   dt_s_ = static_cast<double>(scenario_.step_ms) * 1e-3;
   total_ticks_ = planned_ticks(scenario_);
@@ -122,12 +122,16 @@ void Simulation::set_report(std::size_t i, const AgentReport& report) {
 }
 
 void Simulation::prepare_tick() {
-  for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    Node& n = *nodes_[i];
-    n.hal.clock.set(static_cast<hal::Tick>(tick_));
-    n.hal.localization.set(world_.localize(i));
-    world_.scan(i, n.hal.range.scan());
-  }
+  // Each agent's sensors read the world and its own noise streams only (World::localize,
+  // World::scan): any thread may serve any agent.
+  pool_->for_each(nodes_.size(), kSensorGrain, [this](std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      Node& n = *nodes_[i];
+      n.hal.clock.set(static_cast<hal::Tick>(tick_));
+      n.hal.localization.set(world_.localize(i));
+      world_.scan(i, n.hal.range.scan());
+    }
+  });
   if (faults_) apply_faults();
   if (options_.order == StepOrder::Shuffled) {
     for (std::size_t i = order_.size(); i > 1; --i) {
@@ -136,34 +140,28 @@ void Simulation::prepare_tick() {
   }
 }
 
-void Simulation::step_range(std::size_t first, std::size_t stride) {
-  for (std::size_t k = first; k < order_.size(); k += stride) {
-    if (crashed_at_[order_[k]] == kNotCrashed) nodes_[order_[k]]->controller.step();
-  }
-}
-
 void Simulation::step_controller(std::size_t i) {
   if (!crashed(i)) nodes_.at(i)->controller.step();
 }
 
 void Simulation::step_controllers() {
-  if (options_.threads <= 1 || nodes_.size() < 2) {
-    step_range(0, 1);
-    return;
-  }
-  const std::size_t workers = std::min<std::size_t>(options_.threads, nodes_.size());
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w)
-    pool.emplace_back([this, w, workers] { step_range(w, workers); });
-  step_range(0, workers);
-  for (std::thread& t : pool) t.join();
+  // One controller per claim: steps differ in cost (the leader's registration), and a claim
+  // is cheap against a step.
+  pool_->for_each(order_.size(), 1, [this](std::size_t first, std::size_t last) {
+    for (std::size_t k = first; k < last; ++k) {
+      if (crashed_at_[order_[k]] == kNotCrashed) nodes_[order_[k]]->controller.step();
+    }
+  });
 }
 
 void Simulation::finish_tick(std::vector<DeliveredFrame>& delivered) {
-  for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(), dt_s_);
-  }
+  // World::integrate(i) moves vehicle i alone.
+  pool_->for_each(nodes_.size(), kPlantGrain, [this](std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i) {
+      world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(),
+                       dt_s_);
+    }
+  });
   const std::uint64_t start = tick_ * tick_ns_;
   bus_.transfer(ports_, start, start + tick_ns_, delivered);
   ++tick_;

@@ -95,6 +95,7 @@ World::World(const Scenario& s) : scenario_(s) {
     localization_rng_.emplace_back(s.seed, 1000 + i);
     range_rng_.emplace_back(s.seed, 2000 + i);
   }
+  beam_dirs_.resize(s.agents);
 
   for (const Obstacle& ob : scenario_.obstacles) {
     const std::size_t n = ob.vertices.size();
@@ -194,15 +195,20 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
 
   std::array<double, kBeams> range;
   range.fill(max_range);
-  std::array<Vec2, kBeams> dir;
-  std::array<bool, kBeams> have_dir{};
+  // Beam directions depend on the heading alone: kept from the last scan while the heading is
+  // bit for bit the same (a V flying straight), computed lazily and exactly as before.
+  BeamDirections& cache = beam_dirs_[i];
+  if (!(cache.heading_rad == v.heading_rad)) {  // NaN-safe: a NaN heading never matches
+    cache.heading_rad = v.heading_rad;
+    cache.have.fill(false);
+  }
   const auto beam_dir = [&](std::size_t j) -> Vec2 {
-    if (!have_dir[j]) {
+    if (!cache.have[j]) {
       const double a = beam_bearing_rad(v.heading_rad, j);
-      dir[j] = {std::cos(a), std::sin(a)};
-      have_dir[j] = true;
+      cache.dir[j] = {std::cos(a), std::sin(a)};
+      cache.have[j] = true;
     }
-    return dir[j];
+    return cache.dir[j];
   };
   const auto test_beam = [&](std::size_t j, const Edge& edge) {
     range[j] = std::min(range[j], ray_hit(o, beam_dir(j), edge.a, edge.e));

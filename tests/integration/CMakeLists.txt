@@ -2,6 +2,7 @@
 swarm_gtest(integration_test integration
   v_flight_test.cpp
   determinism_test.cpp
+  bus_bits_test.cpp
   dfrpsr_test.cpp
   gap_class_test.cpp
   membership_test.cpp

@@ -4,6 +4,9 @@
 // casting take part.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 #include "run_helpers.hpp"
 
 namespace {
@@ -49,6 +52,30 @@ TEST(Determinism, ShuffledStepOrderSameBytes) {
 TEST(Determinism, TwoThreadsSameBytes) {
   const auto s = noisy();
   expect_same(run(s, {}, "det_1t"), run(s, {swarm::sim::StepOrder::Shuffled, 2}, "det_2t"));
+}
+
+TEST(Determinism, AnyThreadCountSameBytes) {
+  // The worker pool serves sensors, controller steps, plant steps and the recorder's rows;
+  // 3 threads on 16 agents leave uneven shares, more threads than agents leave idle ones.
+  const auto s = noisy();
+  const Outputs one = run(s, {}, "det_threads_1");
+  for (unsigned threads : {2u, 3u, 17u}) {
+    SCOPED_TRACE(threads);
+    expect_same(one, run(s, {swarm::sim::StepOrder::InOrder, threads},
+                         "det_threads_" + std::to_string(threads)));
+  }
+}
+
+TEST(Determinism, FaultsOnThreadsSameBytes) {
+  // A crash (the crashed vehicle's own setpoint in the parallel plant step), frame loss and
+  // sensor faults (applied serially between the parallel loops).
+  for (const char* file : {"scenarios/fault_follower_crash.toml", "scenarios/fault_sensors.toml"}) {
+    SCOPED_TRACE(file);
+    auto s = swarm::test::scenario(file);
+    s.duration_s = std::min(s.duration_s, 60.0);
+    expect_same(run(s, {}, "det_fault_1"),
+                run(s, {swarm::sim::StepOrder::InOrder, 2}, "det_fault_2"));
+  }
 }
 
 TEST(Determinism, AnotherSeedOtherBytes) {

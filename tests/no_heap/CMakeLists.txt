@@ -44,3 +44,10 @@ target_compile_definitions(firmware_no_heap_test PRIVATE SWARM_SOURCE_DIR="${PRO
 swarm_no_heap_test(metrics_memory_test metrics_memory_test.cpp)
 target_link_libraries(metrics_memory_test PRIVATE sim_host)
 target_compile_definitions(metrics_memory_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The host simulator's tick loop allocates nothing in steady state, on one or two threads
+# (bounds in tests/data/perf_counts.json).
+swarm_no_heap_test(host_tick_alloc_test host_tick_alloc_test.cpp)
+target_link_libraries(host_tick_alloc_test PRIVATE sim_host)
+target_compile_definitions(host_tick_alloc_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")

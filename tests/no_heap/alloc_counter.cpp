@@ -8,6 +8,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cstdlib>
@@ -35,6 +36,18 @@ struct ThreadState {
 };
 constinit __attribute__((tls_model("initial-exec"))) thread_local ThreadState tls_state{};
 
+// Process-wide counting (every thread, e.g. a worker pool's): lock-free atomics, constant
+// initialisation, so equally safe inside malloc.
+constinit std::atomic<bool> process_armed{false};
+constinit std::atomic<std::uint64_t> process_allocations{0};
+constinit std::atomic<std::uint64_t> process_bytes{0};
+
+inline void count_process(std::size_t size) {
+  if (!process_armed.load(std::memory_order_relaxed)) return;
+  process_allocations.fetch_add(1, std::memory_order_relaxed);
+  process_bytes.fetch_add(size, std::memory_order_relaxed);
+}
+
 [[noreturn]] void die_allocating(const char* what) {
   tls_state.armed = false;
   static constexpr char kPrefix[] = "alloc_counter: allocation while armed: ";
@@ -47,6 +60,7 @@ constinit __attribute__((tls_model("initial-exec"))) thread_local ThreadState tl
 }
 
 inline void count_new(std::size_t size) {
+  count_process(size);
   ThreadState& s = tls_state;
   if (!s.armed) return;
   if (s.abort_on_allocation) die_allocating("operator new");
@@ -60,6 +74,7 @@ inline void count_delete(void* p) {
 }
 
 inline void count_malloc(const char* what, std::size_t size) {
+  count_process(size);
   ThreadState& s = tls_state;
   if (!s.armed) return;
   if (s.abort_on_allocation) die_allocating(what);
@@ -132,6 +147,18 @@ AllocationCounts counts() {
 
 bool armed() {
   return tls_state.armed;
+}
+
+void arm_process() {
+  process_allocations.store(0, std::memory_order_relaxed);
+  process_bytes.store(0, std::memory_order_relaxed);
+  process_armed.store(true, std::memory_order_seq_cst);
+}
+
+ProcessAllocationCounts disarm_process() {
+  process_armed.store(false, std::memory_order_seq_cst);
+  return {process_allocations.load(std::memory_order_relaxed),
+          process_bytes.load(std::memory_order_relaxed)};
 }
 
 }  // namespace swarm::test

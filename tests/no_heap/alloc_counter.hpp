@@ -41,6 +41,16 @@ AllocationCounts disarm();
 AllocationCounts counts();
 bool armed();
 
+// Process-wide: every allocation by any thread (news and the malloc family) between
+// arm_process() and disarm_process(), for code that runs on several threads. Independent of
+// the per-thread counting above.
+struct ProcessAllocationCounts {
+  std::uint64_t allocations = 0;
+  std::uint64_t bytes = 0;
+};
+void arm_process();
+ProcessAllocationCounts disarm_process();
+
 // Arms on construction, disarms on destruction (or at stop()).
 class ScopedAllocationGuard {
  public:

@@ -262,6 +262,48 @@ TEST(Arbitration, BitByBitComparison) {
   EXPECT_FALSE(wins_arbitration(std_frame(0x123), std_frame(0x923)));
 }
 
+// The arbitration field as the '0'/'1' levels a node sends while it can still lose, laid out
+// by hand from ISO 11898-1 (standard: ID[10:0] RTR IDE; extended: ID[28:18] SRR IDE ID[17:0]
+// RTR), and the wired-AND rule applied bit by bit: the reference for the integer comparison.
+std::string reference_arbitration_field(const Frame& f) {
+  auto bits = [](std::uint32_t v, int n) {
+    std::string s;
+    for (int i = n - 1; i >= 0; --i) s.push_back(((v >> i) & 1u) != 0 ? '1' : '0');
+    return s;
+  };
+  if (!f.extended) return bits(f.id & 0x7FFu, 11) + "00";
+  const std::uint32_t id = f.id & 0x1FFFFFFFu;
+  return bits(id >> 18, 11) + "11" + bits(id & 0x3FFFFu, 18) + "0";
+}
+
+bool reference_wins(const Frame& a, const Frame& b) {
+  const std::string x = reference_arbitration_field(a);
+  const std::string y = reference_arbitration_field(b);
+  for (std::size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
+    if (x[i] != y[i]) return x[i] == '0';
+  }
+  return false;
+}
+
+TEST(Arbitration, AgreesWithBitByBitReferenceOnRandomPairs) {
+  std::mt19937 gen(20261216);
+  for (int n = 0; n < 20000; ++n) {
+    Frame a, b;
+    a.extended = (gen() & 1u) != 0;
+    b.extended = (gen() & 1u) != 0;
+    a.id = static_cast<std::uint32_t>(gen());  // unmasked: only the ID bits may count
+    // Often the same leading bits, so that the later fields decide.
+    b.id = (gen() % 4 == 0) ? static_cast<std::uint32_t>(gen()) : a.id ^ (1u << (gen() % 29));
+    if (gen() % 8 == 0) b.id = a.id;
+    if (a.extended != b.extended && gen() % 2 == 0) {  // same base ID across formats
+      b.id = b.extended ? ((a.id & 0x7FFu) << 18) | (gen() & 0x3FFFFu) : (a.id >> 18) & 0x7FFu;
+    }
+    ASSERT_EQ(wins_arbitration(a, b), reference_wins(a, b))
+        << std::hex << a.id << (a.extended ? "x" : "s") << " vs " << b.id
+        << (b.extended ? "x" : "s");
+  }
+}
+
 TEST(Arbitration, LowestIdFirstAcrossNodes) {
   Nodes n(3);
   // Node i sends as sender 3 - i, so port order and ID order are reversed.

@@ -20,6 +20,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -197,10 +198,31 @@ class CanBus {
     std::uint64_t seen_ns;
     std::size_t count;
   };
+  // First in, first out, with room for a batch per queued frame (a batch holds at least one):
+  // no allocation as the queues fill and drain.
+  class BatchQueue {
+   public:
+    bool empty() const { return size_ == 0; }
+    Batch& front() { return items_[head_]; }
+    void push_back(Batch b) {
+      if (size_ == items_.size()) throw std::logic_error("CanBus: more batches than queued frames");
+      items_[(head_ + size_) % items_.size()] = b;
+      ++size_;
+    }
+    void pop_front() {
+      head_ = (head_ + 1) % items_.size();
+      --size_;
+    }
+
+   private:
+    std::array<Batch, hal::sim::kTxQueueCapacity> items_{};
+    std::size_t head_ = 0;
+    std::size_t size_ = 0;
+  };
   struct PortState {
     hal::sim::SimCanPort* port = nullptr;
-    std::deque<Batch> batches;  // frames of the port's queue by the window they appeared in
-    std::size_t tracked = 0;    // sum of batches[].count
+    BatchQueue batches;       // frames of the port's queue by the window they appeared in
+    std::size_t tracked = 0;  // sum of batches[].count
   };
   struct ExternalEntry {
     can::Frame frame;

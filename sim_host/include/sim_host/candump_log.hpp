@@ -48,6 +48,7 @@ class CandumpLogWriter {
   std::unique_ptr<std::ofstream> file_;
   std::ostream* out_ = nullptr;
   std::string iface_;
+  std::string line_;  // reused for every line
   std::uint64_t lines_ = 0;
 };
 

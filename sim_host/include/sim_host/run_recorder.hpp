@@ -61,7 +61,17 @@ class RunRecorder {
     void add(double v);
     nlohmann::json json() const;
   };
+  // What sample() works out for agent i, on any thread, before it is merged in index order.
+  struct AgentSample {
+    double slot_error_m = 0.0;
+    double clearance_m = 0.0;
+    double min_separation_m = 0.0;            // to the nearest agent j > i (1e300: none)
+    std::size_t min_separation_with = 0;      // that j, the first one at that distance
+    std::uint64_t separation_violations = 0;  // agents j > i closer than the bound
+    std::string trace_row;                    // its trace.csv line, reused tick after tick
+  };
   RecorderOptions options_;
+  std::vector<AgentSample> agent_samples_;
   std::string log_path_, trace_path_, metrics_path_;
   std::unique_ptr<CandumpLogWriter> log_;
   std::ofstream trace_;

@@ -7,6 +7,11 @@
 //   step_controllers()  every AgentController::step(), in index order, shuffled, or on
 //                       several threads: each touches only its own node, so the order
 //                       cannot change the result
+//
+// With SimulationOptions::threads > 1 a WorkerPool made once per simulation runs the
+// per-agent loops of all three phases (sensors, controller steps, plant integration); what
+// depends on the order (faults, the step order's shuffle, the bus) stays on the caller's
+// thread. Every thread count gives the same bytes.
 //   finish_tick()       the world integrates every setpoint over the step; the bus carries
 //                       the frames queued in tick k over [t_k, t_k+1): they are received
 //                       at tick k+1 at the earliest
@@ -16,6 +21,7 @@
 // (a crashed node's vehicle) and inside the bus model.
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "firmware/agent_controller.hpp"
@@ -24,6 +30,7 @@
 #include "sim_host/fault_injector.hpp"
 #include "sim_host/rng.hpp"
 #include "sim_host/scenario.hpp"
+#include "sim_host/worker_pool.hpp"
 #include "sim_host/world.hpp"
 
 namespace swarm::sim {
@@ -55,7 +62,7 @@ struct AgentReport {
 
 struct SimulationOptions {
   StepOrder order = StepOrder::InOrder;
-  unsigned threads = 1;  // controller steps spread over this many threads
+  unsigned threads = 1;  // per-agent work spread over this many threads (0 = 1)
 };
 
 class Simulation {
@@ -94,6 +101,14 @@ class Simulation {
   hal::sim::SimHal& node_hal(std::size_t i);
   void set_report(std::size_t i, const AgentReport& report);
   CanBus& bus() { return bus_; }
+
+  // The simulation's threads, for per-agent work of its observers (the recorder): calls
+  // f(first, last) over ranges covering [0, n) exactly once, in no particular order or thread.
+  template <typename F>
+  void parallel_for(std::size_t n, std::size_t grain, F&& f) const {
+    pool_->for_each(n, grain, std::forward<F>(f));
+  }
+  unsigned threads() const { return pool_->threads(); }
   const CanBus& bus() const { return bus_; }
 
   // The scenario's faults (nullptr when it has none: nothing is installed).
@@ -108,7 +123,9 @@ class Simulation {
 
  private:
   struct Node;
-  void step_range(std::size_t first, std::size_t stride);
+  // Agents per claim in the cheap loops: a claim costs about as much as one agent's plant step.
+  static constexpr std::size_t kSensorGrain = 4;
+  static constexpr std::size_t kPlantGrain = 16;
 
   static constexpr std::uint64_t kNotCrashed = ~std::uint64_t{0};
   void apply_faults();
@@ -128,6 +145,7 @@ class Simulation {
   std::uint64_t total_ticks_ = 0;
   std::uint64_t tick_ns_ = 0;
   double dt_s_ = 0.0;
+  std::unique_ptr<WorkerPool> pool_;  // last: its threads stop before the nodes go
 };
 
 }  // namespace swarm::sim

@@ -1,7 +1,9 @@
 #pragma once
 // The simulated plant: agents as 2-D vehicles with speed, acceleration and turn-rate limits,
 // polygon obstacles, ray-cast range sensing and localization. All at one altitude.
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "firmware/formation.hpp"
@@ -56,6 +58,7 @@ class World {
   // [0, sensor_range_m]; a beam without a hit reads exactly sensor_range_m.
   // The range sensor sees obstacles only, never other agents: inter-agent separation is the
   // firmware's business through the states the agents broadcast on the bus.
+  // Touches only agent i's state: scans of different agents may run on different threads.
   void scan(std::size_t i, hal::RangeScan& out);
 
   // World-frame bearing of beam j for a vehicle with this heading (not wrapped).
@@ -81,12 +84,20 @@ class World {
     std::size_t edge_count = 0;
   };
 
+  // One agent's beam directions for the heading it last scanned with (World::scan).
+  struct BeamDirections {
+    double heading_rad = std::numeric_limits<double>::quiet_NaN();
+    std::array<Vec2, hal::kRangeBeams> dir{};
+    std::array<bool, hal::kRangeBeams> have{};
+  };
+
   Scenario scenario_;
   std::vector<VehicleState> vehicles_;
   std::vector<Rng> localization_rng_;
   std::vector<Rng> range_rng_;
   std::vector<Edge> edges_;  // every obstacle's edges, obstacle after obstacle
   std::vector<ObstacleBounds> bounds_;
+  std::vector<BeamDirections> beam_dirs_;  // by agent: scan(i) touches entry i only
 };
 
 }  // namespace swarm::sim

@@ -1,0 +1,71 @@
+#pragma once
+// A fixed set of threads, created once, that run the simulator's per-tick loops over the
+// agents. for_each(n, grain, f) calls f(first, last) on consecutive index ranges covering
+// [0, n) exactly once, on the caller's thread and the workers, and returns when every range
+// is done. Ranges are claimed dynamically (a busy or preempted core takes fewer), so f must
+// not depend on which thread runs which range: in the simulator each index touches only its
+// own agent, and whatever depends on the order is merged afterwards in index order.
+//
+// Between loops the workers spin briefly, then sleep on a futex (std::atomic::wait): a tick
+// has several loops a few microseconds apart, and the machine's cores may be shared.
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace swarm::sim {
+
+class WorkerPool {
+ public:
+  // `threads` counts the caller: 0 or 1 means no worker, every loop runs inline.
+  explicit WorkerPool(unsigned threads);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  unsigned threads() const { return static_cast<unsigned>(workers_.size()) + 1u; }
+
+  // Rethrows (on the caller's thread) the first exception a range threw, after every range
+  // has finished. Not reentrant: f must not call for_each on the same pool.
+  template <typename F>
+  void for_each(std::size_t n, std::size_t grain, F&& f) {
+    if (grain == 0) grain = 1;
+    if (workers_.empty() || n <= grain) {
+      if (n > 0) f(std::size_t{0}, n);
+      return;
+    }
+    run(n, grain, &invoke<F>, &f);
+  }
+
+ private:
+  using Call = void (*)(void* ctx, std::size_t first, std::size_t last);
+  template <typename F>
+  static void invoke(void* ctx, std::size_t first, std::size_t last) {
+    (*static_cast<F*>(ctx))(first, last);
+  }
+
+  void run(std::size_t n, std::size_t grain, Call fn, void* ctx);
+  // Claims and runs ranges of the current loop until none is left.
+  void work(std::uint32_t loop);
+  void worker_main();
+
+  // The current loop: its number in the high half of `claim_`, the next unclaimed index in
+  // the low half. A thread claims a range with a compare-exchange on the whole word, so a
+  // thread still holding a finished loop's word can never claim from the next loop.
+  std::atomic<std::uint64_t> claim_{0};
+  std::atomic<std::size_t> n_{0};
+  std::atomic<std::size_t> grain_{1};
+  std::atomic<Call> call_{nullptr};
+  std::atomic<void*> ctx_{nullptr};
+  std::atomic<std::uint32_t> done_{0};     // indices finished in the current loop
+  std::atomic<std::uint32_t> started_{0};  // loops published; workers sleep on it
+  std::atomic<bool> stop_{false};
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace swarm::sim
