@@ -155,24 +155,70 @@ PackedBits stuffable_packed(const can::Frame& f) {
   return b;
 }
 
-// stuff() counting only, on the packed stream.
+// stuff() counting only, on the packed stream, eight bits per step: the stuffing state is the
+// value and length of the current run (none yet, or 1 to 4 equal bits: a fifth is followed
+// by a stuff bit that starts a new run), and a table gives, for each state and byte, the
+// state after it and the stuff bits inserted inside it, exactly as the bit loop would.
+struct StuffState {
+  std::uint8_t run_value = 2;  // 2: none yet
+  std::uint8_t run_length = 0;
+};
+
+constexpr std::uint32_t stuff_step(StuffState& st, std::uint32_t bit) {
+  if (bit == st.run_value) {
+    ++st.run_length;
+  } else {
+    st.run_value = static_cast<std::uint8_t>(bit);
+    st.run_length = 1;
+  }
+  if (st.run_length == 5) {
+    st.run_value = static_cast<std::uint8_t>(bit ^ 1u);
+    st.run_length = 1;
+    return 1;
+  }
+  return 0;
+}
+
+constexpr std::size_t kStuffStates = 15;  // run_value (0, 1, 2) x run_length (0 .. 4)
+constexpr std::size_t state_index(StuffState st) {
+  return st.run_value * 5u + st.run_length;
+}
+
+struct StuffEntry {
+  std::uint8_t next = 0;     // state index after the byte
+  std::uint8_t stuffed = 0;  // stuff bits inserted
+};
+
+constexpr std::array<std::array<StuffEntry, 256>, kStuffStates> make_stuff_table() {
+  std::array<std::array<StuffEntry, 256>, kStuffStates> table{};
+  for (std::uint8_t v = 0; v < 3; ++v) {
+    for (std::uint8_t len = 0; len < 5; ++len) {
+      for (std::uint32_t byte = 0; byte < 256; ++byte) {
+        StuffState st{v, len};
+        std::uint32_t stuffed = 0;
+        for (int k = 7; k >= 0; --k) stuffed += stuff_step(st, (byte >> k) & 1u);
+        table[state_index({v, len})][byte] = {static_cast<std::uint8_t>(state_index(st)),
+                                              static_cast<std::uint8_t>(stuffed)};
+      }
+    }
+  }
+  return table;
+}
+constexpr auto kStuffTable = make_stuff_table();
+
 std::uint32_t stuff_count(const PackedBits& b) {
+  StuffState st;
   std::uint32_t stuffed = 0;
-  std::uint32_t run_value = 2;  // none yet
-  std::uint32_t run_length = 0;
-  for (std::uint32_t i = b.size; i-- > 0;) {
-    const auto bit = static_cast<std::uint32_t>(b.value >> i) & 1u;
-    if (bit == run_value) {
-      ++run_length;
-    } else {
-      run_value = bit;
-      run_length = 1;
-    }
-    if (run_length == 5) {
-      run_value = bit ^ 1u;
-      run_length = 1;
-      ++stuffed;
-    }
+  std::uint32_t left = b.size;
+  for (; left % 8 != 0; --left) {
+    stuffed += stuff_step(st, static_cast<std::uint32_t>(b.value >> (left - 1)) & 1u);
+  }
+  std::size_t state = state_index(st);
+  for (; left > 0; left -= 8) {
+    const StuffEntry e =
+        kStuffTable[state][static_cast<std::uint32_t>(b.value >> (left - 8)) & 0xFFu];
+    stuffed += e.stuffed;
+    state = e.next;
   }
   return stuffed;
 }

@@ -50,6 +50,12 @@ void MissionMetrics::init(const Simulation& sim) {
 }
 
 void MissionMetrics::sample(const Simulation& sim) {
+  errors_.resize(sim.agents());  // kept: no allocation per tick
+  for (std::size_t i = 0; i < errors_.size(); ++i) errors_[i] = slot_error_m(sim, i);
+  sample(sim, errors_);
+}
+
+void MissionMetrics::sample(const Simulation& sim, std::span<const double> slot_errors_m) {
   if (!initialised_) init(sim);
   const double t = sim.time_s();
   last_t_ = t;
@@ -67,7 +73,7 @@ void MissionMetrics::sample(const Simulation& sim) {
     last_y_[i] = p.y;
     // A crashed agent (a fault) is out of the mission: the survivors' figures are measured.
     if (sim.crashed(i)) continue;
-    const double err = slot_error_m(sim, i);
+    const double err = slot_errors_m[i];
     max_slot_error_[i] = std::max(max_slot_error_[i], err);
     worst = std::max(worst, err);
     if (err > tolerance) all_in_slot = false;

@@ -207,7 +207,9 @@ void RunRecorder::sample(const Simulation& sim) {
     separation_violation_ticks_ += a.separation_violations;
     if (options_.trace) trace_ << a.trace_row;
   }
-  mission_.sample(sim);
+  slot_errors_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) slot_errors_[i] = agent_samples_[i].slot_error_m;
+  mission_.sample(sim, slot_errors_);
   ++samples_;
 }
 

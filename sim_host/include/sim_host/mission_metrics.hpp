@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -28,10 +29,14 @@ class MissionMetrics {
   static constexpr double kFormationHold_s = 5.0;
 
   void sample(const Simulation& sim);
+  // The same with every agent's slot_error_m(sim, i) already worked out (the recorder has it).
+  void sample(const Simulation& sim, std::span<const double> slot_errors_m);
   nlohmann::json json(const Simulation& sim) const;
 
  private:
   void init(const Simulation& sim);
+
+  std::vector<double> errors_;  // sample(sim)'s slot errors
 
   bool initialised_ = false;
   bool has_obstacles_ = false;

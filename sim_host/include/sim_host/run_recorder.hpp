@@ -72,6 +72,7 @@ class RunRecorder {
   };
   RecorderOptions options_;
   std::vector<AgentSample> agent_samples_;
+  std::vector<double> slot_errors_;  // agent_samples_[i].slot_error_m, for the mission metrics
   std::string log_path_, trace_path_, metrics_path_;
   std::unique_ptr<CandumpLogWriter> log_;
   std::ofstream trace_;
