@@ -105,7 +105,10 @@ int main(int argc, char** argv) {
   auto* alg_opt = app.add_option("--algorithm", algorithm,
                                  "override the scenario's run.algorithm (dfrpsr or sense_avoid)")
                       ->option_text("NAME");
-  app.add_option("--threads", threads, "threads stepping the controllers")
+  app.add_option(
+         "--threads", threads,
+         "threads for the per-agent work of a tick (sensors, controllers, plant, recorder); "
+         "the outputs are the same bytes for any count")
       ->check(CLI::Range(1u, 64u));
   app.add_option("--order", order, "controller step order within a tick")
       ->check(CLI::IsMember({"in", "shuffled"}));

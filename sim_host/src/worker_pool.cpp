@@ -8,9 +8,11 @@ namespace swarm::sim {
 
 namespace {
 
-// About 10 to 50 us of spinning (a pause is some 10 to 140 cycles): long enough to bridge the
-// serial work between a tick's loops, short enough not to starve a shared core.
-constexpr int kSpinRounds = 4000;
+// A few microseconds of spinning (a pause is some 10 to 140 cycles) before sleeping on the
+// futex: enough to catch a loop that follows at once, short enough that a waiting thread
+// burns little of a core the machine shares (with 4000 rounds, two threads on a loaded
+// 2-core machine took a third more CPU time than one for the same run).
+constexpr int kSpinRounds = 300;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
