@@ -302,7 +302,8 @@ TEST(SignalCodec, PackRejectsSpecWithTooManySignals) {
       kCrcSignalSpec,     kCounterSignalSpec, kCounterSignalSpec,
       kCounterSignalSpec, kCounterSignalSpec, kCounterSignalSpec,
       kCounterSignalSpec, kCounterSignalSpec, kCounterSignalSpec};
-  const MessageSpec bogus{MessageType::Heartbeat, "Bogus", 4, 0, "agent", "", kNine, 9};
+  const MessageSpec bogus{MessageType::Heartbeat, "Bogus", 4, 0, "agent", "", kNine, 9,
+                          Protection::E2E};
   Frame f;
   EXPECT_EQ(pack(bogus, 1, 0, RawSignals{}, f), Status::OutOfRange);
 }
@@ -311,7 +312,8 @@ TEST(SignalCodec, PackHandlesAFullWidthSignal) {
   // Not used by the message set, but the packer must not shift by 64.
   static constexpr SignalSpec kWide[] = {
       kCrcSignalSpec, kCounterSignalSpec, {"Wide", 0, 64, true, false, 1, 0, -5, 5, "", ""}};
-  const MessageSpec wide{MessageType::Heartbeat, "Wide", 4, 0, "agent", "", kWide, 3};
+  const MessageSpec wide{MessageType::Heartbeat, "Wide", 4, 0, "agent", "", kWide, 3,
+                         Protection::E2E};
   RawSignals raw{};
   raw[2] = -1;
   Frame f;

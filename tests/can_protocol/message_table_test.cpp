@@ -11,6 +11,7 @@
 
 #include "can_protocol/message_set.hpp"
 #include "can_protocol/messages.hpp"
+#include "can_protocol/secured_frame.hpp"
 
 namespace swarm::can {
 namespace {
@@ -183,6 +184,41 @@ TEST(MessageTable, MessageIdMatchesMakeId) {
     EXPECT_EQ(m.id_for(42), make_id(m.priority, m.type, 42));
     EXPECT_EQ(type_code_of(m.id_for(42)), static_cast<unsigned>(m.type));
     EXPECT_EQ(priority_of(m.id_for(42)), m.priority);
+  }
+}
+
+}  // namespace
+}  // namespace swarm::can
+
+namespace swarm::can {
+namespace {
+
+// Issue 12: every message that can change another agent's behaviour carries a MAC. Only the
+// simulator's lockstep Sync (node 0) is E2E-only; a message added later (the election claim)
+// fails here unless it is secured.
+TEST(MessageTable, EveryMessageButSyncIsSecured) {
+  for (const MessageSpec& m : kMessages) {
+    EXPECT_EQ(m.secured(), m.type != MessageType::Sync) << m.name;
+    EXPECT_EQ(m.frame_bytes(), m.secured() ? kSecuredFrameBytes : kDlc) << m.name;
+  }
+}
+
+// The secured layout fits: the 8-byte block, then freshness and MAC without overlap, filling
+// the 12 bytes of CAN FD DLC 9 exactly (ISO 11898-1: DLC 9 = 12 bytes).
+TEST(MessageTable, SecuredLayoutFillsACanFdFrameOfDlc9) {
+  constexpr std::uint8_t kFdLengths[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+  EXPECT_EQ(kFdLengths[kSecuredFdDlc], kSecuredFrameBytes);
+  EXPECT_EQ(kFreshnessSignalSpec.start_bit, 64);
+  EXPECT_EQ(kFreshnessSignalSpec.length, kTruncatedFreshnessBits);
+  EXPECT_EQ(kMacSignalSpec.start_bit, kFreshnessSignalSpec.start_bit + kFreshnessSignalSpec.length);
+  EXPECT_EQ(kMacSignalSpec.start_bit + kMacSignalSpec.length, 8 * kSecuredFrameBytes);
+  EXPECT_EQ(kSecuredMacBytes * 8, kMacSignalSpec.length);
+  EXPECT_EQ(kSecuredFreshnessByte, 8);
+  EXPECT_EQ(kSecuredMacByte, 9);
+  for (const MessageSpec& m : kMessages) {
+    for (std::uint8_t i = 0; i < m.signal_count; ++i) {
+      EXPECT_LE(m.signals[i].start_bit + m.signals[i].length, 64) << m.name << " " << i;
+    }
   }
 }
 

@@ -74,3 +74,9 @@ add_test(NAME tooling.run_outputs
                  --bound-broken ${CMAKE_CURRENT_SOURCE_DIR}/data/bound_broken.toml
                  --work ${CMAKE_CURRENT_BINARY_DIR}/run_outputs)
 set_tests_properties(tooling.run_outputs PROPERTIES LABELS integration TIMEOUT 600)
+
+# The secured layout (issue 12) as canmatrix reads it from the committed DBC.
+add_test(NAME tooling.dbc_secured_layout
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_secured_layout_test.py
+                 --dbc ${PROJECT_SOURCE_DIR}/can_protocol/swarm.dbc)
+set_tests_properties(tooling.dbc_secured_layout PROPERTIES LABELS unit)

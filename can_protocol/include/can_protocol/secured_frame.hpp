@@ -23,13 +23,16 @@
 #include "can_protocol/frame.hpp"
 #include "can_protocol/freshness.hpp"
 #include "can_protocol/identifier.hpp"
+#include "can_protocol/message_set.hpp"
 
 namespace swarm::can {
 
-inline constexpr std::uint8_t kSecuredDataBytes = 12;  // CAN FD DLC 9
-inline constexpr std::uint8_t kSecuredFreshnessByte = 8;
-inline constexpr std::uint8_t kSecuredMacByte = 9;
-inline constexpr std::uint8_t kSecuredMacBytes = 3;
+// The layout is the message table's (message_set.hpp: kFreshnessSignalSpec, kMacSignalSpec).
+inline constexpr std::uint8_t kSecuredDataBytes = kSecuredFrameBytes;
+inline constexpr std::uint8_t kSecuredFreshnessByte = kFreshnessSignalSpec.start_bit / 8;
+inline constexpr std::uint8_t kSecuredMacByte = kMacSignalSpec.start_bit / 8;
+inline constexpr std::uint8_t kSecuredMacBytes = kMacSignalSpec.length / 8;
+static_assert(kFreshnessSignalSpec.length == kTruncatedFreshnessBits, "8-bit truncated FV");
 static_assert(kSecuredMacByte + kSecuredMacBytes == kSecuredDataBytes, "layout adds up");
 
 struct SecuredFrame {
