@@ -29,3 +29,10 @@ swarm_mcu_image(swarm_registration_meter)
 # Not a product; built only on request.
 add_executable(swarm_heap_canary EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/mcu/heap_canary.cpp)
 swarm_mcu_image(swarm_heap_canary)
+
+# The swarm key slot (key_slot.cpp, docs/MCU.md "Key slot"): linked by the image whose link
+# stage seals frames; provisioned after the link by tools/provision_key.py.
+add_library(swarm_key_slot STATIC key_slot.cpp)
+target_include_directories(swarm_key_slot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swarm_key_slot PUBLIC can_protocol)
+swarm_freestanding(swarm_key_slot)

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "fault_scenario.hpp"
+#include "key_file.hpp"
 #include "sim_host/firmware_parameters.hpp"
 #include "sim_host/sha256.hpp"
 #include "sim_host/world.hpp"
@@ -71,6 +72,7 @@ const std::vector<TableSchema>& schema() {
       {"dfrpsr", false, {"safe_dist_m", "queue_spacing_m", "slot_tolerance_m"}},
       {"firmware", false, firmware_keys()},
       {"safety", false, {"separation_m", "clearance_m"}},
+      {"security", false, {"key_file"}},
       {"obstacle", true, {"name", "vertices"}},
       {"fault", true, fault_keys()},
   };
@@ -692,6 +694,22 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
   const Section safety = section(r, root, "safety");
   sc.separation_m = safety.number("separation_m", sc.separation_m, incl(0), incl(kMaxSpacing_m));
   sc.clearance_m = safety.number("clearance_m", sc.clearance_m, incl(0), incl(kMaxSpacing_m));
+
+  // [security]
+  const Section security = section(r, root, "security");
+  if (security.has("key_file")) {
+    sc.key_file = security.string("key_file", "");
+    if (sc.key_file.empty()) security.fail("key_file", "must not be empty");
+    std::filesystem::path key_path(sc.key_file);
+    if (key_path.is_relative()) {
+      key_path = std::filesystem::path(path_for_errors).parent_path() / key_path;
+    }
+    std::string problem;
+    if (!keys::read_key_file(key_path.string(), sc.swarm_key, problem)) {
+      security.fail("key_file", problem);
+    }
+    sc.has_swarm_key = true;
+  }
 
   // [[obstacle]]
   if (const toml::node* obs = root.get("obstacle")) {

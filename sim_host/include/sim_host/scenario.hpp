@@ -2,6 +2,7 @@
 // A scenario file (TOML, scenarios/*.toml) as the simulator uses it. The file is the one
 // source of every parameter of a run. Defaults of what the firmware is told are
 // fw::AgentConfig's (firmware/agent_config.hpp), stated there only.
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -88,6 +89,12 @@ struct Scenario {
   std::uint32_t offline_after_ms = fw::AgentConfig{}.offline_after_ticks * fw::kDefaultStepMs;
   std::uint32_t state_stale_after_ms =
       fw::AgentConfig{}.state_stale_after_ticks * fw::kDefaultStepMs;
+
+  // [security] (issue 12): the swarm key, from key_file (a path relative to the scenario
+  // file). The bytes are never printed, logged or written to any output.
+  std::string key_file;  // as written in the file, "" = no key given
+  bool has_swarm_key = false;
+  std::array<std::uint8_t, 16> swarm_key{};
 
   std::vector<Obstacle> obstacles;  // [[obstacle]]
   std::vector<Fault> faults;        // [[fault]] (sim_host/fault.hpp), in file order

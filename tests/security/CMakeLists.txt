@@ -1,0 +1,27 @@
+# tests/security: issue 12 outside the controller: the swarm key of scenarios and images,
+# fw::FrameSecurity, swarm_decode --key, the bus-cost counter.
+
+# The [security] table of scenario files: key file reading and its errors.
+swarm_gtest(scenario_key_test unit scenario_key_test.cpp)
+target_link_libraries(scenario_key_test PRIVATE sim_host)
+
+find_program(SWARM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+# The key of a scenario is never printed or logged; a bad key file stops the run at start.
+add_test(NAME security.key_not_logged
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/key_not_logged_test.py
+                 --sim $<TARGET_FILE:swarm_sim> --scenario ${PROJECT_SOURCE_DIR}/scenarios/v_flight_5.toml
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/key_not_logged)
+set_tests_properties(security.key_not_logged PROPERTIES LABELS integration)
+
+# The image key slot (images/key_slot.cpp) provisioned by tools/provision_key.py, on a host
+# build of the slot.
+add_executable(key_slot_probe key_slot_probe.cpp ${PROJECT_SOURCE_DIR}/images/key_slot.cpp)
+target_include_directories(key_slot_probe PRIVATE ${PROJECT_SOURCE_DIR}/images)
+target_link_libraries(key_slot_probe PRIVATE can_protocol)
+swarm_host(key_slot_probe)
+add_test(NAME security.key_slot
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/key_slot_test.py
+                 --probe $<TARGET_FILE:key_slot_probe> --tool ${PROJECT_SOURCE_DIR}/tools/provision_key.py
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/key_slot)
+set_tests_properties(security.key_slot PROPERTIES LABELS unit)
