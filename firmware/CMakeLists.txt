@@ -10,6 +10,7 @@ add_library(firmware STATIC
   src/obstacle_detection.cpp
   src/registration.cpp
   src/safe_velocity.cpp
+  src/frame_security.cpp
 )
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal can_protocol Eigen3::Eigen)

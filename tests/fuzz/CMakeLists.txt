@@ -21,7 +21,7 @@ ExternalProject_Add(swarm_fuzzers
   CMAKE_CACHE_ARGS -DCMAKE_CXX_COMPILER_LAUNCHER:STRING=${CMAKE_CXX_COMPILER_LAUNCHER}
   BUILD_ALWAYS ON
   INSTALL_COMMAND ""
-  BUILD_BYPRODUCTS ${fuzz_bin}/candump_fuzz)
+  BUILD_BYPRODUCTS ${fuzz_bin}/candump_fuzz ${fuzz_bin}/frame_security_fuzz)
 
 # A fixed number of executions with a fixed seed: the same inputs every run (about 12 s on
 # these machines, 2500 executions a second under AddressSanitizer and UBSan).
@@ -31,3 +31,10 @@ add_test(NAME fuzz.candump_lines
                  ${CMAKE_CURRENT_SOURCE_DIR}/corpus/candump ${CMAKE_CURRENT_BINARY_DIR}/candump
                  -runs=${SWARM_FUZZ_RUNS} -seed=1)
 set_tests_properties(fuzz.candump_lines PROPERTIES LABELS "integration;fuzz" TIMEOUT 300)
+
+# fw::FrameSecurity::open() (issue 12): genuine frames always accepted, nothing without the key.
+add_test(NAME fuzz.frame_security
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${fuzz_bin}/frame_security_fuzz
+                 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/frame_security
+                 ${CMAKE_CURRENT_BINARY_DIR}/frame_security -runs=${SWARM_FUZZ_RUNS} -seed=1)
+set_tests_properties(fuzz.frame_security PROPERTIES LABELS "integration;fuzz" TIMEOUT 300)

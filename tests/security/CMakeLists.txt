@@ -1,6 +1,10 @@
 # tests/security: issue 12 outside the controller: the swarm key of scenarios and images,
 # fw::FrameSecurity, swarm_decode --key, the bus-cost counter.
 
+# fw::FrameSecurity: seal and open branches, the attacks of the issue at the frame level.
+swarm_gtest(frame_security_test unit frame_security_test.cpp)
+target_link_libraries(frame_security_test PRIVATE firmware can_protocol)
+
 # The [security] table of scenario files: key file reading and its errors.
 swarm_gtest(scenario_key_test unit scenario_key_test.cpp)
 target_link_libraries(scenario_key_test PRIVATE sim_host)

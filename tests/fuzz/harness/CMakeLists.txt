@@ -21,3 +21,18 @@ target_include_directories(candump_fuzz PRIVATE ${SWARM_ROOT}/tools ${SWARM_ROOT
 target_compile_options(candump_fuzz PRIVATE ${flags})
 target_link_options(candump_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(candump_fuzz PRIVATE nlohmann_json::nlohmann_json)
+
+# fw::FrameSecurity::open() and the freshness rebuild (issue 12).
+add_executable(frame_security_fuzz
+  frame_security_fuzz.cpp
+  ${SWARM_ROOT}/firmware/src/frame_security.cpp
+  ${SWARM_ROOT}/can_protocol/src/messages.cpp
+  ${SWARM_ROOT}/can_protocol/src/signal_codec.cpp
+  ${SWARM_ROOT}/can_protocol/src/aes128.cpp
+  ${SWARM_ROOT}/can_protocol/src/cmac.cpp
+  ${SWARM_ROOT}/can_protocol/src/secured_frame.cpp)
+target_include_directories(frame_security_fuzz PRIVATE ${SWARM_ROOT}/firmware/include
+                                                       ${SWARM_ROOT}/can_protocol/include)
+target_compile_definitions(frame_security_fuzz PRIVATE SWARM_MAX_AGENTS=64)
+target_compile_options(frame_security_fuzz PRIVATE ${flags})
+target_link_options(frame_security_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
