@@ -11,6 +11,18 @@ target_link_libraries(scenario_key_test PRIVATE sim_host)
 
 find_program(SWARM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
+# swarm_decode --key on a log of secured traffic with the issue's attacks, and bad key files.
+add_executable(write_secured_log write_secured_log.cpp)
+target_link_libraries(write_secured_log PRIVATE firmware candump_format can_protocol)
+swarm_host(write_secured_log)
+add_test(NAME security.swarm_decode_key
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/decode_key_test.py
+                 --decoder $<TARGET_FILE:swarm_decode> --writer $<TARGET_FILE:write_secured_log>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/decode_key)
+set_tests_properties(security.swarm_decode_key PROPERTIES LABELS integration
+                     FIXTURES_SETUP swarm_secured_log)
+# (tests/tooling decodes the same log independently with python-can + canmatrix.)
+
 # The key of a scenario is never printed or logged; a bad key file stops the run at start.
 add_test(NAME security.key_not_logged
          COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/key_not_logged_test.py

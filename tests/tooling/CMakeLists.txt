@@ -17,6 +17,11 @@ set_tests_properties(tooling.write_sample_log PROPERTIES LABELS integration
 swarm_python_decode_test(tooling.decode_sample_log_with_python ${SWARM_SAMPLE_LOG}
                          FIXTURES_REQUIRED swarm_sample_log)
 
+# A log of secured CAN FD traffic (tests/security, security.swarm_decode_key writes it).
+swarm_python_decode_test(security.decode_secured_log_with_python
+                         ${PROJECT_BINARY_DIR}/tests/security/decode_key/secured.log
+                         FIXTURES_REQUIRED swarm_secured_log)
+
 # swarm_decode's command line: exit codes, stdin, malformed lines, --summary.
 add_test(NAME tooling.swarm_decode_cli
          COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/swarm_decode_cli_test.py

@@ -86,9 +86,13 @@ TEST(DecodeOutput, HumanLineForRejectedFrames) {
   std::string err;
   ASSERT_TRUE(parse_candump_line("vcan0 123#11", rec, err));
   EXPECT_EQ(human_line(rec, decode_record(rec)), "vcan0 123#11 REJECTED not_extended");
+  // CAN FD: a secured message (AgentPose) of the wrong length, and a message that is never FD.
   ASSERT_TRUE(parse_candump_line("(1.0) vcan0 0C800001##1AABB", rec, err));
   EXPECT_EQ(human_line(rec, decode_record(rec)),
-            "(0000000001.000000) vcan0 0C800001##1AABB REJECTED can_fd");
+            "(0000000001.000000) vcan0 0C800001##1AABB REJECTED wrong_dlc");
+  ASSERT_TRUE(parse_candump_line("(1.0) vcan0 00040000##1AABB", rec, err));
+  EXPECT_EQ(human_line(rec, decode_record(rec)),
+            "(0000000001.000000) vcan0 00040000##1AABB REJECTED can_fd");
   ASSERT_TRUE(parse_candump_line("(1.0) vcan0 0C800001#R8", rec, err));
   EXPECT_EQ(decode_record(rec).status, "remote_frame");
   EXPECT_EQ(record_frame_text(rec), "0C800001#R8");

@@ -62,37 +62,40 @@ SECURED_FIELDS = ("Freshness", "Mac")
 def predict(db, msg):
     """Status a conforming decoder must give, and the canmatrix frame and decoded signals.
 
-    A secured message (a CAN FD frame in the DBC) is accepted, until the nodes send it
-    secured, as its classic 8-byte block (decoded here padded to the DBC's 12 bytes, without
-    the freshness and MAC signals it does not carry)."""
+    A secured message (a CAN FD frame in the DBC) is accepted as a 12-byte CAN FD frame, and,
+    until the nodes send it secured, as its classic 8-byte block (decoded here padded to the
+    DBC's 12 bytes, without the freshness and MAC signals it does not carry)."""
     if msg.is_error_frame:
         return "error_frame", None, None
-    if msg.is_fd:
-        return "can_fd", None, None
     if msg.is_remote_frame:
         return "remote_frame", None, None
     if not msg.is_extended_id:
-        return "not_extended", None, None
+        return ("can_fd" if msg.is_fd else "not_extended"), None, None
     frame = None
     if not msg.arbitration_id & RESERVED_MASK:
         frame = db.frame_by_id(canmatrix.ArbitrationId(id=msg.arbitration_id & ~NODE_ID_MASK, extended=True))
+    if msg.is_fd:
+        if frame is None or not frame.is_fd:
+            return "can_fd", None, None
+        if len(msg.data) != SECURED_BYTES:
+            return "wrong_dlc", frame, None
     if msg.arbitration_id & RESERVED_MASK:
         return "reserved_bits", None, None
     if frame is None:
         return "unknown_id", None, None
     data = bytes(msg.data)
-    padded = data + bytes(SECURED_BYTES - 8) if frame.is_fd and len(data) == 8 else data
+    padded = data + bytes(SECURED_BYTES - 8) if frame.is_fd and not msg.is_fd and len(data) == 8 else data
     try:
         decoded = frame.decode(padded)
     except Exception:  # canmatrix: DecodingFrameLength
         decoded = None
-    if len(data) != 8 or msg.dlc != 8:
+    if not msg.is_fd and (len(data) != 8 or msg.dlc != 8):
         if decoded is not None:
             return "mismatch: canmatrix decoded a frame of wrong length", None, None
         return "wrong_dlc", frame, None
     if decoded is None:
         return "mismatch: canmatrix could not decode the frame", None, None
-    if frame.is_fd:
+    if frame.is_fd and not msg.is_fd:
         decoded = {k: v for k, v in decoded.items() if k not in SECURED_FIELDS}
     if data[0] != expected_crc(msg.arbitration_id, data):
         return "bad_crc", frame, decoded

@@ -46,7 +46,11 @@ def main():
     out = r.stdout.splitlines()
     check(len(out) == n_lines, f"one output line per frame ({len(out)} vs {n_lines})")
     check(any(" REJECTED bad_crc" in x for x in out), "bad CRC frames reported as REJECTED bad_crc")
-    check(any(" REJECTED can_fd" in x for x in out), "CAN FD frame reported as REJECTED can_fd")
+    check(any(" REJECTED can_fd" in x for x in out), "CAN FD frame of an E2E message reported as REJECTED can_fd")
+    check(any(" REJECTED wrong_dlc" in x and "##" in x for x in out),
+          "CAN FD frame of a secured message with 8 bytes reported as REJECTED wrong_dlc")
+    check(any("auth=unverified" in x and "Freshness=" in x for x in out),
+          "a secured CAN FD frame decoded, auth=unverified without --key")
     check(any("AgentPose node=1 " in x and "PosX=" in x for x in out), "AgentPose decoded with fields")
     check(any("Mode=formation" in x for x in out), "enumerations print their value names")
 

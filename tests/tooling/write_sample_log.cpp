@@ -11,6 +11,7 @@
 #include <string>
 
 #include "can_protocol/messages.hpp"
+#include "can_protocol/secured_frame.hpp"
 #include "can_protocol/signal_codec.hpp"
 #include "candump_format.hpp"
 
@@ -206,9 +207,19 @@ void write(Log& log) {
     const MessageSpec& sync = *find_spec(T::Sync);
     log.frame(forged(sync, 0, 4, RawSignals{}));  // StepMs = 0
   }
-  log.raw_line("0C800004##1" + swarm::tools::hex_bytes(good.data.data(), 8));  // CAN FD
-  log.raw_line("0C800004#R");                                                  // remote
-  log.raw_line("20000080#0000000000000000");                                   // error frame
+  // CAN FD: a secured message with 8 bytes (wrong_dlc), Sync (never FD: can_fd), and a
+  // secured frame of 12 bytes (decoded; its MAC is checked only with a key).
+  log.raw_line("0C800004##1" + swarm::tools::hex_bytes(good.data.data(), 8));
+  log.raw_line("00040000##0" + swarm::tools::hex_bytes(good.data.data(), 8));
+  {
+    const Cmac mac(AesKey{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16});
+    const SecuredFrame s = secure(mac, good, freshness_value(50, 0));
+    char id[16];
+    std::snprintf(id, sizeof id, "%08X##0", static_cast<unsigned>(s.id));
+    log.raw_line(id + swarm::tools::hex_bytes(s.data.data(), s.data.size()));
+  }
+  log.raw_line("0C800004#R");                 // remote
+  log.raw_line("20000080#0000000000000000");  // error frame
   // And traffic goes on.
   log.msg(AgentPose{-1.0f, -2.0f, -3.0f}, 4);
 }

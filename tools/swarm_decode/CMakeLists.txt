@@ -6,7 +6,7 @@ target_link_libraries(candump_format PUBLIC can_protocol cli_text)
 swarm_host(candump_format)
 
 # swarm_decode: human-readable or JSON decoding of candump logs.
-add_library(swarm_decode_output STATIC decode_output.cpp log_decoder.cpp)
+add_library(swarm_decode_output STATIC decode_output.cpp log_decoder.cpp mac_verifier.cpp)
 target_include_directories(swarm_decode_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarm_decode_output PUBLIC candump_format can_protocol
                                                  nlohmann_json::nlohmann_json)

@@ -16,9 +16,36 @@ using swarm::can::SignalSpec;
 DecodeResult decode_record(const CandumpRecord& rec) {
   DecodeResult r;
   switch (rec.kind) {
-    case CandumpKind::Fd:
-      r.status = "can_fd";
+    case CandumpKind::Fd: {
+      // Only a secured message is a CAN FD frame of ours; its first 8 bytes are the block.
+      const swarm::can::MessageSpec* spec = swarm::can::find_spec_by_id(rec.id);
+      if (!rec.extended || spec == nullptr || !spec->secured()) {
+        r.status = "can_fd";
+        return r;
+      }
+      if (rec.len != swarm::can::kSecuredFrameBytes) {
+        r.status = swarm::can::to_string(swarm::can::Status::WrongDlc);
+        return r;
+      }
+      swarm::can::Frame block;
+      block.id = rec.id;
+      block.extended = true;
+      block.dlc = swarm::can::kDlc;
+      for (std::size_t i = 0; i < swarm::can::kDlc; ++i) block.data[i] = rec.data[i];
+      const swarm::can::Status st = swarm::can::unpack(block, r.spec, r.raw);
+      r.status = swarm::can::to_string(st);
+      if (st != swarm::can::Status::Ok) {
+        r.spec = nullptr;
+        return r;
+      }
+      r.secured_fd = true;
+      r.freshness = rec.data[swarm::can::kFreshnessSignalSpec.start_bit / 8];
+      const std::size_t mac_at = swarm::can::kMacSignalSpec.start_bit / 8;
+      r.mac = static_cast<std::int64_t>(rec.data[mac_at]) |
+              static_cast<std::int64_t>(rec.data[mac_at + 1]) << 8 |
+              static_cast<std::int64_t>(rec.data[mac_at + 2]) << 16;
       return r;
+    }
     case CandumpKind::Remote:
       r.status = "remote_frame";
       return r;
@@ -133,6 +160,12 @@ std::string human_line(const CandumpRecord& rec, const DecodeResult& r) {
       }
     }
   }
+  if (r.secured_fd) {
+    char mac[16];
+    std::snprintf(mac, sizeof mac, "0x%06llX", static_cast<unsigned long long>(r.mac));
+    line += " Freshness=" + std::to_string(r.freshness) + " Mac=" + mac;
+  }
+  if (!r.auth.empty()) line += " auth=" + r.auth;
   return line;
 }
 
@@ -172,7 +205,12 @@ nlohmann::ordered_json json_record(const CandumpRecord& rec, const DecodeResult&
     if (s.unit[0] != '\0') v["unit"] = s.unit;
     sig[s.name] = v;
   }
+  if (r.secured_fd) {
+    sig[swarm::can::kFreshnessSignalSpec.name] = {{"raw", r.freshness}, {"value", r.freshness}};
+    sig[swarm::can::kMacSignalSpec.name] = {{"raw", r.mac}, {"value", r.mac}};
+  }
   j["signals"] = sig;
+  if (!r.auth.empty()) j["auth"] = r.auth;
   return j;
 }
 

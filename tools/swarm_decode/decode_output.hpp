@@ -18,6 +18,17 @@ struct DecodeResult {
   std::string status;
   const swarm::can::MessageSpec* spec = nullptr;  // set when status == "ok"
   swarm::can::RawSignals raw{};
+  // A secured message (message_set.hpp) in its 12-byte CAN FD frame: the block of bytes 0..7
+  // is decoded as above, and these are its freshness byte and its MAC bytes (as the DBC reads
+  // them: little-endian).
+  bool secured_fd = false;
+  std::int64_t freshness = 0;
+  std::int64_t mac = 0;
+  // What the MAC check said (LogDecoder): "" for a message that carries no MAC (Sync),
+  // with --key "none" for a secured message sent in its classic 8-byte form (no MAC),
+  // "unverified" for a secured CAN FD frame without a key,
+  // else a fw-independent swarm::can::Authenticity name ("authentic", "bad_mac", ...).
+  std::string auth;
 };
 
 DecodeResult decode_record(const CandumpRecord& rec);

@@ -1,5 +1,6 @@
 #include "log_decoder.hpp"
 
+#include "can_protocol/message_set.hpp"
 #include "candump_format.hpp"
 #include "decode_output.hpp"
 #include "line_splitter.hpp"
@@ -32,7 +33,16 @@ void LogDecoder::line(std::string_view text, std::uint64_t full_length, std::str
     return;
   }
   ++frames_;
-  const DecodeResult r = decode_record(rec);
+  DecodeResult r = decode_record(rec);
+  if (r.spec != nullptr && r.spec->type == swarm::can::MessageType::Sync && verifier_) {
+    verifier_->on_sync(rec, static_cast<std::uint32_t>(r.raw[2]));
+  }
+  if (r.secured_fd) {
+    r.auth = verifier_ ? verifier_->check(rec) : "unverified";
+  } else if (verifier_ && r.spec != nullptr && r.spec->secured()) {
+    r.auth = "none";  // a secured message in its classic form: no MAC, a keyed node refuses it
+  }
+  if (!r.auth.empty()) ++per_auth_[r.auth];
   ++per_status_[r.status];
   if (r.spec != nullptr) ++per_message_[r.spec->name];
   if (json_) {

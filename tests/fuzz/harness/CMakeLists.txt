@@ -14,8 +14,12 @@ add_executable(candump_fuzz
   ${SWARM_ROOT}/tools/candump_format.cpp
   ${SWARM_ROOT}/tools/swarm_decode/decode_output.cpp
   ${SWARM_ROOT}/tools/swarm_decode/log_decoder.cpp
+  ${SWARM_ROOT}/tools/swarm_decode/mac_verifier.cpp
   ${SWARM_ROOT}/can_protocol/src/messages.cpp
-  ${SWARM_ROOT}/can_protocol/src/signal_codec.cpp)
+  ${SWARM_ROOT}/can_protocol/src/signal_codec.cpp
+  ${SWARM_ROOT}/can_protocol/src/aes128.cpp
+  ${SWARM_ROOT}/can_protocol/src/cmac.cpp
+  ${SWARM_ROOT}/can_protocol/src/secured_frame.cpp)
 target_include_directories(candump_fuzz PRIVATE ${SWARM_ROOT}/tools ${SWARM_ROOT}/tools/swarm_decode
                                                 ${SWARM_ROOT}/can_protocol/include)
 target_compile_options(candump_fuzz PRIVATE ${flags})

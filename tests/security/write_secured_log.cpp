@@ -1,0 +1,117 @@
+// Writes a candump -L log of secured traffic and, beside it, what a receiver holding the key
+// must say of each frame (one verdict per line: authentic, stale, out_of_window, bad_mac,
+// none for a classic frame of a secured message, - for Sync). Used by the swarm_decode --key
+// test and the python-can + canmatrix cross-check (tests/security/CMakeLists.txt).
+//
+//   write_secured_log KEY_HEX OUT.log OUT.expected
+//
+// Frames are sealed by fw::FrameSecurity at tick = t / 20 ms from t = 0, as the simulator's
+// clock runs; the attacks are the issue's: a forgery with another key, a replay at once, a
+// replay after the window, a replay 16 ticks later (its 8 freshness bits alias), a bit flip.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "can_protocol/messages.hpp"
+#include "candump_format.hpp"
+#include "firmware/frame_security.hpp"
+
+namespace {
+
+using namespace swarm;
+
+constexpr std::uint64_t kStepUs = 20000;
+
+class Log {
+ public:
+  Log(std::ostream& log, std::ostream& expected) : log_(log), expected_(expected) {}
+  void fd(std::uint64_t t_us, const can::WireFrame& w, const char* verdict) {
+    char ts[40];
+    std::snprintf(ts, sizeof ts, "(%010llu.%06llu) vcan0 %08X##0",
+                  static_cast<unsigned long long>(t_us / 1000000u),
+                  static_cast<unsigned long long>(t_us % 1000000u), static_cast<unsigned>(w.id));
+    log_ << ts << tools::hex_bytes(w.data.data(), w.len) << "\n";
+    expected_ << verdict << "\n";
+  }
+  void classic(std::uint64_t t_us, const can::Frame& f, const char* verdict) {
+    log_ << tools::format_candump_line(t_us, "vcan0", f) << "\n";
+    expected_ << verdict << "\n";
+  }
+
+ private:
+  std::ostream& log_;
+  std::ostream& expected_;
+};
+
+bool parse_key(const std::string& hex, can::AesKey& key) {
+  if (hex.size() != 32) return false;
+  for (std::size_t i = 0; i < 16; ++i) {
+    unsigned v = 0;
+    if (std::sscanf(hex.c_str() + 2 * i, "%2x", &v) != 1) return false;
+    key[i] = static_cast<std::uint8_t>(v);
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  can::AesKey key{};
+  if (argc != 4 || !parse_key(argv[1], key)) {
+    std::cerr << "usage: write_secured_log KEY_HEX OUT.log OUT.expected\n";
+    return 2;
+  }
+  std::ofstream log(argv[2]), expected(argv[3]);
+  Log out(log, expected);
+  can::AesKey other = key;
+  other[0] ^= 0x5A;
+  fw::FrameSecurity a1(key, 1, 8), a2(key, 2, 8), forger(other, 1, 8);
+  can::WireFrame w, recorded;
+  std::uint8_t counter = 0;
+  for (std::uint32_t tick = 0; tick < 60; ++tick) {
+    const std::uint64_t t = tick * kStepUs + 1000;
+    can::Frame f;
+    if (tick % 5 == 0) {
+      can::encode(can::AgentPose{1.5f * static_cast<float>(tick), -2.0f, 10.0f}, 1, counter, f);
+      a1.seal(f, tick, w);
+      out.fd(t, w, "authentic");
+      if (tick == 10) recorded = w;
+      can::encode(can::AgentPose{0.5f * static_cast<float>(tick), 3.0f, 12.0f}, 2, counter, f);
+      a2.seal(f, tick, w);
+      out.fd(t + 200, w, "authentic");
+      ++counter;
+    }
+    if (tick == 12) {
+      can::encode(can::ReshapeCommand{3, can::ReshapeCase::Gap, can::Merge::LeftIntoRight,
+                                      can::Phase::Queue, 4.0f, 0.0f},
+                  1, 0, f);
+      forger.seal(f, tick, w);
+      out.fd(t + 400, w, "bad_mac");       // forged without the key
+      out.classic(t + 500, f, "none");     // the same command as a classic frame: no MAC at all
+      out.fd(t + 600, recorded, "stale");  // replay at once (tick 10, within the window)
+    }
+    if (tick == 20) out.fd(t + 400, recorded, "out_of_window");
+    if (tick == 26) out.fd(t + 400, recorded, "bad_mac");  // 16 ticks later: aliases, MAC fails
+    if (tick == 30) {
+      can::encode(can::Heartbeat{3, 1, can::Mode::Formation, 0}, 2, 0, f);
+      a2.seal(f, tick, w);
+      can::WireFrame flipped = w;
+      flipped.data[10] ^= 0x04;  // a MAC bit (a block bit fails the CRC-8 first)
+      out.fd(t + 600, flipped, "bad_mac");
+      out.fd(t + 700, w, "authentic");
+    }
+    if (tick == 40) {
+      can::Frame sync;
+      can::encode(can::Sync{tick, 20}, can::kMasterNodeId, 0, sync);
+      out.classic(t + 800, sync, "-");
+    }
+  }
+  log.close();
+  expected.close();
+  if (!log || !expected) {
+    std::cerr << "write_secured_log: cannot write the output\n";
+    return 1;
+  }
+  return 0;
+}
