@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <vector>
+
+#include "can_protocol/message_set.hpp"
+#include "can_protocol/signal_codec.hpp"
 
 #include "can_protocol/secured_frame.hpp"
 
@@ -165,6 +169,42 @@ TEST(SecuredFrame, AnyFlippedBitFails) {
     accepted += authenticate(mac, t, 77, r, out) == Authenticity::Authentic;
   }
   EXPECT_EQ(accepted, 0);
+}
+
+// docs/PROTOCOL.md: 1664 pairs of valid identifiers share the CRC-8 for every payload, so a
+// frame moved from one to the other passes the CRC. Each such pair is found here again (the
+// CRC is affine: equal for two payloads means equal for all), and for every one a genuine
+// secured frame moved to the twin identifier fails the MAC.
+TEST(SecuredFrame, CrcTwinIdentifiersFailTheMac) {
+  const Cmac mac(kKey);
+  std::vector<std::uint32_t> ids;
+  for (const MessageSpec& m : kMessages) {
+    for (unsigned node = 0; node <= kMaxNodeId; ++node)
+      ids.push_back(m.id_for(static_cast<NodeId>(node)));
+  }
+  std::array<std::uint8_t, kMaxDlc> zero{}, other{};
+  for (std::size_t i = 0; i < kMaxDlc; ++i) other[i] = static_cast<std::uint8_t>(0x5Au + 17u * i);
+  std::size_t pairs = 0, passed_crc = 0, accepted = 0;
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    for (std::size_t b = a + 1; b < ids.size(); ++b) {
+      if (frame_crc(ids[a], zero) != frame_crc(ids[b], zero) ||
+          frame_crc(ids[a], other) != frame_crc(ids[b], other)) {
+        continue;
+      }
+      ++pairs;
+      Frame f = classic_frame(ids[a], static_cast<std::uint8_t>(a));
+      f.data[0] = frame_crc(ids[a], f.data);
+      SecuredFrame s = secure(mac, f, freshness_value(500, 0));
+      s.id = ids[b];
+      passed_crc += frame_crc(ids[b], f.data) == f.data[0] ? 1u : 0u;
+      FreshnessReceiver r;
+      Frame out;
+      accepted += authenticate(mac, s, 500, r, out) == Authenticity::Authentic ? 1u : 0u;
+    }
+  }
+  EXPECT_EQ(pairs, 1664u);
+  EXPECT_EQ(passed_crc, pairs) << "the CRC cannot tell the twins apart";
+  EXPECT_EQ(accepted, 0u) << "the MAC can";
 }
 
 }  // namespace

@@ -41,3 +41,7 @@ add_test(NAME security.key_slot
                  --probe $<TARGET_FILE:key_slot_probe> --tool ${PROJECT_SOURCE_DIR}/tools/provision_key.py
                  --work ${CMAKE_CURRENT_BINARY_DIR}/key_slot)
 set_tests_properties(security.key_slot PROPERTIES LABELS unit)
+
+# The CAN FD bit counter of the bus-cost table (tools/bus_load).
+swarm_gtest(fd_bits_test unit fd_bits_test.cpp)
+target_link_libraries(fd_bits_test PRIVATE fd_bits sim_host)
