@@ -12,6 +12,7 @@ add_library(firmware STATIC
   src/navigation.cpp
   src/neighbour_table.cpp
   src/obstacle_detection.cpp
+  src/gap_width.cpp
   src/registration.cpp
   src/safe_velocity.cpp
   src/safety_filter.cpp

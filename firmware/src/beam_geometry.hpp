@@ -1,0 +1,60 @@
+#pragma once
+// The scan's beams as geometry (body frame), shared by obstacle detection and the gap-width
+// measurement (gap_width.cpp): internal to firmware/src.
+#include <array>
+#include <cstddef>
+
+#include "firmware/agent_config.hpp"
+#include "firmware/fmath.hpp"
+#include "hal/range_sensor.hpp"
+
+namespace swarm::fw::beams {
+
+constexpr std::size_t kBeams = hal::kRangeBeams;
+
+inline float beam_bearing(std::size_t i) {
+  return (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) * fm::kRadPerDeg;
+}
+
+inline Point beam_point(const hal::RangeScan& scan, std::size_t i) {
+  const float b = beam_bearing(i);
+  return {scan.range_m[i] * fm::cos(b), scan.range_m[i] * fm::sin(b)};
+}
+
+inline float cross(Point a, Point b) {
+  return a.x * b.y - a.y * b.x;
+}
+
+inline float dot(Point a, Point b) {
+  return a.x * b.x + a.y * b.y;
+}
+
+inline Point minus(Point a, Point b) {
+  return {a.x - b.x, a.y - b.y};
+}
+
+// Every beam's unit direction, body frame: a rotation by one beam step from the previous one,
+// seeded with exact trigonometry every 30 beams, so rounding never builds up over more.
+struct BeamFrame {
+  const hal::RangeScan& scan;
+  std::array<Point, kBeams> u{};
+
+  explicit BeamFrame(const hal::RangeScan& s) : scan(s) {
+    const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
+    const float cs = fm::cos(step), ss = fm::sin(step);
+    for (std::size_t i = 0; i < kBeams; ++i) {
+      if (i % 30 == 0) {
+        const float b = beam_bearing(i);
+        u[i] = {fm::cos(b), fm::sin(b)};
+      } else {
+        const Point p = u[i - 1];
+        u[i] = {p.x * cs - p.y * ss, p.x * ss + p.y * cs};
+      }
+    }
+  }
+  Point point(std::size_t beam) const {
+    return {scan.range_m[beam] * u[beam].x, scan.range_m[beam] * u[beam].y};
+  }
+};
+
+}  // namespace swarm::fw::beams
