@@ -27,7 +27,8 @@ void AgentController::step() {
 
   // Link: the others and the leader's words.
   link_.receive(hal_.can, now, cfg_, swarm_, diag_);
-  link_.update_membership(cfg_.id, swarm_.leader(), now, boot_tick_, cfg_.offline_after_ticks);
+  link_.update_membership(cfg_.id, now, boot_tick_, cfg_.offline_after_ticks);
+  elect();
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
@@ -61,9 +62,32 @@ void AgentController::step() {
       cfg_, diag_);
 }
 
+// Leader election on what this step heard (swarm_state.hpp has the rule).
+void AgentController::elect() {
+  const Membership& members = link_.membership();
+  AgentSet claimants{};
+  for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
+    claimants[id] = id != cfg_.id && members.member(id) && link_.neighbours().claims_lead(id);
+  }
+  switch (swarm_.elect(members.members(), claimants, cfg_.agent_count, cfg_.id)) {
+    case SwarmState::LeaderChange::Elected:
+      ++diag_.leader_elections;
+      break;
+    case SwarmState::LeaderChange::Yielded:
+      ++diag_.leader_yields;
+      break;
+    case SwarmState::LeaderChange::None:
+      break;
+  }
+}
+
 Announcements AgentController::lead(const SensorFrame& in, const NeighbourView& others) {
   status_.role = can::Role::Leader;
   status_.leader = 0;
+  if (swarm_.take_over_due()) {
+    leader_.take_over(in.fix, swarm_, cfg_);
+    ++diag_.leader_take_overs;
+  }
   const LeaderPlan p =
       leader_.plan(in.fix, in.scan, detection_, others, link_.membership(), swarm_, cfg_);
   if (p.freeze_registered) link_.freeze_registered();

@@ -24,7 +24,13 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
 
   if (dfrpsr) {
     if (swarm.phase() == can::Phase::Formation && swarm.navigation().psr()) {
+      re_form_ = false;  // the episode's Turn-Back re-forms the V
       start_episode(fix, scan, detection, swarm, cfg);
+    } else if (re_form_ && swarm.phase() == can::Phase::Formation && !detection.obs_flag &&
+               complete(current_shape(fix, others, cfg.id, cfg.agent_count), cfg.agent_count,
+                        &members.members())) {
+      re_form_ = false;  // a take-over: the V around the new leader, over the members
+      start_registration(fix, others, members, swarm, cfg, out);
     } else if (swarm.phase() == can::Phase::TurnBack && detection.obs_flag) {
       if (swarm.decision().reshape_case == can::ReshapeCase::Gap && passage_.gap().latched &&
           passage_.queue_in_passage(others, members, swarm.leader(), cfg)) {
@@ -101,6 +107,16 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
   return out;
 }
 
+void LeaderPlanner::take_over(const hal::LocalizationFix& fix, SwarmState& swarm,
+                              const AgentConfig& cfg) {
+  swarm.take_over();
+  passage_.restart();
+  registering_ = false;
+  registration_started_ = false;
+  re_form_ = cfg.algorithm == Algorithm::Dfrpsr;
+  if (fix.valid) route_.resume(fix, cfg);
+}
+
 void LeaderPlanner::start_episode(const hal::LocalizationFix& fix, const hal::RangeScan& scan,
                                   const Detection& detection, SwarmState& swarm,
                                   const AgentConfig& cfg) {
@@ -173,6 +189,31 @@ void LeaderPlanner::assign_slots(const RegistrationResult* r, SwarmState& swarm,
   }
   if (!swarm.apply_assignment(assigned, n)) ++out.tables_rejected;
   out.announce.slots = Announcements::Slots::Start;
+}
+
+void Route::resume(const hal::LocalizationFix& fix, const AgentConfig& cfg) {
+  if (cfg.route_length == 0) return;
+  const Point p{fix.x_m, fix.y_m};
+  const Point w0 = cfg.route[0];
+  std::uint8_t best = 0;
+  float best_d = fm::hypot(w0.x - p.x, w0.y - p.y);
+  for (std::uint8_t i = 1; i < cfg.route_length; ++i) {
+    const Point a = cfg.route[i - 1u];
+    const Point b = cfg.route[i];
+    const Point ab{b.x - a.x, b.y - a.y};
+    const float len2 = ab.x * ab.x + ab.y * ab.y;
+    float t = len2 > 0.0f ? ((p.x - a.x) * ab.x + (p.y - a.y) * ab.y) / len2 : 0.0f;
+    t = fm::min(fm::max(t, 0.0f), 1.0f);
+    const float d = fm::hypot(a.x + t * ab.x - p.x, a.y + t * ab.y - p.y);
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  waypoint_ = best;
+  leg_origin_ = best == 0 ? p : cfg.route[best - 1u];
+  leg_origin_known_ = true;
+  done_ = false;
 }
 
 Point Route::velocity(const hal::LocalizationFix& fix, const AgentConfig& cfg, float& heading,

@@ -94,7 +94,11 @@ void Link::dispatch(const can::Message& m, hal::Tick now, const AgentConfig& cfg
       table_.on_heartbeat(m.sender, m.heartbeat, now);
       break;
     case can::MessageType::ReshapeCommand:
-      if (from_leader) swarm.on_reshape_command(m.reshape, cfg);
+      if (from_leader) {
+        swarm.on_reshape_command(m.reshape, cfg);
+      } else {
+        swarm.on_rival_reshape(m.reshape);  // a rival leader's epoch: a take-over passes it
+      }
       break;
     case can::MessageType::SlotAssignment:
       if (from_leader) swarm.on_slot_assignment(m.slot, cfg);

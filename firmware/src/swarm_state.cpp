@@ -68,4 +68,53 @@ bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>
   return ok;
 }
 
+SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentSet& claimants,
+                                           std::uint8_t n, can::NodeId self) {
+  const std::uint8_t top = n > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : n;
+  can::NodeId next = leader_;
+  LeaderChange change = LeaderChange::None;
+  bool rival = false;
+  for (std::uint8_t id = 1; id <= top; ++id) {
+    if (id == self || !members[id] || !claimants[id]) continue;
+    if (id < next) {
+      next = id;  // rule 1: the lowest claimant below the leader
+      change = LeaderChange::Yielded;
+    } else if (leader_ == self && id > self) {
+      rival = true;  // a claim this leader beats: its followers must be taken over
+    }
+  }
+  if (change == LeaderChange::None && (leader_ > top || !members[leader_])) {
+    for (std::uint8_t id = 1; id <= top; ++id) {
+      if (members[id] || id == self) {  // rule 2: the lowest member
+        next = id;
+        change = LeaderChange::Elected;
+        break;
+      }
+    }
+  }
+  if (change != LeaderChange::None && next != leader_) {
+    leader_ = next;
+    ++term_;
+    if (leader_ == self) take_over_due_ = true;
+  } else {
+    change = LeaderChange::None;
+  }
+  if (leader_ == self && rival && !rival_heard_) take_over_due_ = true;
+  rival_heard_ = rival;
+  return change;
+}
+
+void SwarmState::take_over() {
+  std::uint8_t base = epoch_;
+  if (has_rival_epoch_ && static_cast<std::int8_t>(rival_epoch_ - epoch_) > 0) base = rival_epoch_;
+  epoch_ = static_cast<std::uint8_t>(base + 1u);
+  phase_ = can::Phase::Formation;
+  assignment_applied_ = false;
+  has_gap_centre_ = false;
+  queue_slots_ = slots_;
+  ++passage_;
+  nav_.finish();
+  take_over_due_ = false;
+}
+
 }  // namespace swarm::fw

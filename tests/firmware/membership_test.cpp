@@ -14,16 +14,16 @@ TEST(Membership, EveryoneIsAMemberUntilTheTimeoutFromBoot) {
   NeighbourTable t;
   Membership m;
   m.reset(4);
-  m.update(t, 2, 1, 149, 0, 150);  // nobody heard yet, still within the timeout from boot
+  m.update(t, 2, 149, 0, 150);  // nobody heard yet, still within the timeout from boot
   for (can::NodeId id = 1; id <= 4; ++id) EXPECT_TRUE(m.member(id)) << int(id);
-  m.update(t, 2, 1, 150, 0, 150);
-  EXPECT_TRUE(m.member(1));  // the leader: leader loss is not membership's business
-  EXPECT_TRUE(m.member(2));  // itself
+  m.update(t, 2, 150, 0, 150);
+  EXPECT_FALSE(m.member(1));  // the leader too: a member only while heard (leader election)
+  EXPECT_TRUE(m.member(2));   // itself
   EXPECT_FALSE(m.member(3));
   EXPECT_FALSE(m.member(4));
   EXPECT_FALSE(m.member(5));  // beyond the swarm
-  EXPECT_EQ(m.count(), 2);
-  EXPECT_EQ(m.left(), 2u);
+  EXPECT_EQ(m.count(), 1);
+  EXPECT_EQ(m.left(), 3u);
 }
 
 TEST(Membership, AnyFrameKeepsANodeInAndSilencePastTheTimeoutPutsItOut) {
@@ -31,12 +31,14 @@ TEST(Membership, AnyFrameKeepsANodeInAndSilencePastTheTimeoutPutsItOut) {
   Membership m;
   m.reset(3);
   t.on_frame(3, 100);
-  m.update(t, 2, 1, 249, 0, 150);
+  t.on_frame(1, 240);  // the leader heard throughout
+  m.update(t, 2, 249, 0, 150);
   EXPECT_TRUE(m.member(3));
-  m.update(t, 2, 1, 250, 0, 150);  // 150 ticks without a frame
+  m.update(t, 2, 250, 0, 150);  // 150 ticks without a frame
   EXPECT_FALSE(m.member(3));
+  t.on_frame(1, 400);
   t.on_frame(3, 400);  // heard again: a member at once
-  m.update(t, 2, 1, 400, 0, 150);
+  m.update(t, 2, 400, 0, 150);
   EXPECT_TRUE(m.member(3));
   EXPECT_EQ(m.left(), 1u);
 }
@@ -47,31 +49,32 @@ TEST(Membership, TheRegisteredSetIsFrozenAndOnlyShrinks) {
   m.reset(4);
   t.on_frame(3, 100);
   t.on_frame(4, 100);
-  m.update(t, 2, 1, 260, 0, 150);  // 3 and 4 out
+  m.update(t, 2, 260, 0, 150);  // 3 and 4 out
   t.on_frame(4, 260);
-  m.update(t, 2, 1, 261, 0, 150);  // 4 back
+  m.update(t, 2, 261, 0, 150);  // 4 back
   m.freeze_registered();
   EXPECT_FALSE(m.registered()[3]);
   EXPECT_TRUE(m.registered()[4]);
   t.on_frame(3, 262);  // 3 back after the registration: not counted in this Turn-Back
-  m.update(t, 2, 1, 262, 0, 150);
+  m.update(t, 2, 262, 0, 150);
   EXPECT_TRUE(m.member(3));
   EXPECT_FALSE(m.registered()[3]);
-  m.update(t, 2, 1, 260 + 150, 0, 150);  // 4 silent again: out of the registered set too
+  m.update(t, 2, 260 + 150, 0, 150);  // 4 silent again: out of the registered set too
   EXPECT_FALSE(m.registered()[4]);
 }
 
-// The leader is whoever the swarm state names (the role is data): that agent, not ID 1, is
-// always a member, and the slot table wants it, not ID 1, in slot 1.
-TEST(Membership, TheLeaderNamedIsAlwaysAMember) {
+// The leader is a member only while heard, like any other agent: its silence is what the
+// leader election (SwarmState::elect) reacts to.
+TEST(Membership, TheLeaderIsAMemberOnlyWhileHeard) {
   NeighbourTable t;
   Membership m;
   m.reset(4);
-  m.update(t, 2, 3, 150, 0, 150);  // nobody heard, past the boot grace; leader 3
+  t.on_frame(1, 100);
+  m.update(t, 2, 249, 0, 150);
+  EXPECT_TRUE(m.member(1));
+  m.update(t, 2, 250, 0, 150);  // 150 ticks without a frame of the leader
   EXPECT_FALSE(m.member(1));
   EXPECT_TRUE(m.member(2));  // itself
-  EXPECT_TRUE(m.member(3));  // the leader
-  EXPECT_FALSE(m.member(4));
 }
 
 TEST(Membership, TheSlotTableWantsTheNamedLeaderInSlotOne) {

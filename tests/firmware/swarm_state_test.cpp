@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <initializer_list>
+
 using namespace swarm;
 using namespace swarm::fw;
 
@@ -106,4 +108,128 @@ TEST(SwarmState, TheLeadersTransitionsWalkThePhases) {
   EXPECT_FALSE(s.assignment_applied());
   s.formation_regained();
   EXPECT_EQ(s.phase(), can::Phase::Formation);
+}
+
+// --- leader election (SwarmState::elect, docs/ALGORITHM.md "Leader loss") ---------------------
+
+namespace {
+
+AgentSet set_of(std::initializer_list<int> ids) {
+  AgentSet s{};
+  for (int id : ids) s[static_cast<std::size_t>(id)] = true;
+  return s;
+}
+
+}  // namespace
+
+TEST(LeaderElection, AHeardLeaderStays) {
+  SwarmState s(follower(3, 5));
+  EXPECT_EQ(s.elect(set_of({1, 2, 3, 4, 5}), set_of({1}), 5, 3), SwarmState::LeaderChange::None);
+  EXPECT_EQ(s.leader(), 1);
+  EXPECT_EQ(s.term(), 0u);
+  EXPECT_FALSE(s.take_over_due());
+}
+
+TEST(LeaderElection, ALostLeaderIsSucceededByTheLowestMember) {
+  SwarmState s(follower(4, 5));
+  EXPECT_EQ(s.elect(set_of({3, 4, 5}), set_of({}), 5, 4), SwarmState::LeaderChange::Elected);
+  EXPECT_EQ(s.leader(), 3);  // 1 and 2 both unheard
+  EXPECT_EQ(s.term(), 1u);
+  EXPECT_FALSE(s.take_over_due());  // not this agent
+  // Its successor lost too: the next lowest, which may be this agent.
+  EXPECT_EQ(s.elect(set_of({4, 5}), set_of({}), 5, 4), SwarmState::LeaderChange::Elected);
+  EXPECT_EQ(s.leader(), 4);
+  EXPECT_TRUE(s.leads(4));
+  EXPECT_TRUE(s.take_over_due());
+  EXPECT_EQ(s.term(), 2u);
+}
+
+TEST(LeaderElection, ThisAgentIsAlwaysACandidate) {
+  SwarmState s(follower(5, 5));
+  // Nobody heard, not even itself in the set: it leads alone.
+  EXPECT_EQ(s.elect(set_of({}), set_of({}), 5, 5), SwarmState::LeaderChange::Elected);
+  EXPECT_EQ(s.leader(), 5);
+}
+
+TEST(LeaderElection, EverySurvivorReachesTheSameLeaderFromTheSameMembers) {
+  const AgentSet members = set_of({2, 3, 5, 6});
+  for (can::NodeId self : {2, 3, 5, 6}) {
+    SwarmState s(follower(self, 6));
+    s.elect(members, set_of({}), 6, self);
+    EXPECT_EQ(s.leader(), 2) << int(self);
+    EXPECT_EQ(s.take_over_due(), self == 2) << int(self);
+  }
+}
+
+TEST(LeaderElection, ALowerClaimantIsFollowedAndALeaderYieldsToIt) {
+  // Agent 3 leads (1 and 2 were lost); 2 comes back claiming the lead (a partition healed).
+  SwarmState s(follower(3, 5));
+  s.elect(set_of({3, 4, 5}), set_of({}), 5, 3);
+  ASSERT_TRUE(s.leads(3));
+  s.take_over();
+  EXPECT_EQ(s.elect(set_of({2, 3, 4, 5}), set_of({2}), 5, 3), SwarmState::LeaderChange::Yielded);
+  EXPECT_EQ(s.leader(), 2);
+  EXPECT_FALSE(s.take_over_due());
+  // A claim from an agent that is not a member (its last words, long ago) counts for nothing.
+  SwarmState f(follower(4, 5));
+  EXPECT_EQ(f.elect(set_of({3, 4, 5}), set_of({}), 5, 4), SwarmState::LeaderChange::Elected);
+  EXPECT_EQ(f.elect(set_of({3, 4, 5}), set_of({1}), 5, 4), SwarmState::LeaderChange::None);
+  EXPECT_EQ(f.leader(), 3);
+}
+
+TEST(LeaderElection, AHigherClaimantIsIgnoredButALeaderTakesItsFollowersOverOnce) {
+  // Follower 4 of leader 1 hears 3 claim: 1 is heard, 3 is no successor.
+  SwarmState f(follower(4, 5));
+  EXPECT_EQ(f.elect(set_of({1, 2, 3, 4, 5}), set_of({3}), 5, 4), SwarmState::LeaderChange::None);
+  EXPECT_EQ(f.leader(), 1);
+  // Leader 1 hears the rival 3: it keeps the lead and owes one take-over (another epoch for
+  // the rival's followers), not one per step the rival is heard.
+  SwarmState l(follower(1, 5));
+  EXPECT_EQ(l.elect(set_of({1, 2, 3, 4, 5}), set_of({3}), 5, 1), SwarmState::LeaderChange::None);
+  EXPECT_TRUE(l.take_over_due());
+  l.take_over();
+  l.elect(set_of({1, 2, 3, 4, 5}), set_of({3}), 5, 1);
+  EXPECT_FALSE(l.take_over_due());
+  l.elect(set_of({1, 2, 3, 4, 5}), set_of({}), 5, 1);
+  l.elect(set_of({1, 2, 3, 4, 5}), set_of({3}), 5, 1);  // another rival later: another one
+  EXPECT_TRUE(l.take_over_due());
+}
+
+TEST(LeaderElection, ATakeOverStartsAnEpochBeyondItsOwnAndTheRivals) {
+  SwarmState s(follower(2, 5));
+  s.on_reshape_command(command(4, can::Phase::Reshape), follower(2, 5));
+  s.elect(set_of({2, 3, 4, 5}), set_of({}), 5, 2);
+  s.take_over();
+  EXPECT_EQ(s.epoch(), 5);
+  EXPECT_EQ(s.phase(), can::Phase::Formation);
+  EXPECT_FALSE(s.assignment_applied());
+  s.on_rival_reshape(command(9, can::Phase::TurnBack));
+  s.take_over();
+  EXPECT_EQ(s.epoch(), 10);
+  s.on_rival_reshape(command(7, can::Phase::TurnBack));  // behind this agent: its own + 1
+  s.take_over();
+  EXPECT_EQ(s.epoch(), 11);
+  // 8-bit epochs compare by their difference (a window of 127): 255 is 12 behind 11.
+  s.on_rival_reshape(command(255, can::Phase::TurnBack));
+  s.take_over();
+  EXPECT_EQ(s.epoch(), 12);
+  // and 255 is ahead of 254: past it, wrapping to 0.
+  SwarmState w(follower(2, 5));
+  w.on_reshape_command(command(254, can::Phase::Reshape), follower(2, 5));
+  w.on_rival_reshape(command(255, can::Phase::TurnBack));
+  w.elect(set_of({2, 3, 4, 5}), set_of({}), 5, 2);
+  w.take_over();
+  EXPECT_EQ(w.epoch(), 0);
+}
+
+TEST(LeaderElection, TheNewLeadersSlotTableTakesItInSlotOne) {
+  SwarmState s(follower(2, 4));
+  s.elect(set_of({2, 3, 4}), set_of({}), 4, 2);
+  std::array<std::uint8_t, kMaxAgents + 1> slot_of{};
+  slot_of[1] = 4;
+  slot_of[2] = 1;
+  slot_of[3] = 2;
+  slot_of[4] = 3;
+  EXPECT_TRUE(s.apply_assignment(slot_of, 4));
+  EXPECT_EQ(s.slots().slot_of(2), 1);
 }

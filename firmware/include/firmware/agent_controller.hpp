@@ -67,6 +67,7 @@ class AgentController {
  private:
   // The plan and safety stages of one step with a valid fix; returns what the broadcast
   // must announce.
+  void elect();
   Announcements lead(const SensorFrame& in, const NeighbourView& others);
   void follow(const SensorFrame& in, const NeighbourView& others);
   void fly(const SensorFrame& in, const NeighbourView& others, const VelocityRequest& request,

@@ -26,7 +26,12 @@ struct Diagnostics {
   std::uint32_t tx_refused = 0;     // CAN port queue full
   std::uint32_t encode_errors = 0;  // a value outside its signal's range (not sent)
   std::uint32_t localization_invalid = 0;
-  std::uint32_t leader_lost = 0;  // steps without usable leader state
+  std::uint32_t leader_lost = 0;  // steps without usable leader state (Failsafe, hovering)
+  // Leader election (SwarmState::elect): a lost leader succeeded, a lower-ID claimant
+  // followed, and the take-overs this agent made as the new leader.
+  std::uint32_t leader_elections = 0;
+  std::uint32_t leader_yields = 0;
+  std::uint32_t leader_take_overs = 0;
   // Steps in which no velocity could keep every neighbour's braking constraint (crowded
   // against obstacles): the obstacles' held, the neighbours' worst violation was minimised.
   std::uint32_t separation_infeasible = 0;

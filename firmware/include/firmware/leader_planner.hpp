@@ -45,6 +45,10 @@ class Route {
                  Point& target, bool& target_valid);
   std::uint8_t waypoint() const { return waypoint_; }
   bool done() const { return done_; }
+  // A new leader joins the mission where it is (every agent has the route): it flies to the
+  // end of the route leg nearest to it (the leg from waypoint i-1 to i; before the first
+  // waypoint, the point itself), so that it neither flies back nor skips a leg.
+  void resume(const hal::LocalizationFix& fix, const AgentConfig& cfg);
 
  private:
   Point leg_origin_;  // where the current route leg began: its bearing orients the V
@@ -60,6 +64,12 @@ class LeaderPlanner {
   LeaderPlan plan(const hal::LocalizationFix& fix, const hal::RangeScan& scan, Detection& detection,
                   const NeighbourView& others, const Membership& members, SwarmState& swarm,
                   const AgentConfig& cfg);
+
+  // This agent has just become the leader (SwarmState::take_over_due): another epoch, the
+  // route resumed from here, the V re-formed around it by Turn-Back's registration as soon
+  // as every member's position is known and no obstacle is in view (an obstacle first:
+  // Reshape&Avoidance decides, and the episode's Turn-Back re-forms it).
+  void take_over(const hal::LocalizationFix& fix, SwarmState& swarm, const AgentConfig& cfg);
 
   const Route& route() const { return route_; }
   const GapPassage& passage() const { return passage_; }
@@ -78,6 +88,7 @@ class LeaderPlanner {
   GapPassage passage_;
   Registration registration_;
   bool registering_ = false;
+  bool re_form_ = false;                              // a take-over's registration still to start
   bool registration_started_ = false;                 // start() ran this step: anneal from the next
   std::array<can::NodeId, kMaxAgents> registered_{};  // agent of each registered point
 };

@@ -45,9 +45,9 @@ class Link {
   void receive(hal::CanPort& can, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
                Diagnostics& diag);
   // Once per step, after receive().
-  void update_membership(can::NodeId self, can::NodeId leader, hal::Tick now, hal::Tick boot,
+  void update_membership(can::NodeId self, hal::Tick now, hal::Tick boot,
                          std::uint16_t offline_after) {
-    members_.update(table_, self, leader, now, boot, offline_after);
+    members_.update(table_, self, now, boot, offline_after);
   }
   // The leader's Turn-Back starts: the members now are the agents it places and waits for.
   void freeze_registered() { members_.freeze_registered(); }

@@ -12,7 +12,8 @@
 // when the registration started, less any that go silent since): a node back during Turn-Back
 // keeps the slot it was given and is counted again from the next episode.
 //
-// The leader is always a member: its loss is leader election's business (issue 11), not this.
+// The leader is a member like any other, only while heard: its loss is what starts a leader
+// election (SwarmState::elect, docs/ALGORITHM.md "Leader loss"). This agent is always one.
 #include <array>
 #include <cstdint>
 
@@ -34,11 +35,11 @@ class Membership {
   }
 
   // Once per step, after receiving.
-  void update(const NeighbourTable& table, can::NodeId self, can::NodeId leader, hal::Tick now,
-              hal::Tick boot, std::uint16_t offline_after) {
+  void update(const NeighbourTable& table, can::NodeId self, hal::Tick now, hal::Tick boot,
+              std::uint16_t offline_after) {
     const bool grace = now - boot < offline_after;
     for (std::uint8_t id = 1; id <= n_; ++id) {
-      const bool live = id == self || id == leader || grace || table.heard(id, now, offline_after);
+      const bool live = id == self || grace || table.heard(id, now, offline_after);
       if (live_[id] && !live) ++left_;
       live_[id] = live;
       registered_[id] = registered_[id] && live;

@@ -56,6 +56,10 @@ class NeighbourTable {
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
   // Some frame of `id` accepted within `timeout` ticks.
   bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
+  // The last AgentMotion of `id` said it leads (its claim; leader election reads it).
+  bool claims_lead(can::NodeId id) const {
+    return valid_id(id) && entries_[id].has_motion && entries_[id].motion.role == can::Role::Leader;
+  }
 
  private:
   struct Entry {

@@ -10,7 +10,18 @@
 //   Formation; TurnBack --continue_episode--> Reshape (obstacles again before the queue is out)
 //
 // The role is data: this agent leads while its ID is leader(), which starts as kFirstLeader
-// (agent_config.hpp) and is the one place to change it.
+// (agent_config.hpp) and changes only by elect(), the leader election every agent runs on its
+// own from what it heard (docs/ALGORITHM.md, "Leader loss"):
+//
+//   1. a member that claims the lead (its last AgentMotion said Role::Leader) with a lower ID
+//      than leader() is followed: after a partition (a leader whose transmitter was silent)
+//      the two leaders' swarms join under the lower ID;
+//   2. else, leader() not a member (unheard for offline_after_ticks): the lowest member ID
+//      succeeds it. This agent is always a member, so there is always a leader.
+//
+// An agent that becomes the leader by it, or a leader that hears a rival claim it beats, owes
+// a take-over (take_over_due()): the leader planner starts another epoch and re-forms the V
+// around itself by Turn-Back's registration.
 //
 // Memory between steps: all of it: two slot tables and the SlotAssignment collector (about
 // 6 * kMaxAgents bytes), Navigation (its two shapes, 18 * kMaxAgents bytes), a few flags;
@@ -20,6 +31,7 @@
 #include "can_protocol/messages.hpp"
 #include "firmware/agent_config.hpp"
 #include "firmware/navigation.hpp"
+#include "firmware/shape.hpp"
 #include "firmware/slot_table.hpp"
 
 namespace swarm::fw {
@@ -31,6 +43,26 @@ class SwarmState {
   // --- the role ----------------------------------------------------------------------------
   can::NodeId leader() const { return leader_; }
   bool leads(can::NodeId id) const { return id == leader_; }
+
+  // --- leader election (once per step, after membership) ------------------------------------
+  enum class LeaderChange : std::uint8_t { None, Elected, Yielded };
+  // `members`: who is heard (Membership); `claimants`: the members other than this agent whose
+  // last AgentMotion claimed the lead. The rule above; what changed.
+  LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
+                     can::NodeId self);
+  bool take_over_due() const { return take_over_due_; }
+  // The new leader's start (leader planner): another epoch, beyond this agent's and any
+  // rival's, in Formation with no decision, so that every follower drops the old leader's
+  // episode on the first ReshapeCommand of it.
+  void take_over();
+  // A ReshapeCommand from an agent that is not leader(): a rival's epoch, which a take-over
+  // must pass.
+  void on_rival_reshape(const can::ReshapeCommand& m) {
+    rival_epoch_ = m.epoch;
+    has_rival_epoch_ = true;
+  }
+  // Leader changes so far (the election's term: it only grows, 32 bits within a mission).
+  std::uint32_t term() const { return term_; }
 
   // --- the leader's words, as the link receives them (followers) ----------------------------
   // The leader's word on the swarm's phase. Followers start reshaping on it before their own
@@ -89,6 +121,11 @@ class SwarmState {
   bool has_gap_centre_ = false;
   Point gap_centre_;
   std::uint32_t passage_ = 0;
+  std::uint32_t term_ = 0;
+  bool take_over_due_ = false;
+  bool rival_heard_ = false;  // a higher-ID claimant was heard last step (edge: one take-over)
+  std::uint8_t rival_epoch_ = 0;
+  bool has_rival_epoch_ = false;
 };
 
 }  // namespace swarm::fw
