@@ -39,12 +39,25 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
     if (id == self) continue;
     NeighbourState s;
-    if (!neighbours.state(id, s)) continue;
-    const Point off{s.position.x - fix.x_m, s.position.y - fix.y_m};
-    const float d = fm::hypot(off.x, off.y);
-    if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
-    const bool reciprocal = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
-    near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
+    Point last;
+    if (neighbours.state(id, s)) {
+      const Point off{s.position.x - fix.x_m, s.position.y - fix.y_m};
+      const float d = fm::hypot(off.x, off.y);
+      if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
+      const bool reciprocal = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
+      near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
+    } else if (neighbours.lost(id, 0xFFFFFFFFu, last)) {
+      // An agent gone silent is held where it was last seen, for good, at rest and not
+      // reacting (what a vehicle's link-loss failsafe does: brake and hold): a crashed agent
+      // is an obstacle no frame of it would ever place. The price: one whose transmitter alone
+      // failed flies on, and its last position still closes that spot (a gap, if it was in
+      // one). Forgetting it after 24 s let the survivors fly into the crashed leader hovering
+      // at the gap's mouth (0.06 m, fault_leader_crash): safety first (docs/ALGORITHM.md).
+      const Point off{last.x - fix.x_m, last.y - fix.y_m};
+      const float d = fm::hypot(off.x, off.y);
+      if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
+      near[n_near++] = {off, Point{0.0f, 0.0f}, d, 0.0f, false};
+    }
   }
   // Neighbours close by are obstacles to avoidance's corridor, so a dodge never aims at one.
   std::array<Point, kMaxAgents> close{};

@@ -4,6 +4,7 @@ swarm_gtest(integration_test integration
   determinism_test.cpp
   dfrpsr_test.cpp
   gap_class_test.cpp
+  leader_election_test.cpp
   membership_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host)

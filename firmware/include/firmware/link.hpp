@@ -31,6 +31,14 @@ struct NeighbourView {
   bool state(can::NodeId id, NeighbourState& out) const {
     return table.state(id, now, stale_after, dt_s, out);
   }
+  // An agent whose state is stale now (silent, crashed, or its frames lost) but that was seen
+  // within `within` ticks: where it was last seen. The safety filter keeps clear of it there
+  // (safety_filter.cpp).
+  bool lost(can::NodeId id, std::uint32_t within, Point& where) const {
+    NeighbourState s;
+    return !table.state(id, now, stale_after, dt_s, s) &&
+           table.last_position(id, now, within, where);
+  }
 };
 
 // CShape: this agent's own fix and the state of every neighbour known now.

@@ -56,6 +56,15 @@ class NeighbourTable {
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
   // Some frame of `id` accepted within `timeout` ticks.
   bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
+  // Where `id` was last heard to be (its last AgentPose) if that was within `within` ticks;
+  // false if never heard or longer ago.
+  bool last_position(can::NodeId id, hal::Tick now, std::uint32_t within, Point& out) const {
+    if (!valid_id(id) || !entries_[id].has_pose || now - entries_[id].pose_tick > within) {
+      return false;
+    }
+    out = {entries_[id].pose.x_m, entries_[id].pose.y_m};
+    return true;
+  }
   // The last AgentMotion of `id` said it leads (its claim; leader election reads it).
   bool claims_lead(can::NodeId id) const {
     return valid_id(id) && entries_[id].has_motion && entries_[id].motion.role == can::Role::Leader;

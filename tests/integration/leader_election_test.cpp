@@ -1,0 +1,170 @@
+// Leader loss (issue 11; docs/ALGORITHM.md "Leader loss"): the reference run (paper.toml, 5
+// agents) with the leader lost in V flight (transmitter silent 10..40 s, and crashed at 30 s
+// just before the gap), inside the gap with the queue behind it (silent from 36 s to the end)
+// and in Turn-Back (crashed at 62 s). Asserted from the simulation itself, not the metrics
+// (mission_metrics measures the V around agent 1): a new leader within offline_after plus a
+// tick, never two leaders among the agents whose frames reach the bus beyond one state period
+// after a partition heals, every bound kept, the survivors in the V around the new leader and
+// the new leader at the destination by the end.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "firmware/formation.hpp"
+#include "run_helpers.hpp"
+#include "sim_host/world.hpp"
+
+namespace {
+
+using swarm::can::Role;
+using swarm::sim::RecorderOptions;
+using swarm::sim::Simulation;
+
+struct Lost {
+  double fault_from_s;   // the leader lost from here
+  double fault_until_s;  // its transmitter back (a partition healed); large: never
+  bool crash;            // its controller crashed (not counted as a leader after)
+};
+
+struct Flown {
+  nlohmann::json metrics;
+  double elected_s = -1.0;            // first tick a survivor other than 1 leads
+  double two_leaders_s = 0.0;         // time with two transmitting leaders (the healed partition)
+  double two_leaders_silent_s = 0.0;  // time with two leaders, one of them silent (partition)
+  double reformed_s = -1.0;           // from here on every survivor within tolerance of its slot
+  double final_leader_error_m = 0.0;  // the last leader's distance to the destination
+  int final_leaders = 0;              // transmitting leaders at the end
+  int final_leader = 0;
+  bool followers_agree = true;  // at the end every survivor follows leader()'s agent
+};
+
+Flown fly(const std::string& name, const Lost& lost) {
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  RecorderOptions out;
+  out.out_dir = swarm::test::out_dir("leader_" + name);
+  out.trace = false;
+  const swarm::fw::VShape v = swarm::sim::formation_shape(s);
+  Flown f;
+  double last_bad_s = 0.0;
+  f.metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
+    const double t = sim.time_s();
+    int leaders = 0;
+    int transmitting = 0;
+    int leader = 0;
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
+      if (sim.crashed(i) || sim.controller(i).status().role != Role::Leader) continue;
+      ++leaders;
+      leader = static_cast<int>(i) + 1;
+      const bool silent = i == 0 && t >= lost.fault_from_s && t < lost.fault_until_s;
+      if (!silent) ++transmitting;
+      if (i != 0 && f.elected_s < 0.0) f.elected_s = t;
+    }
+    if (transmitting > 1) f.two_leaders_s += sim.dt_s();
+    if (leaders > 1 && transmitting <= 1) f.two_leaders_silent_s += sim.dt_s();
+    f.final_leaders = transmitting;
+    f.final_leader = leader;
+    if (leader == 0 || leader == 1) return true;
+    // The true V around the leader that the survivors (not agent 1) fly in.
+    const auto& lv = sim.world().vehicle(static_cast<std::size_t>(leader - 1));
+    const auto& table = sim.controller(static_cast<std::size_t>(leader - 1)).slots();
+    bool ok = true;
+    for (std::size_t i = 1; i < sim.agents(); ++i) {
+      if (static_cast<int>(i) + 1 == leader || sim.crashed(i)) continue;
+      const auto o = swarm::fw::slot_offset(table.slot_of(static_cast<std::uint8_t>(i + 1)), v);
+      const double c = std::cos(lv.heading_rad);
+      const double sn = std::sin(lv.heading_rad);
+      const double x = lv.position.x + c * o.forward_m - sn * o.left_m;
+      const double y = lv.position.y + sn * o.forward_m + c * o.left_m;
+      const auto& p = sim.world().vehicle(i).position;
+      if (std::hypot(p.x - x, p.y - y) > s.slot_tolerance_m) ok = false;
+      if (sim.tick() + 1 >= sim.total_ticks() && sim.controller(i).status().leader == 0) {
+        f.followers_agree = false;
+      }
+    }
+    if (!ok) last_bad_s = t;
+    f.reformed_s = last_bad_s + sim.dt_s();
+    const auto& dest = s.route.back();
+    f.final_leader_error_m = std::hypot(lv.position.x - dest.x, lv.position.y - dest.y);
+    return true;
+  });
+  std::printf(
+      "%s: leader lost at %.2f s, new leader at %.2f s (+%.2f s), two transmitting leaders "
+      "%.2f s, two leaders with one silent %.2f s, survivors in the V from %.2f s, min "
+      "separation %.3f m, min clearance %.3f m\n",
+      name.c_str(), lost.fault_from_s, f.elected_s, f.elected_s - lost.fault_from_s,
+      f.two_leaders_s, f.two_leaders_silent_s, f.reformed_s,
+      f.metrics["safety"]["min_separation_m"].get<double>(),
+      f.metrics["safety"]["min_clearance_m"].get<double>());
+  return f;
+}
+
+// What every case must show: every bound kept, a new leader within offline_after (3 s) plus
+// 0.1 s, two transmitting leaders for at most one state period (0.1 s) plus a tick, one at
+// the end.
+void expect_safe_and_elected(const Flown& f, const Lost& lost, const std::string& name) {
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  const auto& safety = f.metrics["safety"];
+  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
+  ASSERT_GT(f.elected_s, 0.0) << "no new leader";
+  EXPECT_LE(f.elected_s - lost.fault_from_s, s.offline_after_ms / 1000.0 + 0.1);
+  EXPECT_LE(f.two_leaders_s, 0.1 + 0.02);
+  EXPECT_EQ(f.final_leaders, 1);
+}
+
+// And where the lost leader does not close the way: re-formed within 60 s of the loss, in
+// the V for the last 5 s, the new leader within 2 m of the destination at the end
+// (waypoint_radius_m; the run ends 20 s after the reference arrives).
+void expect_survived(const Flown& f, const Lost& lost, const std::string& name) {
+  expect_safe_and_elected(f, lost, name);
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  EXPECT_LT(f.reformed_s - lost.fault_from_s, 60.0);
+  EXPECT_LT(f.reformed_s, s.duration_s - 5.0) << "not in the V for the last 5 s";
+  EXPECT_LT(f.final_leader_error_m, 2.0);
+  EXPECT_TRUE(f.followers_agree);
+}
+
+// A partition: agent 1 keeps flying and leading nobody (nobody hears it) while 2 leads the
+// others; heard again at 40 s, 2 yields to the lower ID and 1 takes the swarm over.
+TEST(LeaderLoss, LeaderSilentInVFlightIsReplacedAndTakesOverWhenHeardAgain) {
+  const Lost lost{10.0, 40.0, false};
+  const Flown f = fly("fault_leader_silent", lost);
+  const auto& safety = f.metrics["safety"];
+  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
+  EXPECT_NEAR(f.elected_s, 13.0, 0.1);
+  EXPECT_LE(f.two_leaders_s, 0.12);
+  EXPECT_EQ(f.final_leader, 1);
+  EXPECT_FALSE(f.metrics["mission"]["destination_t_s"].is_null());
+  EXPECT_TRUE(f.metrics["mission"]["formation_regained"].get<bool>());
+}
+
+// The crashed leader hovers at the gap's mouth (104.98, -4.79): the survivors keep clear of
+// its last position (safety_filter.cpp) and hold in front of the gap it closes; 2 leads them.
+// (Without the hold they flew into it: 0.007 m. Carrying on needs a decision that treats it
+// as an obstacle: not done, docs/ALGORITHM.md "Leader loss".)
+TEST(LeaderLoss, LeaderCrashedAtTheGapIsSucceededByTwoAndTheSwarmKeepsClearOfIt) {
+  const Lost lost{30.0, 1e9, true};
+  const Flown f = fly("fault_leader_crash", lost);
+  expect_safe_and_elected(f, lost, "fault_leader_crash");
+  EXPECT_EQ(f.final_leader, 2);
+}
+
+// Silent inside the gap for good: 2 leads the queue; 1 flies on alone (a partition that
+// never heals: it leads nobody). Its last position in the gap stays closed to the others:
+// they hold, safe, before it (the same hold as above; a known limit).
+TEST(LeaderLoss, LeaderSilentInTheGapIsSucceededAndTheQueueHoldsSafe) {
+  const Lost lost{36.0, 1e9, false};
+  const Flown f = fly("fault_leader_silent_gap", lost);
+  expect_safe_and_elected(f, lost, "fault_leader_silent_gap");
+  EXPECT_EQ(f.final_leader, 2);
+}
+
+TEST(LeaderLoss, LeaderCrashedInTurnBackIsSucceededAndTheVReformed) {
+  const Lost lost{62.0, 1e9, true};
+  const Flown f = fly("fault_leader_crash_turnback", lost);
+  expect_survived(f, lost, "fault_leader_crash_turnback");
+  EXPECT_EQ(f.final_leader, 2);
+}
+
+}  // namespace
