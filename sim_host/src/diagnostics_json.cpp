@@ -28,6 +28,9 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
           {"encode_errors", d.encode_errors},
           {"localization_invalid", d.localization_invalid},
           {"leader_lost_steps", d.leader_lost},
+          {"leader_elections", d.leader_elections},
+          {"leader_yields", d.leader_yields},
+          {"leader_take_overs", d.leader_take_overs},
           {"separation_infeasible_steps", d.separation_infeasible},
           {"rejected_total", d.rejected_total()}};
 }
