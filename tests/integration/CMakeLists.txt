@@ -5,6 +5,7 @@ swarm_gtest(integration_test integration
   bus_bits_test.cpp
   dfrpsr_test.cpp
   gap_class_test.cpp
+  leader_election_test.cpp
   membership_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host)

@@ -31,6 +31,14 @@ struct NeighbourView {
   bool state(can::NodeId id, NeighbourState& out) const {
     return table.state(id, now, stale_after, dt_s, out);
   }
+  // An agent whose state is stale now (silent, crashed, or its frames lost) but that was seen
+  // within `within` ticks: where it was last seen. The safety filter keeps clear of it there
+  // (safety_filter.cpp).
+  bool lost(can::NodeId id, std::uint32_t within, Point& where) const {
+    NeighbourState s;
+    return !table.state(id, now, stale_after, dt_s, s) &&
+           table.last_position(id, now, within, where);
+  }
 };
 
 // CShape: this agent's own fix and the state of every neighbour known now.
@@ -45,9 +53,9 @@ class Link {
   void receive(hal::CanPort& can, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
                Diagnostics& diag);
   // Once per step, after receive().
-  void update_membership(can::NodeId self, can::NodeId leader, hal::Tick now, hal::Tick boot,
+  void update_membership(can::NodeId self, hal::Tick now, hal::Tick boot,
                          std::uint16_t offline_after) {
-    members_.update(table_, self, leader, now, boot, offline_after);
+    members_.update(table_, self, now, boot, offline_after);
   }
   // The leader's Turn-Back starts: the members now are the agents it places and waits for.
   void freeze_registered() { members_.freeze_registered(); }
