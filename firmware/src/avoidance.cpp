@@ -122,6 +122,12 @@ void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, flo
                               VelocityConstraints& out) {
   if (!scan.valid) return;
   const float hit_limit = scan.max_range_m * 0.999f;
+  // No return at all (open air, most steps): no constraint, and none of the set-up below.
+  bool returns = false;
+  for (std::size_t i = 0; i < hal::kRangeBeams && !returns; ++i) {
+    returns = scan.range_m[i] < hit_limit;
+  }
+  if (!returns) return;
   const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
   // A beam between two neighbouring constraint directions m_k, m_k+1 (an angle w apart) has
   // the direction alpha m_k + beta m_k+1 with alpha, beta >= 0 and alpha + beta =
@@ -130,8 +136,9 @@ void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, flo
   // beam's limit a. The factor depends only on e (in beams) and is the same for both sides.
   std::array<float, kBeamsPerSector> factor{};
   const float half = 0.5f * static_cast<float>(kBeamsPerSector) * step;
+  const float cos_half = fm::cos(half);
   for (std::size_t e = 0; e < kBeamsPerSector; ++e) {
-    factor[e] = fm::cos(half) / fm::cos(static_cast<float>(e) * step - half);
+    factor[e] = cos_half / fm::cos(static_cast<float>(e) * step - half);
   }
   float weakest = 1.0f;
   for (const float f : factor) weakest = fm::min(weakest, f);

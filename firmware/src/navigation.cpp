@@ -89,8 +89,9 @@ void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
   tshape_.clear();
   if (!leader.known) return;
   const BodyToWorld to_world(leader.leader_heading_rad);
+  const VLegs legs(cfg.v);
   for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
-    const Point p = to_world.at(leader.leader_position, slot_offset(slots.slot_of(id), cfg.v));
+    const Point p = to_world.at(leader.leader_position, slot_offset(slots.slot_of(id), legs));
     tshape_.set(id, p.x, p.y);
   }
 }

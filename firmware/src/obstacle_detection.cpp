@@ -319,6 +319,12 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
       break;
     }
   }
+  // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep.
+  if (start < n) {
+    bool any = false;
+    for (std::size_t i = start + 1; i < n && !any; ++i) any = hit(i);
+    if (!any) return d;
+  }
   std::uint8_t count = 0;
   bool touching = false;  // the segment being stored began right where the previous one ended
   auto store = [&](std::size_t first, std::size_t last, float nearest) {
@@ -345,8 +351,9 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
     std::size_t first = 0;
     std::size_t prev = 0;
     float nearest = 0.0f;
+    std::size_t i = start;
     for (std::size_t k = 1; k <= n; ++k) {
-      const std::size_t i = (start + k) % n;
+      i = i + 1 == n ? 0 : i + 1;  // (start + k) % n
       const bool h = k < n && hit(i);
       bool split = false;
       if (open && (!h || fm::abs(scan.range_m[i] - scan.range_m[prev]) > p.depth_jump_m)) {

@@ -39,11 +39,27 @@ constexpr std::uint8_t immediate_leader_slot(std::uint8_t slot) {
 }
 
 // Offset of a slot from the leader (slot 1).
+// The legs' direction, cos and sin of the V angle: computed once for a loop over the slots.
+struct VLegs {
+  explicit VLegs(const VShape& v)
+      : spacing_m(v.spacing_m),
+        cos_angle(fm::cos(v.v_angle_rad)),
+        sin_angle(fm::sin(v.v_angle_rad)) {}
+  float spacing_m;
+  float cos_angle;
+  float sin_angle;
+};
+
+inline Offset slot_offset(std::uint8_t slot, const VLegs& legs) {
+  if (slot <= 1) return {};
+  const float r = static_cast<float>(rank_on_leg(slot)) * legs.spacing_m;
+  const float side = is_left_leg(slot) ? 1.0f : -1.0f;
+  return {-r * legs.cos_angle, side * r * legs.sin_angle};
+}
+
 inline Offset slot_offset(std::uint8_t slot, const VShape& v) {
   if (slot <= 1) return {};
-  const float r = static_cast<float>(rank_on_leg(slot)) * v.spacing_m;
-  const float side = is_left_leg(slot) ? 1.0f : -1.0f;
-  return {-r * fm::cos(v.v_angle_rad), side * r * fm::sin(v.v_angle_rad)};
+  return slot_offset(slot, VLegs(v));
 }
 
 // Offset of a slot from its immediate leader: one spacing back along its leg.
