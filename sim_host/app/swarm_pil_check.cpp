@@ -83,6 +83,8 @@ struct BudgetOptions {
   double core_hz = 168e6;
   double cpi = 1.5;
   double fraction = 0.2;
+  double target = 0;            // a tighter share the report states as met or not (0: none)
+  double max_instructions = 0;  // regression bound on every run's worst step (0: none)
   unsigned icount_shift = 0;
   std::string report;
   std::string title = "Step budget";
@@ -105,9 +107,22 @@ int budget(const std::vector<std::string>& files, const BudgetOptions& o) {
                 "Cortex-M4 at an assumed %.2f cycles per instruction.\n\n",
                 o.icount_shift, 1u << o.icount_shift, o.fraction * 100, o.core_hz / 1e6, o.cpi);
   md += line;
+  if (o.target > 0) {
+    std::snprintf(line, sizeof line,
+                  "Target: %.0f %% of the period (column \"target\": met or not; not a "
+                  "failure).\n\n",
+                  o.target * 100);
+    md += line;
+  }
+  if (o.max_instructions > 0) {
+    std::snprintf(line, sizeof line,
+                  "Regression bound: every run's worst step at most %.0f instructions.\n\n",
+                  o.max_instructions);
+    md += line;
+  }
   md +=
       "| run | ticks | min | median | p90 | p99 | max | worst tick | max cycles | budget cycles "
-      "| used | CPI limit |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| used | CPI limit | target |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   bool all_ok = true;
   double worst = 0;
   std::string worst_run, histograms;
@@ -135,7 +150,10 @@ int budget(const std::vector<std::string>& files, const BudgetOptions& o) {
     const double period_s = static_cast<double>(r.header.tick_period_us) * 1e-6;
     const double budget_cycles = o.fraction * o.core_hz * period_s;
     const double max_cycles = max_i * o.cpi;
-    const bool ok = max_cycles <= budget_cycles;
+    const bool within_bound = o.max_instructions <= 0 || max_i <= o.max_instructions;
+    const bool ok = max_cycles <= budget_cycles && within_bound;
+    const double target_cycles = o.target * o.core_hz * period_s;
+    const char* target = o.target <= 0 ? "" : (max_cycles <= target_cycles ? "met" : "not met");
     all_ok = all_ok && ok;
     if (max_i > worst) {
       worst = max_i;
@@ -143,11 +161,13 @@ int budget(const std::vector<std::string>& files, const BudgetOptions& o) {
     }
     std::snprintf(line, sizeof line,
                   "| %s | %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %u | %.0f | %.0f | %.1f %% | "
-                  "%.2f |%s\n",
+                  "%.2f | %s |%s%s\n",
                   stem(f).c_str(), instr.size(), sorted.front(), percentile(sorted, 0.5),
                   percentile(sorted, 0.9), percentile(sorted, 0.99), max_i, r.ticks[worst_k],
                   max_cycles, budget_cycles, 100.0 * max_cycles / budget_cycles,
-                  budget_cycles / max_i, ok ? "" : " **over budget**");
+                  budget_cycles / max_i, target,
+                  max_cycles <= budget_cycles ? "" : " **over budget**",
+                  within_bound ? "" : " **over the regression bound**");
     md += line;
     // Histogram in ten equal bins up to the budget in instructions (and one beyond).
     const double budget_instr = budget_cycles / o.cpi;
@@ -231,6 +251,14 @@ int main(int argc, char** argv) {
   bud->add_option("--fraction", bo.fraction,
                   "share of the control period a step may use (> 0 and <= 1)")
       ->check(cli::number_in(0.0, 1.0, true))
+      ->capture_default_str();
+  bud->add_option("--target", bo.target,
+                  "a tighter share of the period the report states as met or not (0 to 1)")
+      ->check(cli::number_in(0.0, 1.0))
+      ->capture_default_str();
+  bud->add_option("--max-instructions", bo.max_instructions,
+                  "fail when any run's worst step exceeds this many instructions (0: no bound)")
+      ->check(cli::number_in(0.0, 1e9))
       ->capture_default_str();
   // QEMU accepts -icount shift=0..10 (MAX_ICOUNT_SHIFT).
   bud->add_option("--icount-shift", bo.icount_shift, "QEMU -icount shift of the runs (0 to 10)")

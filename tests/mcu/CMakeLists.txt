@@ -36,6 +36,15 @@ set(SWARM_MCU_BUDGET_MAX_AGENTS ${SWARM_MAX_AGENTS}
 set(SWARM_MCU_BUDGET_CORE_HZ 168e6 CACHE STRING "Clock of the reference Cortex-M4 (STM32F405/407)")
 set(SWARM_MCU_BUDGET_CPI 1.5 CACHE STRING "Assumed cycles per instruction on the reference part")
 set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a step may use")
+# Issue 13's target, stated per agent in the reports as met or not (not a failure).
+set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
+# Regression bounds: the worst step of every metered agent, the measured worst plus a margin
+# (docs/MCU.md "Step budget"): a change that makes a step heavier fails here, long before it
+# reaches the budget.
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 241000
+    CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 296000
+    CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
 # instructions (about half of the step budget at CPI 1.5).
@@ -172,10 +181,11 @@ add_test(NAME mcu.image_fits
 
 set(budget_common ${pil_common}
   --core-hz ${SWARM_MCU_BUDGET_CORE_HZ} --cpi ${SWARM_MCU_BUDGET_CPI}
-  --fraction ${SWARM_MCU_BUDGET_FRACTION})
+  --fraction ${SWARM_MCU_BUDGET_FRACTION} --target ${SWARM_MCU_BUDGET_TARGET})
 add_test(NAME mcu.step_budget
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common} ${modes_arg}
                  --agents "${SWARM_MCU_BUDGET_AGENTS}" --name n5
+                 --max-instructions ${SWARM_MCU_STEP_MAX_INSTRUCTIONS}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget.md
                  --title "Step budget, reference scenario")
@@ -193,6 +203,7 @@ add_test(NAME mcu.step_budget_max
                  --agents "${max_agents}" --require-modes formation,reshape,turn_back
                  --require-modes-of 1
                  --swarm-size ${SWARM_MCU_BUDGET_MAX_AGENTS} --name n${SWARM_MCU_BUDGET_MAX_AGENTS}
+                 --max-instructions ${SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max.md
                  --title "Step budget, reference scenario at ${SWARM_MCU_BUDGET_MAX_AGENTS} agents")

@@ -7,11 +7,13 @@
 #
 #   step_budget.sh --record R --check C --qemu Q --machine M --elf E --scenario S.toml \
 #       --agents "1 2 3 4 5" [--swarm-size N] --work DIR --report FILE \
-#       --core-hz 168e6 --cpi 1.5 --fraction 0.2 --title TEXT [--timeout S]
+#       --core-hz 168e6 --cpi 1.5 --fraction 0.2 --title TEXT [--timeout S] \
+#       [--target 0.1] [--max-instructions N]
 set -uo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 pass=() check="" work="" report="" core_hz="" cpi="" fraction="" title="Step budget" name="budget"
+extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --check) check=$2; pass+=("$1" "$2") ;;
@@ -22,6 +24,7 @@ while [ $# -gt 0 ]; do
     --fraction) fraction=$2 ;;
     --title) title=$2 ;;
     --name) name=$2 ;;
+    --target | --max-instructions) extra+=("$1" "$2") ;;
     *) pass+=("$1" "$2") ;;
   esac
   shift 2
@@ -39,7 +42,7 @@ identical=$?
 
 mkdir -p "$(dirname "$report")"
 "$check" budget --core-hz "$core_hz" --cpi "$cpi" --fraction "$fraction" --title "$title" \
-  --report "$report" "$work/${name}"_agent*.result
+  "${extra[@]}" --report "$report" "$work/${name}"_agent*.result
 within=$?
 echo "report: $report"
 if [ "$identical" -ne 0 ]; then
