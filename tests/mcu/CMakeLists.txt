@@ -43,7 +43,7 @@ set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the re
 # reaches the budget.
 set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 241000
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 296000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 284000
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
