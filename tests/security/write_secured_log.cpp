@@ -27,7 +27,7 @@ class Log {
  public:
   Log(std::ostream& log, std::ostream& expected) : log_(log), expected_(expected) {}
   void fd(std::uint64_t t_us, const can::WireFrame& w, const char* verdict) {
-    char ts[40];
+    char ts[64];  // 20-digit seconds at most: never truncated
     std::snprintf(ts, sizeof ts, "(%010llu.%06llu) vcan0 %08X##0",
                   static_cast<unsigned long long>(t_us / 1000000u),
                   static_cast<unsigned long long>(t_us % 1000000u), static_cast<unsigned>(w.id));
