@@ -29,7 +29,7 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
     } else if (re_form_ && swarm.phase() == can::Phase::Formation && !detection.obs_flag &&
                complete(current_shape(fix, others, cfg.id, cfg.agent_count), cfg.agent_count,
                         &members.members())) {
-      re_form_ = false;  // a take-over: the V around the new leader, over the members
+      re_form_ = false;  // a take-over: the V around the successor, over the members
       start_registration(fix, others, members, swarm, cfg, out);
     } else if (swarm.phase() == can::Phase::TurnBack && detection.obs_flag) {
       if (swarm.decision().reshape_case == can::ReshapeCase::Gap && passage_.gap().latched &&

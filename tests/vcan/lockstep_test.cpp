@@ -17,6 +17,18 @@
 namespace swarm::sim {
 namespace {
 
+// A fault on one node over [from, until) s, appended to the scenario; the pointer is valid
+// until the next fault is added.
+Fault* add_fault(Scenario& s, FaultKind kind, std::uint32_t node, double from, double until) {
+  Fault f;
+  f.kind = kind;
+  f.nodes = {node};
+  f.from_s = from;
+  f.until_s = until;
+  s.faults.push_back(f);
+  return &s.faults.back();
+}
+
 Scenario scenario(const std::string& relative, double duration_s) {
   Scenario s = load_scenario(std::string(SWARM_SOURCE_DIR) + "/" + relative,
                              static_cast<std::uint32_t>(fw::kMaxAgents));
@@ -100,23 +112,14 @@ TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
 // in-process bytes.
 TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
   Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
-  const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
-    Fault f;
-    f.kind = kind;
-    f.nodes = {node};
-    f.from_s = from;
-    f.until_s = until;
-    s.faults.push_back(f);
-    return &s.faults.back();
-  };
-  add(FaultKind::TxSilent, 2, 5.0, 10.0);
-  Fault* b = add(FaultKind::Babble, 3, 12.0, 13.0);
+  add_fault(s, FaultKind::TxSilent, 2, 5.0, 10.0);
+  Fault* b = add_fault(s, FaultKind::Babble, 3, 12.0, 13.0);
   b->babble_frame.id = 0;
   b->babble_frame.dlc = 8;
   b->interval_ms = 3.0;
-  add(FaultKind::FixBias, 4, 8.0, 20.0)->bias = {1.5, -0.5};
-  add(FaultKind::RangeDropout, 5, 3.0, 6.0);
-  add(FaultKind::FixDropout, 1, 20.0, 21.0);
+  add_fault(s, FaultKind::FixBias, 4, 8.0, 20.0)->bias = {1.5, -0.5};
+  add_fault(s, FaultKind::RangeDropout, 5, 3.0, 6.0);
+  add_fault(s, FaultKind::FixDropout, 1, 20.0, 21.0);
   for (const Fault& f : s.faults) ASSERT_TRUE(supported_in_hosted_mode(f.kind));
   Hosted h(s, {});
   const nlohmann::json m = h.run(s, "loop_faults");
@@ -131,22 +134,13 @@ TEST(HostedLockstep, SupportedFaultsGiveTheInProcessBytes) {
 // run gives the in-process bytes with them too.
 TEST(HostedLockstep, PortFaultsGiveTheInProcessBytes) {
   Scenario s = scenario("scenarios/v_flight_5.toml", 30.0);
-  const auto add = [&s](FaultKind kind, std::uint32_t node, double from, double until) {
-    Fault f;
-    f.kind = kind;
-    f.nodes = {node};
-    f.from_s = from;
-    f.until_s = until;
-    s.faults.push_back(f);
-    return &s.faults.back();
-  };
-  add(FaultKind::FrameLoss, 2, 2.0, 20.0)->loss = 0.3;
-  Fault* burst = add(FaultKind::FrameLoss, 5, 4.0, 25.0);
+  add_fault(s, FaultKind::FrameLoss, 2, 2.0, 20.0)->loss = 0.3;
+  Fault* burst = add_fault(s, FaultKind::FrameLoss, 5, 4.0, 25.0);
   burst->model = LossModel::Burst;
   burst->p_enter_burst = 0.05;
   burst->p_leave_burst = 0.2;
-  add(FaultKind::BusErrors, 3, 5.0, 15.0)->error_rate = 0.5;
-  add(FaultKind::BusOff, 4, 10.0, 12.0);
+  add_fault(s, FaultKind::BusErrors, 3, 5.0, 15.0)->error_rate = 0.5;
+  add_fault(s, FaultKind::BusOff, 4, 10.0, 12.0);
   for (const Fault& f : s.faults) ASSERT_TRUE(supported_in_hosted_mode(f.kind));
   Hosted h(s, {});
   const nlohmann::json m = h.run(s, "loop_port_faults");

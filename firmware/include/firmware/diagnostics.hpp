@@ -28,7 +28,7 @@ struct Diagnostics {
   std::uint32_t localization_invalid = 0;
   std::uint32_t leader_lost = 0;  // steps without usable leader state (Failsafe, hovering)
   // Leader election (SwarmState::elect): a lost leader succeeded, a lower-ID claimant
-  // followed, and the take-overs this agent made as the new leader.
+  // followed, and the take-overs this agent made as the successor leader.
   std::uint32_t leader_elections = 0;
   std::uint32_t leader_yields = 0;
   std::uint32_t leader_take_overs = 0;

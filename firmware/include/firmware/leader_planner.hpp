@@ -45,7 +45,7 @@ class Route {
                  Point& target, bool& target_valid);
   std::uint8_t waypoint() const { return waypoint_; }
   bool done() const { return done_; }
-  // A new leader joins the mission where it is (every agent has the route): it flies to the
+  // A successor leader joins the mission where it is (every agent has the route): it flies to the
   // end of the route leg nearest to it (the leg from waypoint i-1 to i; before the first
   // waypoint, the point itself), so that it neither flies back nor skips a leg.
   void resume(const hal::LocalizationFix& fix, const AgentConfig& cfg);

@@ -51,7 +51,7 @@ class SwarmState {
   LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
                      can::NodeId self);
   bool take_over_due() const { return take_over_due_; }
-  // The new leader's start (leader planner): another epoch, beyond this agent's and any
+  // The successor leader's start (leader planner): another epoch, beyond this agent's and any
   // rival's, in Formation with no decision, so that every follower drops the old leader's
   // episode on the first ReshapeCommand of it.
   void take_over();
@@ -80,7 +80,7 @@ class SwarmState {
   bool apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of, std::uint8_t n);
   void assignment_in_force() { assignment_applied_ = true; }
   void formation_regained() { phase_ = can::Phase::Formation; }
-  // Reshape&Avoidance decided again (the leader): PSR <- false, then the new decision.
+  // Reshape&Avoidance decided again (the leader): PSR <- false, then the fresh decision.
   void redecide(const ReshapeDecision& d) {
     nav_.finish();
     nav_.adopt(d);
@@ -105,7 +105,7 @@ class SwarmState {
   // The leader's GapReport (followers).
   bool has_gap_centre() const { return has_gap_centre_; }
   Point gap_centre() const { return gap_centre_; }
-  // Counts the passages of the episodes: a new episode and a Turn-Back sent back into the
+  // Counts the passages of the episodes: another episode and a Turn-Back sent back into the
   // queue each start one (a follower's "out of the passage" holds within one).
   std::uint32_t passage() const { return passage_; }
 
