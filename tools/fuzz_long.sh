@@ -3,7 +3,7 @@
 # executions, this one runs for SECONDS (default 3600) and records the numbers in
 # docs/FUZZING.md (the generated table) with the commit they were measured on.
 #
-#   tools/fuzz_long.sh [--seconds S] [--harness candump] [--update-doc]
+#   tools/fuzz_long.sh [--seconds S] [--harness candump|frame_security|scenario] [--update-doc]
 #
 # Needs the default build (cmake --build --preset default builds the harnesses with clang).
 # Its corpus grows in build/default/tests/fuzz/long-<harness>/corpus (kept between runs: a
@@ -25,6 +25,8 @@ while [ $# -gt 0 ]; do
 done
 fuzzer=$ROOT/build/default/tests/fuzz/harness/${harness}_fuzz
 seeds=$ROOT/tests/fuzz/corpus/$harness
+# The scenario harness is seeded from the shipped scenarios (tests/fuzz/CMakeLists.txt).
+[ "$harness" = scenario ] && seeds=$ROOT/scenarios
 work=$ROOT/build/default/tests/fuzz/long-$harness
 [ -x "$fuzzer" ] || { echo "fuzz_long: $fuzzer not built" >&2; exit 2; }
 mkdir -p "$work/corpus"

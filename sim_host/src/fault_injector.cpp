@@ -130,8 +130,8 @@ double mean_burst_frames(const Fault& f) {
 }
 
 FaultInjector::FaultInjector(const std::vector<Fault>& faults, std::uint64_t seed,
-                             std::size_t agents, std::uint64_t tick_ns)
-    : faults_(faults), agents_(agents), tick_ns_(tick_ns) {
+                             std::size_t agents)
+    : faults_(faults), agents_(agents) {
   for (const Fault& f : faults_) {
     from_ns_.push_back(to_ns(f.from_s));
     until_ns_.push_back(to_ns(f.until_s));

@@ -545,8 +545,9 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& path_fo
     root = toml::parse(toml_text, path_for_errors);
   } catch (const toml::parse_error& e) {
     const toml::source_position at = e.source().begin;
+    // toml++ quotes the offending character raw, which may be any byte of the file.
     throw ScenarioError(path_for_errors + ":" + std::to_string(at.line) + ":" +
-                        std::to_string(at.column) + ": " + std::string(e.description()));
+                        std::to_string(at.column) + ": " + text::escaped(e.description(), 200));
   }
 
   insert_overrides(r, root, overrides);

@@ -49,8 +49,7 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   crashed_at_.assign(nodes_.size(), kNotCrashed);
   if (!scenario_.faults.empty()) {
-    faults_ =
-        std::make_unique<FaultInjector>(scenario_.faults, scenario_.seed, nodes_.size(), tick_ns_);
+    faults_ = std::make_unique<FaultInjector>(scenario_.faults, scenario_.seed, nodes_.size());
     bus_.set_faults(faults_.get());
   }
 }

@@ -69,8 +69,7 @@ can::Frame frame(std::uint32_t id) {
 // N ports on a bus whose frames the faults act on; the test sends and transfers tick by tick.
 template <std::size_t N>
 struct FaultyBus {
-  FaultyBus(std::vector<Fault> faults, std::uint64_t seed)
-      : inj(std::move(faults), seed, N, kTick) {
+  FaultyBus(std::vector<Fault> faults, std::uint64_t seed) : inj(std::move(faults), seed, N) {
     bus.set_faults(&inj);
     for (std::size_t i = 0; i < N; ++i) ports[i] = &p[i];
   }
@@ -83,7 +82,7 @@ struct FaultyBus {
 
 TEST(FrameLoss, RandomRateMatchesTheProbability) {
   for (const double p : {0.05, 0.2, 0.5}) {
-    FaultInjector inj({loss_fault(p)}, 7, 1, kTick);
+    FaultInjector inj({loss_fault(p)}, 7, 1);
     const int n = 200000;
     int lost = 0;
     for (int k = 0; k < n; ++k) lost += inj.lost(0, static_cast<std::uint64_t>(k) * 1000) ? 1 : 0;
@@ -100,7 +99,7 @@ TEST(FrameLoss, RandomRateMatchesTheProbability) {
 // P(lost | previous received) = p.
 TEST(FrameLoss, BurstStatisticsMatchTheGilbertElliottChain) {
   const double p = 0.02, r = 0.1;
-  FaultInjector inj({burst_fault(p, r, 1.0, 0.0)}, 11, 1, kTick);
+  FaultInjector inj({burst_fault(p, r, 1.0, 0.0)}, 11, 1);
   const int n = 1000000;
   int lost = 0, runs = 0, after_lost = 0, lost_after_lost = 0, after_ok = 0, lost_after_ok = 0;
   bool prev = false;
@@ -131,7 +130,7 @@ TEST(FrameLoss, BurstStatisticsMatchTheGilbertElliottChain) {
 
 TEST(FrameLoss, BurstWithPartialLossInBothStates) {
   const double p = 0.05, r = 0.2, hb = 0.6, hg = 0.02;
-  FaultInjector inj({burst_fault(p, r, hb, hg)}, 3, 1, kTick);
+  FaultInjector inj({burst_fault(p, r, hb, hg)}, 3, 1);
   const int n = 1000000;
   int lost = 0;
   for (int k = 0; k < n; ++k) lost += inj.lost(0, static_cast<std::uint64_t>(k)) ? 1 : 0;
@@ -145,7 +144,7 @@ TEST(FrameLoss, OnlyInsideTheWindowAndOnlyTheNamedReceivers) {
   Fault f = loss_fault(1.0, {2, 3});
   f.from_s = 1.0;
   f.until_s = 2.0;
-  FaultInjector inj({f}, 1, 4, kTick);
+  FaultInjector inj({f}, 1, 4);
   for (std::size_t r = 0; r < 4; ++r) {
     EXPECT_FALSE(inj.lost(r, kSecond - 1)) << r;
     EXPECT_EQ(inj.lost(r, kSecond), r == 1 || r == 2) << r;

@@ -8,6 +8,7 @@
 
 #include "scenario_text.hpp"
 #include "sim_host/world.hpp"
+#include "text_escape.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -374,6 +375,21 @@ TEST(ScenarioErrors, TomlSyntaxError) {
   check(doc({"[scenario]", "name = \"t\"", "[swarm]", "agents = = 3"}), "t.toml:4:");
   check(doc({REQUIRED, "[swarm]", "agents = 4"}), "t.toml:7:");  // table defined twice
   check(doc({"[scenario]", "name = \"unterminated", "[swarm]"}), "t.toml:2:");
+}
+
+TEST(ScenarioErrors, TomlSyntaxErrorQuotesTheFileEscaped) {
+  // toml++ quotes the character it stopped at: a byte of another encoding must reach the
+  // terminal as \xNN (found by fuzz.scenario_files), a control character as toml++ escapes it.
+  for (const char* bad : {"x = 9.\xD0\x9F", "x = 9.\x1B[2J", "x = \x7F"}) {
+    try {
+      parse(doc({REQUIRED, "[run]", bad}));
+      ADD_FAILURE() << "no error";
+    } catch (const ScenarioError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind("t.toml:8:", 0), 0u) << msg;
+      for (const char c : msg) EXPECT_TRUE(c >= 0x20 && c < 0x7F) << text::escaped(msg, 400);
+    }
+  }
 }
 
 // --- files ------------------------------------------------------------------------------------

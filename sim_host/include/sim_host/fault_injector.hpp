@@ -31,8 +31,7 @@ struct FaultCounts {
 // sensors, the vehicles).
 class FaultInjector final : public BusFaults {
  public:
-  FaultInjector(const std::vector<Fault>& faults, std::uint64_t seed, std::size_t agents,
-                std::uint64_t tick_ns);
+  FaultInjector(const std::vector<Fault>& faults, std::uint64_t seed, std::size_t agents);
 
   const std::vector<Fault>& faults() const { return faults_; }
   // What fault k (index into faults()) did to agent index i so far.
@@ -80,7 +79,6 @@ class FaultInjector final : public BusFaults {
   std::vector<Fault> faults_;
   std::vector<std::uint64_t> from_ns_, until_ns_;
   std::size_t agents_;
-  std::uint64_t tick_ns_;
   std::vector<Channel> channels_;
 };
 
