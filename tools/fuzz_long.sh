@@ -43,7 +43,8 @@ corpus=$(find "$work/corpus" -type f | wc -l)
 crashes=$(find "$work" -maxdepth 1 \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' \
   -o -name 'oom-*' \) | wc -l)
 commit=$(git rev-parse --short=12 HEAD)
-git diff --quiet HEAD -- 2>/dev/null || commit="$commit (with local changes)"
+# The table's own rows are not a change of what was fuzzed.
+git diff --quiet HEAD -- . ':!docs/FUZZING.md' 2>/dev/null || commit="$commit (with local changes)"
 row="| $harness | $commit | $(date -u +%Y-%m-%d) | $(printf '%.2f' "$(echo "$took / 3600" | bc -l)") | ${execs:-?} | ${rate:-?} | ${cov:-?} | $corpus | $crashes (exit $rc) |"
 echo "$row"
 if [ "$update_doc" -eq 1 ]; then
