@@ -91,7 +91,7 @@ void BM_BusModel(benchmark::State& state) {
                     static_cast<can::NodeId>(i + 1), counter, f);
         ports[i]->send(f);
       }
-      can::Frame sink;
+      can::WireFrame sink;
       while (ports[i]->receive(sink)) {
       }
     }

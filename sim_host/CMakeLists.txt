@@ -6,6 +6,7 @@ add_library(sim_host STATIC
   src/fault_injector.cpp
   src/world.cpp
   src/can_bus.cpp
+  src/fd_frame_bits.cpp
   src/candump_log.cpp
   src/agent_setup.cpp
   src/simulation.cpp

@@ -270,6 +270,17 @@ bool parse_frame(const std::string& tok, CandumpRecord& r, std::string& error) {
 
 }  // namespace
 
+swarm::can::WireFrame CandumpRecord::wire() const {
+  if (kind != CandumpKind::Fd) return frame();
+  swarm::can::WireFrame w;
+  w.id = id;
+  w.extended = extended;
+  w.fd = true;
+  w.len = len;
+  for (std::size_t i = 0; i < len && i < w.data.size(); ++i) w.data[i] = data[i];
+  return w;
+}
+
 swarm::can::Frame CandumpRecord::frame() const {
   swarm::can::Frame f;
   f.id = id;
@@ -307,7 +318,16 @@ void append_decimal(std::string& out, std::uint64_t v, int width) {
   while (n > 0) out.push_back(digits[--n]);
 }
 
-void append_frame(std::string& s, const swarm::can::Frame& f) {
+void append_frame(std::string& s, const swarm::can::WireFrame& w, std::uint8_t fd_flags) {
+  if (w.fd) {  // candump -L's CAN FD form: ID##<flags nibble><data>
+    append_hex(s, w.extended ? (w.id & 0x1FFFFFFFu) : (w.id & 0x7FFu), w.extended ? 8 : 3);
+    s += "##";
+    s += kHex[fd_flags & 0x0Fu];
+    const std::size_t n = w.len < kCanFdMaxData ? w.len : kCanFdMaxData;
+    for (std::size_t i = 0; i < n; ++i) append_hex(s, w.data[i], 2);
+    return;
+  }
+  const swarm::can::Frame f = w.classic();
   if (f.extended) {
     append_hex(s, f.id & 0x1FFFFFFFu, 8);
   } else {
@@ -324,15 +344,15 @@ void append_frame(std::string& s, const swarm::can::Frame& f) {
 
 }  // namespace
 
-std::string format_candump_frame(const swarm::can::Frame& f) {
+std::string format_candump_frame(const swarm::can::WireFrame& f, std::uint8_t fd_flags) {
   std::string s;
   s.reserve(32);
-  append_frame(s, f);
+  append_frame(s, f, fd_flags);
   return s;
 }
 
 void append_candump_line(std::string& s, std::uint64_t t_us, const std::string& iface,
-                         const swarm::can::Frame& f) {
+                         const swarm::can::WireFrame& f, std::uint8_t fd_flags) {
   s += '(';
   append_decimal(s, t_us / 1000000u, 10);
   s += '.';
@@ -340,14 +360,14 @@ void append_candump_line(std::string& s, std::uint64_t t_us, const std::string& 
   s += ") ";
   s += iface;
   s += ' ';
-  append_frame(s, f);
+  append_frame(s, f, fd_flags);
 }
 
 std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
-                                const swarm::can::Frame& f) {
+                                const swarm::can::WireFrame& f, std::uint8_t fd_flags) {
   std::string s;
   s.reserve(48 + iface.size());
-  append_candump_line(s, t_us, iface, f);
+  append_candump_line(s, t_us, iface, f, fd_flags);
   return s;
 }
 

@@ -44,20 +44,24 @@ struct CandumpRecord {
 
   // The classic frame as the codec sees it (meaningful for kind == Classic).
   swarm::can::Frame frame() const;
+  // The frame as a CAN port carries it: CAN FD for kind == Fd, else frame().
+  swarm::can::WireFrame wire() const;
 };
 
 // One `candump -L` line, without the newline: `(%010llu.%06llu) iface %08X#HEX`, `%03X` for
 // standard identifiers, upper-case hex. A DLC of 9..15 prints 8 bytes and `_X` (as candump
 // does for len8_dlc); larger DLC values are printed as 15. Data bytes beyond the DLC are
-// not printed.
+// not printed. A CAN FD frame prints as `%08X##<fd_flags nibble><HEX>` (fd_flags: BRS = 1,
+// ESI = 2, as candump prints canfd_frame.flags).
+inline constexpr std::uint8_t kFdFlagBrs = 1;
 std::string format_candump_line(std::uint64_t t_us, const std::string& iface,
-                                const swarm::can::Frame& f);
+                                const swarm::can::WireFrame& f, std::uint8_t fd_flags = 0);
 // The same line appended to `out` (a writer reusing one buffer allocates nothing per line).
 void append_candump_line(std::string& out, std::uint64_t t_us, const std::string& iface,
-                         const swarm::can::Frame& f);
+                         const swarm::can::WireFrame& f, std::uint8_t fd_flags = 0);
 
-// Just the frame token, e.g. `0C800001#0123456789ABCDEF`.
-std::string format_candump_frame(const swarm::can::Frame& f);
+// Just the frame token, e.g. `0C800001#0123456789ABCDEF` or `0C800001##1<24 hex digits>`.
+std::string format_candump_frame(const swarm::can::WireFrame& f, std::uint8_t fd_flags = 0);
 
 // Seconds to the integer microseconds candump prints (rounded to nearest; negative -> 0).
 std::uint64_t candump_us_from_seconds(double t_s);

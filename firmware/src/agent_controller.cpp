@@ -2,8 +2,12 @@
 
 namespace swarm::fw {
 
-AgentController::AgentController(const AgentConfig& config, hal::Hal hal)
-    : cfg_(config), hal_(hal), link_(cfg_.agent_count), swarm_(cfg_) {
+AgentController::AgentController(const AgentConfig& config, hal::Hal hal, FrameSecurity* security)
+    : cfg_(config),
+      hal_(hal),
+      security_(security),
+      link_(cfg_.agent_count, security),
+      swarm_(cfg_) {
   status_.slot = swarm_.slots().slot_of(cfg_.id);
   status_.role = swarm_.leads(cfg_.id) ? can::Role::Leader : can::Role::Follower;
   sense_.configure(cfg_.fix_sigma_m, cfg_.fix_velocity_sigma_mps, dt_s());

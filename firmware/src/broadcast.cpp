@@ -24,7 +24,15 @@ bool Broadcast::send_one(hal::CanPort& can, const M& message, std::uint8_t& coun
     return false;
   }
   counter = static_cast<std::uint8_t>((counter + 1u) & 0x0Fu);
-  if (!can.send(f)) {
+  can::WireFrame w = f;
+  if (security_ != nullptr) {
+    const SealResult sealed = security_->seal(f, now_, w);
+    if (sealed != SealResult::Secured && sealed != SealResult::Unsecured) {
+      ++diag.tx_unsealed;
+      return false;
+    }
+  }
+  if (!can.send(w)) {
     ++diag.tx_refused;
     return false;
   }
@@ -46,6 +54,7 @@ void Broadcast::send_slot_assignments(hal::CanPort& can, const SwarmState& swarm
 
 void Broadcast::send(hal::CanPort& can, const BroadcastInputs& in, const AgentConfig& cfg,
                      Diagnostics& diag) {
+  now_ = in.now;
   switch (in.announce.slots) {
     case Announcements::Slots::Start:  // each agent's frame slot_repeats times
       assignment_frames_left_ = static_cast<std::uint8_t>(fm::min(
@@ -114,6 +123,7 @@ void Broadcast::send(hal::CanPort& can, const BroadcastInputs& in, const AgentCo
     }
     if (diag.overruns != 0) health |= can::kHealthOverrun;
     if (diag.leader_lost != 0) health |= can::kHealthNeighbourLost;
+    if (security_ != nullptr && security_->id_conflict()) health |= can::kHealthIdConflict;
     // Uptime saturates at the field's maximum (about 12 days) rather than stop the heartbeat.
     constexpr std::uint64_t kMaxUptime = 1048575u;
     const std::uint64_t up_s = up_us / 1000000u;

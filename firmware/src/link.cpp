@@ -43,13 +43,36 @@ Shape current_shape(const hal::LocalizationFix& fix, const NeighbourView& others
   return shape;
 }
 
+bool Link::open(const can::WireFrame& in, hal::Tick now, can::Frame& out, Diagnostics& diag) {
+  if (security_ == nullptr) {
+    if (in.fd) {
+      ++diag.rx_fd_without_key;  // a keyed node's frame, or a stranger's: nothing to check it by
+      return false;
+    }
+    out = in.classic();
+    return true;
+  }
+  switch (security_->open(in, now, out)) {
+    case OpenResult::Authentic:
+    case OpenResult::Unsecured:
+      return true;
+    case OpenResult::OwnEcho:
+      return false;  // our own frame looped back: not a rejection
+    default:
+      ++diag.rx_unauthentic;
+      return false;
+  }
+}
+
 void Link::receive(hal::CanPort& can, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
                    Diagnostics& diag) {
-  can::Frame f;
+  can::WireFrame w;
   std::size_t n = 0;
-  while (n < kMaxRxFramesPerStep && can.receive(f)) {
+  while (n < kMaxRxFramesPerStep && can.receive(w)) {
     ++n;
     ++diag.rx_frames;
+    can::Frame f;
+    if (!open(w, now, f, diag)) continue;
     can::Message m;
     const can::Status st = can::decode(f, m);
     if (st != can::Status::Ok) {

@@ -12,21 +12,21 @@ void ReplayCanPort::load(const TickInputs& in) {
   tx_refused_ = 0;
 }
 
-bool ReplayCanPort::receive(can::Frame& frame) {
+bool ReplayCanPort::receive(can::WireFrame& frame) {
   if (in_ == nullptr || next_rx_ >= in_->rx_count) return false;
   frame = in_->rx[next_rx_++];
   ++counters_.rx_frames;
   return true;
 }
 
-bool ReplayCanPort::send(const can::Frame& frame) {
+bool ReplayCanPort::send(const can::WireFrame& frame) {
   const std::size_t free = in_ == nullptr ? 0 : in_->tx_free;
-  if (tx_count_ >= free || tx_count_ >= tx_.size()) {
+  if (frame.fd || tx_count_ >= free || tx_count_ >= tx_.size()) {
     ++counters_.tx_dropped;
     ++tx_refused_;
     return false;
   }
-  hal::sim::insert_in_tx_order(tx_, tx_count_, frame);  // as the simulator's port does
+  hal::sim::insert_in_tx_order(tx_, tx_count_, frame.classic());  // as the simulator's port does
   ++tx_count_;
   ++counters_.tx_frames;
   return true;

@@ -268,7 +268,7 @@ int main(int argc, char** argv) {
     }
 
     swarm::can::Frame f;
-    while (bus.receive(f)) rt.on_sync(f);
+    while (bus.receive_classic(f)) rt.on_sync(f);
     sc::FdFrame fd;
     bool ended = false;
     while (!ended && plant_port.receive_fd(fd)) {

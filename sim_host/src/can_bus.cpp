@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "can_protocol/identifier.hpp"
+#include "sim_host/fd_frame_bits.hpp"
 
 namespace swarm::sim {
 
@@ -34,7 +35,8 @@ class Bits {
   std::size_t size_ = 0;
 };
 
-std::uint32_t masked_id(const can::Frame& f) {
+template <typename F>
+std::uint32_t masked_id(const F& f) {
   return f.id & (f.extended ? kExtendedIdMask : kStandardIdMask);
 }
 
@@ -226,7 +228,7 @@ std::uint32_t stuff_count(const PackedBits& b) {
 // The first 13 bits of the arbitration field, the same place in both formats: ID[10:0] (or
 // ID[28:18]), then RTR (or SRR) and IDE. Dominant is 0, so of two differing fields the
 // numerically lower wins; a standard frame has 0 0 where an extended one has 1 1.
-std::uint32_t arbitration_head(const can::Frame& f) {
+std::uint32_t arbitration_head(const can::WireFrame& f) {
   const std::uint32_t id = masked_id(f);
   return f.extended ? (((id >> 18) << 2) | 0b11u) : (id << 2);
 }
@@ -263,7 +265,23 @@ std::uint64_t bits_to_ns(std::uint64_t bits, std::uint32_t bitrate_bps) {
   return (bits * 1'000'000'000ull + bitrate_bps / 2) / bitrate_bps;
 }
 
-bool wins_arbitration(const can::Frame& a, const can::Frame& b) {
+WireTiming wire_timing(const can::WireFrame& frame, std::uint32_t nominal_bps,
+                       std::uint32_t data_bps) {
+  WireTiming t;
+  if (!frame.fd) {
+    t.bits = frame_bits(frame.classic(), &t.stuff_bits);
+    t.ns = bits_to_ns(t.bits, nominal_bps);
+    return t;
+  }
+  const FdBits b = fd_frame_bits(frame.id, frame.extended, std::span(frame.data.data(), frame.len),
+                                 /*brs=*/true);
+  t.bits = b.total;
+  t.stuff_bits = b.stuff;
+  t.ns = bits_to_ns(b.arbitration + b.after_data, nominal_bps) + bits_to_ns(b.data_phase, data_bps);
+  return t;
+}
+
+bool wins_arbitration(const can::WireFrame& a, const can::WireFrame& b) {
   const std::uint32_t x = arbitration_head(a);
   const std::uint32_t y = arbitration_head(b);
   if (x != y) return x < y;
@@ -274,10 +292,12 @@ bool wins_arbitration(const can::Frame& a, const can::Frame& b) {
 }
 
 CanBus::CanBus(CanBusConfig config) : config_(config) {
-  if (config_.bitrate_bps == 0) throw std::invalid_argument("CanBus: bitrate must be positive");
+  if (config_.bitrate_bps == 0 || config_.data_bitrate_bps == 0) {
+    throw std::invalid_argument("CanBus: bitrate must be positive");
+  }
 }
 
-bool CanBus::inject(const can::Frame& frame) {
+bool CanBus::inject(const can::WireFrame& frame) {
   if (external_.size() >= config_.external_queue_capacity) {
     ++stats_.external_dropped;
     return false;
@@ -445,7 +465,7 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
   while (!in_flight_ && t < window_end_ns) {
     // Arbitration between the heads of all queues; index order breaks ties, external last.
     std::size_t winner = kNone;
-    const can::Frame* best = nullptr;
+    const can::WireFrame* best = nullptr;
     bool babble = false;
     if (faults_ != nullptr && babble_.size() < ports.size()) babble_.resize(ports.size());
     for (std::size_t i = 0; i < ports.size(); ++i) {
@@ -453,7 +473,8 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
       if (faults_ != nullptr) {
         if (off_bus(i, t) || !faults_->may_transmit(i, t)) continue;
         // A babbling node's flood frame is always ready first, ahead of its own queue.
-        if (faults_->babble(i, t, babble_[i]) &&
+        can::Frame flood;
+        if (faults_->babble(i, t, flood) && (babble_[i] = flood, true) &&
             (!ports[i]->tx_pending() || !wins_arbitration(ports[i]->tx_head(), babble_[i]))) {
           if (best == nullptr || wins_arbitration(babble_[i], *best)) {
             best = &babble_[i];
@@ -464,7 +485,7 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
         }
       }
       if (!ports[i]->tx_pending()) continue;
-      const can::Frame& head = ports[i]->tx_head();
+      const can::WireFrame& head = ports[i]->tx_head();
       if (best == nullptr || wins_arbitration(head, *best)) {
         best = &head;
         winner = i;
@@ -492,7 +513,10 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
     }
 
     InFlight f{*best, winner, t, 0, 0, 0};
-    f.bits = frame_bits(f.frame, &f.stuff_bits);
+    const WireTiming timing = wire_timing(f.frame, config_.bitrate_bps, config_.data_bitrate_bps);
+    f.bits = timing.bits;
+    f.stuff_bits = timing.stuff_bits;
+    std::uint64_t on_wire_ns = timing.ns;
     if (faults_ != nullptr && winner != kExternalSender) {
       f.babble = babble;
       if (babble) faults_->babbled(winner, t);
@@ -500,9 +524,14 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
       // Detected at the end of the CRC field at the latest (a CRC or ACK error): the frame up
       // to its ACK delimiter, a 6-bit error flag, the 8-bit error delimiter, the interframe
       // space. The frame stays queued: the controller sends it again.
-      if (f.corrupted) f.bits = f.bits - 10u + 6u + 8u + 3u;
+      if (f.corrupted) {
+        f.bits = f.bits - 10u + 6u + 8u + 3u;
+        on_wire_ns = on_wire_ns - bits_to_ns(10u, config_.bitrate_bps) +
+                     bits_to_ns(6u + 8u + 3u, config_.bitrate_bps);
+      }
     }
-    f.end_ns = t + bits_to_ns(f.bits, config_.bitrate_bps);
+    if (!f.frame.fd) on_wire_ns = bits_to_ns(f.bits, config_.bitrate_bps);  // one rate throughout
+    f.end_ns = t + on_wire_ns;
 
     std::uint64_t pending_since = window_start_ns;
     if (f.babble || f.corrupted) {

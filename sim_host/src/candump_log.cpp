@@ -39,11 +39,11 @@ void CandumpLogWriter::check() const {
   if (!*out_) throw std::runtime_error("candump log: write failed");
 }
 
-void CandumpLogWriter::write(const can::Frame& frame, std::uint64_t t_ns) {
+void CandumpLogWriter::write(const can::WireFrame& frame, std::uint64_t t_ns) {
   // One format for every candump line the project writes or reads (tools/candump_format.hpp);
   // the log's time is the frame's end, cut to whole microseconds.
   line_.clear();  // keeps its capacity: no allocation per line
-  tools::append_candump_line(line_, t_ns / 1000, iface_, frame);
+  tools::append_candump_line(line_, t_ns / 1000, iface_, frame, tools::kFdFlagBrs);
   line_.push_back('\n');
   out_->write(line_.data(), static_cast<std::streamsize>(line_.size()));
   check();

@@ -76,7 +76,7 @@ bool GatewayPump::pump(Simulation& sim, const std::vector<DeliveredFrame>& deliv
   stats_.mirrored += out_.size();
   in_.clear();
   gateway_.receive(in_, max_in_);
-  for (const can::Frame& f : in_) {
+  for (const can::WireFrame& f : in_) {
     if (sim.bus().inject(f)) {
       ++stats_.external_frames;
     } else {
@@ -103,7 +103,8 @@ void GatewayPump::settle(int timeout_ms) {
 }
 
 bool GatewayPump::sync(const can::Frame& frame, std::string& error) {
-  if (!gateway_.send(std::span<const can::Frame>(&frame, 1))) {
+  const can::WireFrame wire = frame;
+  if (!gateway_.send(std::span<const can::WireFrame>(&wire, 1))) {
     error = gateway_.error();
     return false;
   }
@@ -238,7 +239,7 @@ bool LockstepMaster::send_inputs(Simulation& sim) {
       // A lost node's vehicle hovers where it is, facing as it last did; its port is drained
       // so that it does not count drops for a receiver that no longer exists.
       hal.motion.command({0.0f, 0.0f, n.hover_heading});
-      can::Frame f;
+      can::WireFrame f;
       while (hal.can.receive(f)) {
       }
       continue;

@@ -76,6 +76,13 @@ TraceRecorder::TraceRecorder(const Simulation& sim, std::size_t agent_index, rep
 
 void TraceRecorder::before_step(const Simulation& sim) {
   const hal::sim::SimHal& h = sim.node_hal(index_);
+  for (std::size_t k = 0; k < h.can.rx_depth(); ++k) {
+    if (h.can.rx_frame(k).fd) {
+      throw std::runtime_error(
+          "pil: the trace format holds classic frames only; a run with CAN FD frames (a "
+          "scenario with a [security] key) cannot be recorded");
+    }
+  }
   replay::inputs_from(h, *in_);  // rx trimmed to what was taken, after the step
   tx_before_.clear();
   for (std::size_t k = 0; k < h.can.tx_depth(); ++k) tx_before_.push_back(h.can.tx_frame(k));
@@ -98,12 +105,13 @@ void TraceRecorder::after_step(const Simulation& sim) {
   out.setpoint = h.motion.setpoint();
   std::size_t old = 0;
   for (std::size_t k = 0; k < h.can.tx_depth(); ++k) {
-    const can::Frame& f = h.can.tx_frame(k);
+    const can::WireFrame& f = h.can.tx_frame(k);
     if (old < tx_before_.size() && f == tx_before_[old]) {
       ++old;
       continue;
     }
-    out.tx[out.tx_count++] = f;
+    if (f.fd) throw std::runtime_error("pil: the trace format holds classic frames only");
+    out.tx[out.tx_count++] = f.classic();
   }
   const std::uint32_t accepted = c.tx_frames - in.counters.tx_frames;
   if (old != tx_before_.size() || accepted != out.tx_count) {

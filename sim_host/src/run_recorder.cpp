@@ -329,6 +329,14 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
   for (std::size_t i = 0; i < sim.agents(); ++i) {
     const VehicleState& v = sim.world().vehicle(i);
     nlohmann::json a = diagnostics_json(sim.agent(i).diagnostics());
+    // Only in keyed runs (or when a stranger's CAN FD frames arrived): every classic run's
+    // metrics.json stays as it was.
+    if (const fw::FrameSecurity* fs = sim.agent(i).security()) {
+      a["security"] = security_json(*fs, sim.agent(i).diagnostics());
+    }
+    if (sim.agent(i).diagnostics().rx_fd_without_key != 0) {
+      a["rx_fd_without_key"] = sim.agent(i).diagnostics().rx_fd_without_key;
+    }
     a["id"] = i + 1;
     a["path_length_m"] = round_to(path_length_[i], 1e-6);
     a["final_position_m"] = {round_to(v.position.x, 1e-6), round_to(v.position.y, 1e-6)};

@@ -8,8 +8,14 @@
 namespace swarm::sim {
 
 struct Simulation::Node final : AgentView {
-  Node(const fw::AgentConfig& c, std::uint32_t tick_us) : hal(tick_us), controller(c, hal.hal()) {}
+  // key: the scenario's swarm key ([security]), nullptr for none (classic frames).
+  Node(const fw::AgentConfig& c, std::uint32_t tick_us, const can::AesKey* key)
+      : hal(tick_us),
+        security_(key == nullptr ? nullptr
+                                 : std::make_unique<fw::FrameSecurity>(*key, c.id, c.agent_count)),
+        controller(c, hal.hal(), security_.get()) {}
   hal::sim::SimHal hal;
+  std::unique_ptr<fw::FrameSecurity> security_;  // before the controller, which uses it
   fw::AgentController controller;
   AgentReport report;
   bool reported = false;  // hosted-nodes mode: `report` is the node's state
@@ -17,6 +23,7 @@ struct Simulation::Node final : AgentView {
   const fw::ControllerStatus& status() const override {
     return reported ? report.status : controller.status();
   }
+  const fw::FrameSecurity* security() const override { return security_.get(); }
   const fw::Diagnostics& diagnostics() const override {
     return reported ? report.diagnostics : controller.diagnostics();
   }
@@ -41,10 +48,14 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
   dt_s_ = static_cast<double>(scenario_.step_ms) * 1e-3;
   total_ticks_ = planned_ticks(scenario_);
   if (options_.threads == 0) options_.threads = 1;
+  can::AesKey key{};
+  for (std::size_t b = 0; b < key.size(); ++b) key[b] = scenario_.swarm_key[b];
   for (std::size_t i = 0; i < scenario_.agents; ++i) {
-    nodes_.push_back(std::make_unique<Node>(agent_config(scenario_, i), scenario_.step_ms * 1000u));
+    nodes_.push_back(std::make_unique<Node>(agent_config(scenario_, i), scenario_.step_ms * 1000u,
+                                            scenario_.has_swarm_key ? &key : nullptr));
     ports_.push_back(&nodes_.back()->hal.can);
   }
+  key.fill(0);  // the nodes hold its schedule; no copy of the bytes stays here
   order_.resize(nodes_.size());
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   crashed_at_.assign(nodes_.size(), kNotCrashed);

@@ -39,7 +39,7 @@ bool from_fd(const hal::socketcan::FdFrame& f, plant::PlantFrame& out) {
 bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, std::string& error) {
   sc::PortOptions o;
   o.filter = filter;
-  o.fd = sc::FdMode::Off;
+  o.fd = sc::FdMode::IfAvailable;  // a keyed swarm's secured frames are CAN FD (MTU 72)
   o.error_frames = true;
   o.rcvbuf_bytes = 4 << 20;  // a flood from outside is counted, not lost, as far as possible
   o.sndbuf_bytes = 1 << 20;
@@ -51,7 +51,7 @@ bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, std::st
 
 void SocketCanGateway::settle(int timeout_ms) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  can::Frame f;
+  can::WireFrame f;
   for (;;) {
     while (port_.receive(f)) {
     }
@@ -98,14 +98,44 @@ nlohmann::json SocketCanGateway::kernel_json() const {
           {"backlog_drops_all_interfaces", now.backlog_drops - at_open_.backlog_drops}};
 }
 
-bool SocketCanGateway::send(std::span<const can::Frame> frames) {
-  if (port_.send_batch(frames, kLinkSendTimeoutMs) == frames.size()) return true;
+bool SocketCanGateway::send(std::span<const can::WireFrame> frames) {
+  bool any_fd = false;
+  for (const can::WireFrame& w : frames) any_fd = any_fd || w.fd;
+  if (!any_fd) {  // classic only: one batch (sendmmsg)
+    classic_.clear();
+    for (const can::WireFrame& w : frames) classic_.push_back(w.classic());
+    if (port_.send_batch(classic_, kLinkSendTimeoutMs) == frames.size()) return true;
+  } else {
+    bool ok = port_.fd_enabled();
+    for (std::size_t i = 0; ok && i < frames.size(); ++i) {
+      const can::WireFrame& w = frames[i];
+      if (!w.fd) {
+        ok = port_.send_wait(w.classic(), kLinkSendTimeoutMs);
+        continue;
+      }
+      sc::FdFrame f;
+      f.id = w.id;
+      f.extended = w.extended;
+      f.brs = true;
+      f.len = w.len;
+      std::memcpy(f.data.data(), w.data.data(), w.len);
+      ok = port_.send_fd_wait(f, kLinkSendTimeoutMs);
+    }
+    if (ok) return true;
+    if (!port_.fd_enabled()) {
+      error_ = port_.name() +
+               ": CAN FD frames to mirror (a swarm key is set) but the interface is classic "
+               "(ip link set " +
+               port_.name() + " mtu 72)";
+      return false;
+    }
+  }
   error_ = port_.name() + ": cannot send a frame: " + std::strerror(port_.stats().last_errno);
   return false;
 }
 
-void SocketCanGateway::receive(std::vector<can::Frame>& out, std::size_t max) {
-  can::Frame f;
+void SocketCanGateway::receive(std::vector<can::WireFrame>& out, std::size_t max) {
+  can::WireFrame f;
   for (std::size_t n = 0; n < max && port_.receive(f); ++n) out.push_back(f);
 }
 

@@ -46,7 +46,7 @@ struct Node {
     std::vector<can::Message> out;
     while (hal.can.tx_pending()) {
       can::Message m;
-      EXPECT_EQ(can::decode(hal.can.tx_head(), m), can::Status::Ok);
+      EXPECT_EQ(can::decode(hal.can.tx_head().classic(), m), can::Status::Ok);
       out.push_back(m);
       hal.can.pop_tx_head();
     }

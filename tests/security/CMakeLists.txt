@@ -42,6 +42,14 @@ add_test(NAME security.key_slot
                  --work ${CMAKE_CURRENT_BINARY_DIR}/key_slot)
 set_tests_properties(security.key_slot PROPERTIES LABELS unit)
 
-# The CAN FD bit counter of the bus-cost table (tools/bus_load).
+# The CAN FD bit counter of the simulated bus and the bus-cost table (sim_host).
 swarm_gtest(fd_bits_test unit fd_bits_test.cpp)
-target_link_libraries(fd_bits_test PRIVATE fd_bits sim_host)
+target_link_libraries(fd_bits_test PRIVATE sim_host)
+
+# The issue's attacks on the whole swarm (an attacker injected on the simulated bus): with the
+# key rejected, counted, trace identical; without it the trajectory changes. Tests are named
+# SwarmAttack.* (ctest -R SwarmAttack).
+swarm_gtest(swarm_attack_test integration swarm_attack_test.cpp)
+target_link_libraries(swarm_attack_test PRIVATE sim_host firmware can_protocol)
+target_compile_definitions(swarm_attack_test
+                           PRIVATE SWARM_SECURED_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/secured_v_flight_5.toml")

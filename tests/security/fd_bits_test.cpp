@@ -1,8 +1,8 @@
-// tools/bus_load/fd_bits.cpp, the CAN FD bit counter of the bus-cost table: its stuffing walk
+// sim_host/src/fd_frame_bits.cpp, the CAN FD bit counter of the bus-cost table: its stuffing walk
 // against the simulator's classic bus model (the same rule on the classic frame's bits gives
 // sim_host's stuff count for every message of the table), and the FD frame's fixed parts
 // against bus_timing.hpp's formulas (ISO 11898-1:2015 field lengths).
-#include "fd_bits.hpp"
+#include "sim_host/fd_frame_bits.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include "can_protocol/message_set.hpp"
 #include "sim_host/can_bus.hpp"
 
-namespace swarm::busload {
+namespace swarm::sim {
 namespace {
 
 void push(std::vector<std::uint8_t>& b, std::uint32_t value, std::uint32_t count) {
@@ -72,4 +72,4 @@ TEST(FdBits, FixedFieldsAndBoundsOfTheSecuredFrame) {
 }
 
 }  // namespace
-}  // namespace swarm::busload
+}  // namespace swarm::sim

@@ -402,11 +402,11 @@ TEST(Timing, SenderNeverReceivesItsOwnFrameOthersOnlyAfterTransfer) {
   bus.transfer(n.ptrs, 0, kTick, out);
   EXPECT_EQ(n.ports[0].rx_depth(), 0u);
   EXPECT_EQ(n.ports[0].tx_depth(), 0u);
-  Frame got;
+  can::WireFrame got;
   EXPECT_FALSE(n.ports[0].receive(got));
   for (std::size_t i = 1; i < 3; ++i) {
     ASSERT_TRUE(n.ports[i].receive(got));
-    EXPECT_EQ(got, f);
+    EXPECT_EQ(got.classic(), f);
     EXPECT_FALSE(n.ports[i].receive(got));
   }
 }
@@ -515,7 +515,7 @@ TEST(Saturation, BacklogGoesInTheNextWindowAndTxOverflowIsCounted) {
   EXPECT_LT(w1.size(), all.size());
   EXPECT_GT(w1.size(), 60u);
   std::uint64_t bits = 0;
-  for (const DeliveredFrame& d : w1) bits += frame_bits(d.frame);
+  for (const DeliveredFrame& d : w1) bits += frame_bits(d.frame.classic());
   EXPECT_EQ(w1.back().t_end_ns, bits_to_ns(bits, kRate));
   EXPECT_LE(w1.back().t_end_ns, kTick);
   // Back to back to the end: what is left did not fit (one frame is in flight).
@@ -534,7 +534,7 @@ TEST(Saturation, BacklogGoesInTheNextWindowAndTxOverflowIsCounted) {
   // each port's frames leave in its own identifier order.
   std::vector<Frame> got;
   for (const auto* w : {&w1, &w2}) {
-    for (const DeliveredFrame& d : *w) got.push_back(d.frame);
+    for (const DeliveredFrame& d : *w) got.push_back(d.frame.classic());
   }
   auto by_id = [](const Frame& x, const Frame& y) {
     return std::tie(x.id, x.data) < std::tie(y.id, y.data);
@@ -546,7 +546,7 @@ TEST(Saturation, BacklogGoesInTheNextWindowAndTxOverflowIsCounted) {
   EXPECT_EQ(sorted_got, expected);
   // All queued at window 0, so the wait of the last one is its start time.
   const DeliveredFrame& last = w2.back();
-  EXPECT_EQ(bus.stats().max_queue_wait_ns, last.t_end_ns - ns_of(last.frame, kRate));
+  EXPECT_EQ(bus.stats().max_queue_wait_ns, last.t_end_ns - ns_of(last.frame.classic(), kRate));
   EXPECT_GT(bus.stats().max_queue_wait_ns, kTick);
   EXPECT_DOUBLE_EQ(bus.stats().max_window_load, 1.0);
 }

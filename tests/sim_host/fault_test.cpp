@@ -164,7 +164,7 @@ TEST(FrameLoss, TheBusDeliversToTheOthersAndLogsTheFrame) {
   f.until_s = 2.0;
   FaultyBus<3> fixture({f}, 1);
   auto& [inj, bus, p, ports, delivered] = fixture;
-  can::Frame got;
+  can::WireFrame got;
   int rx2 = 0, rx3 = 0;
   for (std::uint64_t k = 0; k < 150; ++k) {
     p[0].send(frame(0x100));

@@ -31,7 +31,7 @@ TEST(LinuxCanPortOpen, AClosedPortNeitherSendsNorReceives) {
   can::Frame f;
   EXPECT_FALSE(p.send(f));
   EXPECT_EQ(p.counters().tx_dropped, 1u);
-  EXPECT_FALSE(p.receive(f));
+  EXPECT_FALSE(p.receive_classic(f));
   EXPECT_FALSE(p.wait_readable(0));
 }
 

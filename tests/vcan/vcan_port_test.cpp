@@ -74,7 +74,7 @@ std::vector<can::Frame> drain(LinuxCanPort& p) {
   std::vector<can::Frame> out;
   can::Frame f;
   while (p.wait_readable(100)) {
-    while (p.receive(f)) out.push_back(f);
+    while (p.receive_classic(f)) out.push_back(f);
   }
   return out;
 }
@@ -266,7 +266,7 @@ TEST(VcanPort, ClassicReaderSkipsFdFramesAndCountsThem) {
   ASSERT_TRUE(raw.send(CAN_EFF_FLAG | 0x11, {1, 2}));
   ASSERT_TRUE(reader.wait_readable(1000));
   can::Frame f;
-  ASSERT_TRUE(reader.receive(f));
+  ASSERT_TRUE(reader.receive_classic(f));
   EXPECT_EQ(f.id, 0x11u);
   EXPECT_EQ(reader.stats().ignored_rx, 1u);
 }
@@ -279,11 +279,11 @@ TEST(VcanPort, EdgeTriggeredReadsOnlyAfterReadiness) {
   can::Frame f;
   f.id = 0x42;
   ASSERT_TRUE(p.wait_readable(0) == false);
-  EXPECT_FALSE(p.receive(f));  // drained
+  EXPECT_FALSE(p.receive_classic(f));  // drained
   ASSERT_TRUE(s.send(f));
-  EXPECT_FALSE(p.receive(f));  // not asked again until readiness is seen
+  EXPECT_FALSE(p.receive_classic(f));  // not asked again until readiness is seen
   ASSERT_TRUE(p.wait_readable(1000));
-  EXPECT_TRUE(p.receive(f));
+  EXPECT_TRUE(p.receive_classic(f));
   EXPECT_EQ(f.id, 0x42u);
 }
 

@@ -1,11 +1,7 @@
 # swarm_bus_load: the bus cost of the secured frames, exact stuffed bits (docs/PROTOCOL.md).
-add_library(fd_bits STATIC fd_bits.cpp)
-target_include_directories(fd_bits PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(fd_bits PUBLIC can_protocol)
-swarm_host(fd_bits)
-
+# The CAN FD bit counter is the simulated bus's (sim_host/src/fd_frame_bits.cpp).
 add_executable(swarm_bus_load main.cpp)
-target_link_libraries(swarm_bus_load PRIVATE fd_bits sim_host firmware can_protocol CLI11::CLI11)
+target_link_libraries(swarm_bus_load PRIVATE sim_host firmware can_protocol CLI11::CLI11)
 swarm_host(swarm_bus_load)
 
 add_test(NAME protocol.bus_cost_up_to_date

@@ -17,9 +17,9 @@
 #include "can_protocol/bus_timing.hpp"
 #include "can_protocol/message_set.hpp"
 #include "can_protocol/messages.hpp"
-#include "fd_bits.hpp"
 #include "firmware/frame_security.hpp"
 #include "sim_host/can_bus.hpp"
+#include "sim_host/fd_frame_bits.hpp"
 
 namespace {
 
@@ -103,10 +103,10 @@ Totals run(std::uint32_t n, bool peak) {
         }
         tot.frames += 1;
         tot.classic_bits += sim::frame_bits(f);
-        const busload::FdBits nb =
-            busload::fd_frame_bits(w.id, true, std::span(w.data.data(), w.len), false);
-        const busload::FdBits bb =
-            busload::fd_frame_bits(w.id, true, std::span(w.data.data(), w.len), true);
+        const sim::FdBits nb =
+            sim::fd_frame_bits(w.id, true, std::span(w.data.data(), w.len), false);
+        const sim::FdBits bb =
+            sim::fd_frame_bits(w.id, true, std::span(w.data.data(), w.len), true);
         tot.fd_bits += nb.total;
         tot.fd_nominal += bb.arbitration + bb.after_data;
         tot.fd_data += bb.data_phase;
@@ -145,7 +145,7 @@ std::string section() {
         "is encoded by the codec and sealed by `fw::FrameSecurity`, and its bits counted one "
         "by one with its own stuff bits: the classic frame by the simulator's bus model "
         "(`sim_host/src/can_bus.cpp`, `frame_bits`), the CAN FD frame by "
-        "`tools/bus_load/fd_bits.cpp` (ISO 11898-1:2015: dynamic stuffing to the end of the "
+        "`sim_host/src/fd_frame_bits.cpp` (ISO 11898-1:2015: dynamic stuffing to the end of the "
         "data field, fixed stuff bits in the CRC field). Before: every message a classic "
         "8-byte frame; after: as the table says (secured: CAN FD, 12 bytes). \"BRS 2M\": "
         "the bit-rate switch on, the data phase (ESI to the CRC delimiter) at 2 Mbit/s. Sync "

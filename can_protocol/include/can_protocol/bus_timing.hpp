@@ -5,6 +5,13 @@
 
 namespace swarm::can {
 
+// The bit rates the swarm's bus runs at (the one place they are stated; docs/PROTOCOL.md):
+// the nominal rate (arbitration phase, classic frames; a scenario's [bus] bitrate_bps
+// defaults to it) and the CAN FD data phase with bit-rate switch (BRS), which the secured
+// frames use from ESI to the CRC delimiter.
+inline constexpr std::uint32_t kNominalBitrateBps = 1'000'000;
+inline constexpr std::uint32_t kDataBitrateBps = 2'000'000;
+
 // Bits exposed to stuffing: SOF .. end of CRC field (54 for 29-bit IDs, 34 for 11-bit).
 constexpr std::uint32_t stuffed_region_bits(bool extended, std::uint8_t dlc) {
   return (extended ? 54u : 34u) + 8u * dlc;

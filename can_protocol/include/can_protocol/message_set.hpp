@@ -131,6 +131,9 @@ inline constexpr std::uint8_t kHealthRangeSensor = 1u << 1;
 inline constexpr std::uint8_t kHealthCanErrors = 1u << 2;
 inline constexpr std::uint8_t kHealthOverrun = 1u << 3;
 inline constexpr std::uint8_t kHealthNeighbourLost = 1u << 4;
+// The node heard a frame carrying its own node ID that it did not send (held: a duplicate ID
+// is a configuration fault, it does not heal by itself).
+inline constexpr std::uint8_t kHealthIdConflict = 1u << 5;
 
 // --- signals ---------------------------------------------------------------------------------
 // Angles on the wire are degrees, counter-clockwise from the world +x axis (headings) or from

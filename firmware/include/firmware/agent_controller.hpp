@@ -45,7 +45,11 @@ namespace swarm::fw {
 
 class AgentController {
  public:
-  AgentController(const AgentConfig& config, hal::Hal hal);
+  // security: the swarm key's frame security (frame_security.hpp), owned by the caller and
+  // kept alive as long as the controller; nullptr runs without a key (classic frames, as a
+  // scenario without [security]). The key stays out of AgentConfig on purpose: the config is
+  // traced, hashed and announced, the key never is.
+  AgentController(const AgentConfig& config, hal::Hal hal, FrameSecurity* security = nullptr);
   AgentController(const AgentController&) = delete;
   AgentController& operator=(const AgentController&) = delete;
 
@@ -63,6 +67,8 @@ class AgentController {
   const NarrowGapMemory& narrow_gaps() const { return leader_.passage().narrow_gaps(); }
   const ExitLine& exit_line() const { return leader_.passage().exit_line(); }
   const Registration& registration() const { return leader_.registration(); }
+  // The frame security given at construction (nullptr without a key).
+  const FrameSecurity* security() const { return security_; }
 
  private:
   // The plan and safety stages of one step with a valid fix; returns what the broadcast
@@ -76,6 +82,7 @@ class AgentController {
 
   AgentConfig cfg_;
   hal::Hal hal_;
+  FrameSecurity* security_;
   StepClock clock_;
   hal::Tick boot_tick_ = 0;
   Diagnostics diag_;
@@ -89,7 +96,7 @@ class AgentController {
   LeaderPlanner leader_;
   FollowerPlanner follower_;
   SafetyFilter safety_;
-  Broadcast broadcast_;
+  Broadcast broadcast_{security_};
 };
 
 }  // namespace swarm::fw

@@ -17,6 +17,7 @@
 #include "firmware/agent_config.hpp"
 #include "firmware/controller_status.hpp"
 #include "firmware/diagnostics.hpp"
+#include "firmware/frame_security.hpp"
 #include "firmware/gap_passage.hpp"
 #include "firmware/leader_planner.hpp"
 #include "firmware/obstacle_detection.hpp"
@@ -43,6 +44,11 @@ struct BroadcastInputs {
 
 class Broadcast {
  public:
+  // security: the swarm key's frame security (nullptr: no key, classic frames as they are).
+  explicit Broadcast(FrameSecurity* security) : security_(security) {}
+
+  // With a key every Secured message goes sealed (FrameSecurity::seal: CAN FD, freshness and
+  // MAC); a frame that cannot be sealed is not sent and is counted (diag.tx_unsealed).
   void send(hal::CanPort& can, const BroadcastInputs& in, const AgentConfig& cfg,
             Diagnostics& diag);
 
@@ -56,6 +62,8 @@ class Broadcast {
   void send_slot_assignments(hal::CanPort& can, const SwarmState& swarm, const AgentConfig& cfg,
                              Diagnostics& diag);
 
+  FrameSecurity* security_;
+  hal::Tick now_ = 0;  // the tick of the send() in progress: the freshness value's time
   Counters counters_;
   std::uint8_t assignment_frames_left_ = 0;  // SlotAssignment frames still to send
   std::uint8_t assignment_cursor_ = 0;

@@ -36,8 +36,14 @@ struct Diagnostics {
   // against obstacles): the obstacles' held, the neighbours' worst violation was minimised.
   std::uint32_t separation_infeasible = 0;
 
+  // Frame security (issue 12; per reason in FrameSecurity's counters): received frames that
+  // did not open (no state changed by them), frames not sent because they could not be
+  // sealed, and CAN FD frames heard by a node without a swarm key.
+  std::uint32_t rx_unauthentic = 0;
+  std::uint32_t tx_unsealed = 0;
+  std::uint32_t rx_fd_without_key = 0;
   std::uint32_t rejected_total() const {
-    std::uint32_t n = rx_own_id + rx_foreign_id + rx_repeated;
+    std::uint32_t n = rx_own_id + rx_foreign_id + rx_repeated + rx_unauthentic + rx_fd_without_key;
     for (std::uint32_t r : rx_rejected) n += r;
     return n;
   }

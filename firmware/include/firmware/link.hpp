@@ -12,6 +12,7 @@
 
 #include "firmware/agent_config.hpp"
 #include "firmware/diagnostics.hpp"
+#include "firmware/frame_security.hpp"
 #include "firmware/membership.hpp"
 #include "firmware/neighbour_table.hpp"
 #include "firmware/shape.hpp"
@@ -47,9 +48,15 @@ Shape current_shape(const hal::LocalizationFix& fix, const NeighbourView& others
 
 class Link {
  public:
-  explicit Link(std::uint8_t agent_count) { members_.reset(agent_count); }
+  // security: the swarm key's frame security, shared with the broadcast (nullptr: no key,
+  // classic frames only).
+  Link(std::uint8_t agent_count, FrameSecurity* security) : security_(security) {
+    members_.reset(agent_count);
+  }
 
-  // Reads the port until it is empty or kMaxRxFramesPerStep frames were taken.
+  // Reads the port until it is empty or kMaxRxFramesPerStep frames were taken. With a key,
+  // every frame is opened (FrameSecurity::open) before it is decoded; one that does not open
+  // is counted and changes nothing.
   void receive(hal::CanPort& can, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
                Diagnostics& diag);
   // Once per step, after receive().
@@ -70,6 +77,10 @@ class Link {
   void dispatch(const can::Message& m, hal::Tick now, const AgentConfig& cfg, SwarmState& swarm,
                 Diagnostics& diag);
 
+  // The 8-byte block to decode, or false (counted) for a frame that must not be used.
+  bool open(const can::WireFrame& in, hal::Tick now, can::Frame& out, Diagnostics& diag);
+
+  FrameSecurity* security_;
   NeighbourTable table_;
   Membership members_;  // who is in the swarm, and in this episode (membership.hpp)
 };

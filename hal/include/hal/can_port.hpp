@@ -13,13 +13,15 @@ struct CanCounters {
   std::uint32_t bus_errors = 0;  // error frames, bus-off, driver errors
 };
 
-// Non-blocking CAN port of fixed-size classic frames.
+// Non-blocking port of a CAN FD controller: classic and CAN FD frames (can::WireFrame), as a
+// CAN FD controller sends and receives both. Without a swarm key the controller sends only
+// classic frames; with one, the secured messages go as CAN FD (docs/PROTOCOL.md).
 class CanPort {
  public:
   // Queues a frame; false (and tx_dropped counted) when the transmit queue is full.
-  virtual bool send(const can::Frame& frame) = 0;
+  virtual bool send(const can::WireFrame& frame) = 0;
   // Takes the oldest received frame; false when none is pending.
-  virtual bool receive(can::Frame& frame) = 0;
+  virtual bool receive(can::WireFrame& frame) = 0;
   virtual CanCounters counters() const = 0;
 
  protected:

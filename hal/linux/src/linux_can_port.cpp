@@ -224,7 +224,38 @@ bool LinuxCanPort::write_raw(const void* buf, std::size_t len) {
   return false;
 }
 
-bool LinuxCanPort::send(const can::Frame& frame) {
+bool LinuxCanPort::send(const can::WireFrame& frame) {
+  if (!frame.fd) return send_classic(frame.classic());
+  FdFrame f;
+  f.id = frame.id;
+  f.extended = frame.extended;
+  f.brs = true;  // the swarm's FD frames switch to the data rate (can::kDataBitrateBps)
+  f.len = frame.len > kFdMaxData ? static_cast<std::uint8_t>(kFdMaxData) : frame.len;
+  std::memcpy(f.data.data(), frame.data.data(), f.len);
+  return send_fd(f);
+}
+
+bool LinuxCanPort::receive(can::WireFrame& frame) {
+  FdFrame raw;
+  for (;;) {
+    const Got g = read_one(raw);
+    if (g == Got::Nothing) return false;
+    if (g == Got::Fd && !fd_frames_) {
+      ++stats_.ignored_rx;
+      continue;
+    }
+    frame = can::WireFrame{};
+    frame.id = raw.id;
+    frame.extended = raw.extended;
+    frame.fd = g == Got::Fd;
+    frame.len = !frame.fd && raw.len > can::kMaxDlc ? can::kMaxDlc : raw.len;
+    std::memcpy(frame.data.data(), raw.data.data(), frame.len);
+    ++counters_.rx_frames;
+    return true;
+  }
+}
+
+bool LinuxCanPort::send_classic(const can::Frame& frame) {
   can_frame f{};
   f.can_id =
       frame.extended ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
@@ -263,7 +294,7 @@ bool LinuxCanPort::send_wait(const can::Frame& frame, int timeout_ms) {
   const std::int64_t deadline = now_ms() + timeout_ms;
   for (;;) {
     const std::uint32_t dropped = counters_.tx_dropped;
-    if (send(frame)) return true;
+    if (send_classic(frame)) return true;
     const int e = stats_.last_errno;
     if ((e != ENOBUFS && e != EAGAIN) || now_ms() >= deadline) return false;
     counters_.tx_dropped = dropped;  // a retry, not a loss
@@ -436,7 +467,7 @@ std::size_t LinuxCanPort::send_batch(std::span<const can::Frame> frames, int tim
   return sent;
 }
 
-bool LinuxCanPort::receive(can::Frame& frame) {
+bool LinuxCanPort::receive_classic(can::Frame& frame) {
   FdFrame raw;
   for (;;) {
     const Got g = read_one(raw);

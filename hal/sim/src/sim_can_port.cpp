@@ -4,7 +4,7 @@
 
 namespace swarm::hal::sim {
 
-bool SimCanPort::send(const can::Frame& frame) {
+bool SimCanPort::send(const can::WireFrame& frame) {
   if (tx_count_ == kTxQueueCapacity) {
     ++counters_.tx_dropped;
     return false;
@@ -21,7 +21,7 @@ void SimCanPort::pop_tx_head() {
   --tx_count_;
 }
 
-bool SimCanPort::receive(can::Frame& frame) {
+bool SimCanPort::receive(can::WireFrame& frame) {
   if (rx_count_ == 0) return false;
   frame = rx_[rx_head_];
   rx_head_ = (rx_head_ + 1) % kRxQueueCapacity;
@@ -30,7 +30,7 @@ bool SimCanPort::receive(can::Frame& frame) {
   return true;
 }
 
-bool SimCanPort::deliver(const can::Frame& frame) {
+bool SimCanPort::deliver(const can::WireFrame& frame) {
   if (rx_count_ == kRxQueueCapacity) {
     ++counters_.rx_dropped;
     return false;

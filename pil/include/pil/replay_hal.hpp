@@ -15,8 +15,10 @@ namespace swarm::pil {
 
 class ReplayCanPort final : public hal::CanPort {
  public:
-  bool send(const can::Frame& frame) override;
-  bool receive(can::Frame& frame) override;
+  // The trace holds classic frames (tick_record.hpp): a CAN FD frame is refused and counted
+  // as a refused send, as a full mailbox would be.
+  bool send(const can::WireFrame& frame) override;
+  bool receive(can::WireFrame& frame) override;
   hal::CanCounters counters() const override { return counters_; }
 
   // Before a step: the frames to hand out, the counters and the free mailboxes of the tick.

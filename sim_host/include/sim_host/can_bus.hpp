@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "can_protocol/bus_timing.hpp"
 #include "can_protocol/frame.hpp"
 #include "hal/sim/sim_can_port.hpp"
 
@@ -50,17 +51,31 @@ std::string frame_wire_bits(const can::Frame& frame);
 // Duration of `bits` bit times in ns, rounded to the nearest ns (halves up).
 std::uint64_t bits_to_ns(std::uint64_t bits, std::uint32_t bitrate_bps);
 
+// A frame as the bus carries it: classic (frame_bits above) or CAN FD (fd_frame_bits.hpp,
+// with the bit-rate switch: arbitration and the bits after the data phase at the nominal
+// rate, ESI to the CRC delimiter at the data rate).
+struct WireTiming {
+  std::uint32_t bits = 0;        // every bit time, interframe space included
+  std::uint32_t stuff_bits = 0;  // dynamic stuff bits among them
+  std::uint64_t ns = 0;          // time on the bus
+};
+WireTiming wire_timing(const can::WireFrame& frame, std::uint32_t nominal_bps,
+                       std::uint32_t data_bps);
+
 // True when `a` wins arbitration against `b`: the first differing bit of the arbitration
 // fields (identifier, RTR or SRR, IDE, extended identifier, RTR) is dominant in `a`. So a
 // standard frame beats an extended frame with the same 11 leading identifier bits. Identical
 // arbitration fields (same ID and format) are a tie: false both ways.
-bool wins_arbitration(const can::Frame& a, const can::Frame& b);
+// A CAN FD frame's RRS sits where a classic data frame's RTR does (both dominant), so the rule
+// is the same for both kinds.
+bool wins_arbitration(const can::WireFrame& a, const can::WireFrame& b);
 
 // --- the bus ----------------------------------------------------------------------------------
 
 struct CanBusConfig {
-  std::uint32_t bitrate_bps = 1'000'000;
-  std::size_t external_queue_capacity = 256;  // frames inject()ed but not yet sent
+  std::uint32_t bitrate_bps = can::kNominalBitrateBps;    // nominal (arbitration) rate
+  std::size_t external_queue_capacity = 256;              // frames inject()ed but not yet sent
+  std::uint32_t data_bitrate_bps = can::kDataBitrateBps;  // CAN FD data phase (BRS)
 };
 
 // Faults the bus model applies (sim_host/fault_injector.hpp implements them from the
@@ -117,7 +132,7 @@ inline constexpr std::size_t kExternalSender = std::numeric_limits<std::size_t>:
 
 // One frame as the bus completed it, in bus order: what the candump log records.
 struct DeliveredFrame {
-  can::Frame frame;
+  can::WireFrame frame;
   std::size_t sender = 0;      // index into the ports of transfer(), or kExternalSender
   std::uint64_t t_end_ns = 0;  // end of its interframe space
 
@@ -177,7 +192,7 @@ class CanBus {
   // Queues a frame of an external node (e.g. a SocketCAN mirror). It competes in arbitration
   // like a port, from the next transfer() on; among identical arbitration fields the ports
   // go first. False (and counted) when the external queue is full.
-  bool inject(const can::Frame& frame);
+  bool inject(const can::WireFrame& frame);
 
   // Installs the faults the bus applies from the next transfer() on (nullptr: none); the
   // caller keeps the object alive.
@@ -225,11 +240,11 @@ class CanBus {
     std::size_t tracked = 0;  // sum of batches[].count
   };
   struct ExternalEntry {
-    can::Frame frame;
+    can::WireFrame frame;
     std::optional<std::uint64_t> seen_ns;
   };
   struct InFlight {
-    can::Frame frame;
+    can::WireFrame frame;
     std::size_t sender;
     std::uint64_t start_ns;
     std::uint64_t end_ns;
@@ -255,7 +270,7 @@ class CanBus {
   BusFaults* faults_ = nullptr;
   std::vector<NodeErrorState> errors_;
   std::vector<BusOffEpisode> bus_off_;
-  std::vector<can::Frame> babble_;  // each node's babble frame of the current arbitration
+  std::vector<can::WireFrame> babble_;  // each node's babble frame of the current arbitration
 };
 
 }  // namespace swarm::sim

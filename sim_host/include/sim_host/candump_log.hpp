@@ -7,8 +7,11 @@
 // The timestamp is the simulated end of the frame, t_end_ns, truncated to whole microseconds:
 // 10-digit zero-padded seconds, 6-digit microseconds. Identifiers are 8 uppercase hex digits
 // when extended, 3 when standard; data bytes are uppercase hex, DLC 0 gives "ID#", a DLC of
-// 9..15 prints 8 bytes and "_X". The line is tools/candump_format.hpp's format_candump_line(),
-// the one formatter of the project, whose parser its readers use.
+// 9..15 prints 8 bytes and "_X". A CAN FD frame (the secured frames of a scenario with a
+// swarm key) prints in candump's FD form, "0C400005##1" then its 12 data bytes: flags 1 is
+// BRS, as the bus model times it (data phase at can::kDataBitrateBps). The line is
+// tools/candump_format.hpp's format_candump_line(), the one formatter of the project, whose parser
+// its readers use.
 #include <cstdint>
 #include <fstream>
 #include <memory>
@@ -32,7 +35,7 @@ class CandumpLogWriter {
   CandumpLogWriter(std::ostream& out, std::string iface);
 
   // Appends one line; throws std::runtime_error when the stream has failed.
-  void write(const can::Frame& frame, std::uint64_t t_ns);
+  void write(const can::WireFrame& frame, std::uint64_t t_ns);
   void write(const DeliveredFrame& d) { write(d.frame, d.t_end_ns); }
   void write(std::span<const DeliveredFrame> frames);
   // Pushes buffered lines to the file (or the caller's stream); throws when that fails.

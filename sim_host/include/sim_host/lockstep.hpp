@@ -30,9 +30,10 @@ class BusGateway {
  public:
   virtual ~BusGateway() = default;
   // Must not lose a frame: waits for buffer space; false (error() says why) if it cannot.
-  virtual bool send(std::span<const can::Frame> frames) = 0;
+  // Classic and CAN FD frames (the secured frames of a keyed scenario).
+  virtual bool send(std::span<const can::WireFrame> frames) = 0;
   // Up to `max` frames others put on the interface since the last call.
-  virtual void receive(std::vector<can::Frame>& out, std::size_t max) = 0;
+  virtual void receive(std::vector<can::WireFrame>& out, std::size_t max) = 0;
   // Error frames and kernel drops seen so far.
   virtual hal::CanCounters counters() const = 0;
   virtual std::string error() const = 0;
@@ -112,7 +113,7 @@ class GatewayPump {
  private:
   BusGateway& gateway_;
   std::size_t max_in_;
-  std::vector<can::Frame> in_, out_;
+  std::vector<can::WireFrame> in_, out_;
   std::uint32_t bus_errors_seen_ = 0;
   GatewayStats stats_;
 };

@@ -101,7 +101,7 @@ class TraceRecorder {
   std::uint32_t ticks_ = 0;
   std::unique_ptr<swarm::pil::TickInputs> in_;
   std::unique_ptr<swarm::pil::TickOutputs> out_;
-  std::vector<can::Frame> tx_before_;
+  std::vector<can::WireFrame> tx_before_;
   std::uint32_t commands_before_ = 0;
   std::uint64_t rx_total_ = 0;
   std::uint64_t tx_total_ = 0;

@@ -48,6 +48,8 @@ class AgentView {
   virtual const fw::ControllerStatus& status() const = 0;
   virtual const fw::Diagnostics& diagnostics() const = 0;
   virtual const fw::SlotTable& slots() const = 0;
+  // The agent's frame security with its counters; nullptr without a swarm key.
+  virtual const fw::FrameSecurity* security() const { return nullptr; }
 
  protected:
   ~AgentView() = default;

@@ -24,8 +24,8 @@ class SocketCanGateway final : public BusGateway {
   // filter: All (every data frame joins the simulated bus, as every frame on a real bus
   // occupies it) or Swarm (only the swarm's identifier space).
   bool open(const std::string& iface, hal::socketcan::Filter filter, std::string& error);
-  bool send(std::span<const can::Frame> frames) override;
-  void receive(std::vector<can::Frame>& out, std::size_t max) override;
+  bool send(std::span<const can::WireFrame> frames) override;
+  void receive(std::vector<can::WireFrame>& out, std::size_t max) override;
   hal::CanCounters counters() const override { return port_.counters(); }
   std::string error() const override { return error_; }
   std::uint64_t echoed() const override { return port_.stats().own_echoes; }
@@ -39,6 +39,7 @@ class SocketCanGateway final : public BusGateway {
   nlohmann::json kernel_json() const;
 
  private:
+  std::vector<can::Frame> classic_;  // send()'s classic batch, reused
   struct KernelCounters {
     std::uint64_t tx_packets = 0, tx_dropped = 0, rx_packets = 0, rx_dropped = 0;
     std::uint64_t backlog_drops = 0;

@@ -105,10 +105,15 @@ class LinuxCanPort final : public CanPort {
   const std::string& name() const { return name_; }
 
   // hal::CanPort. send() never blocks: false (tx_dropped counted) when the kernel has no
-  // buffer space or the interface is down. receive() hands on classic data frames only.
-  bool send(const can::Frame& frame) override;
-  bool receive(can::Frame& frame) override;
+  // buffer space or the interface is down. A CAN FD frame goes as CAN FD (refused and counted
+  // when the port was opened without FD). receive() hands on classic data frames, and CAN FD
+  // data frames when the port was opened with FD enabled.
+  bool send(const can::WireFrame& frame) override;
+  bool receive(can::WireFrame& frame) override;
   CanCounters counters() const override { return counters_; }
+  // Classic frames only (FD frames are skipped and counted as ignored_rx).
+  bool send_classic(const can::Frame& frame);
+  bool receive_classic(can::Frame& frame);
 
   // For links that must not lose a frame (the lockstep's SYNC and plant link): retries while
   // the kernel reports no buffer space, up to timeout_ms; false on timeout or a hard error.

@@ -18,28 +18,30 @@ class SimCanPort final : public CanPort {
   // --- firmware side -----------------------------------------------------------------------
   // The transmit queue is kept in identifier order (lowest first, FIFO among equal IDs), as a
   // controller with prioritised mailboxes would present frames to arbitration.
-  bool send(const can::Frame& frame) override;
-  bool receive(can::Frame& frame) override;
+  bool send(const can::WireFrame& frame) override;
+  bool receive(can::WireFrame& frame) override;
   CanCounters counters() const override { return counters_; }
 
   // --- bus side ------------------------------------------------------------------------------
   bool tx_pending() const { return tx_count_ > 0; }
-  const can::Frame& tx_head() const { return tx_[0]; }
+  const can::WireFrame& tx_head() const { return tx_[0]; }
   void pop_tx_head();
   // Delivers a frame received from the bus; false (and rx_dropped counted) when full.
-  bool deliver(const can::Frame& frame);
+  bool deliver(const can::WireFrame& frame);
   std::size_t tx_depth() const { return tx_count_; }
   std::size_t rx_depth() const { return rx_count_; }
   // Read-only peeks for recorders (processor-in-the-loop traces): the k-th frame of the
   // transmit queue in arbitration order, and the k-th oldest frame waiting to be received.
-  const can::Frame& tx_frame(std::size_t k) const { return tx_[k]; }
-  const can::Frame& rx_frame(std::size_t k) const { return rx_[(rx_head_ + k) % kRxQueueCapacity]; }
+  const can::WireFrame& tx_frame(std::size_t k) const { return tx_[k]; }
+  const can::WireFrame& rx_frame(std::size_t k) const {
+    return rx_[(rx_head_ + k) % kRxQueueCapacity];
+  }
   void count_bus_error() { ++counters_.bus_errors; }
 
  private:
-  std::array<can::Frame, kTxQueueCapacity> tx_{};
+  std::array<can::WireFrame, kTxQueueCapacity> tx_{};
   std::size_t tx_count_ = 0;
-  std::array<can::Frame, kRxQueueCapacity> rx_{};
+  std::array<can::WireFrame, kRxQueueCapacity> rx_{};
   std::size_t rx_head_ = 0;
   std::size_t rx_count_ = 0;
   CanCounters counters_{};

@@ -10,8 +10,8 @@ namespace swarm::hal::sim {
 
 // Inserts `frame` into frames[0..count) after every frame with an identifier <= its own.
 // The caller has checked that frames has room for count + 1 entries.
-template <typename Frames>
-void insert_in_tx_order(Frames& frames, std::size_t count, const can::Frame& frame) {
+template <typename Frames, typename Frame>
+void insert_in_tx_order(Frames& frames, std::size_t count, const Frame& frame) {
   std::size_t pos = count;
   while (pos > 0 && frames[pos - 1].id > frame.id) {
     frames[pos] = frames[pos - 1];

@@ -1,8 +1,8 @@
-#include "fd_bits.hpp"
+#include "sim_host/fd_frame_bits.hpp"
 
 #include "can_protocol/bus_timing.hpp"
 
-namespace swarm::busload {
+namespace swarm::sim {
 
 namespace {
 
@@ -78,4 +78,4 @@ FdBits fd_frame_bits(std::uint32_t id, bool extended, std::span<const std::uint8
   return r;
 }
 
-}  // namespace swarm::busload
+}  // namespace swarm::sim

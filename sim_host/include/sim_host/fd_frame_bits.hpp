@@ -9,7 +9,7 @@
 #include <span>
 #include <vector>
 
-namespace swarm::busload {
+namespace swarm::sim {
 
 struct FdBits {
   std::uint32_t total = 0;        // every bit, interframe space included
@@ -28,4 +28,4 @@ FdBits fd_frame_bits(std::uint32_t id, bool extended, std::span<const std::uint8
 std::uint32_t dynamic_stuff_bits(std::span<const std::uint8_t> bits,
                                  std::vector<std::uint32_t>* at = nullptr);
 
-}  // namespace swarm::busload
+}  // namespace swarm::sim
