@@ -53,3 +53,13 @@ swarm_gtest(swarm_attack_test integration swarm_attack_test.cpp)
 target_link_libraries(swarm_attack_test PRIVATE sim_host firmware can_protocol)
 target_compile_definitions(swarm_attack_test
                            PRIVATE SWARM_SECURED_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/secured_v_flight_5.toml")
+
+# frames.log of a keyed run in candump -L CAN FD form: python-can reads it, swarm_decode
+# with and without --key decodes it, a flipped MAC bit fails exactly its frame.
+add_test(NAME security.secured_frames_log
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/secured_log_test.py
+                 --sim $<TARGET_FILE:swarm_sim> --decoder $<TARGET_FILE:swarm_decode>
+                 --scenario ${PROJECT_SOURCE_DIR}/scenarios/secured_v_flight_5.toml
+                 --key ${PROJECT_SOURCE_DIR}/scenarios/keys/test_swarm.key
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/secured_frames_log)
+set_tests_properties(security.secured_frames_log PROPERTIES LABELS integration)
