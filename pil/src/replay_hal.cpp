@@ -21,12 +21,12 @@ bool ReplayCanPort::receive(can::WireFrame& frame) {
 
 bool ReplayCanPort::send(const can::WireFrame& frame) {
   const std::size_t free = in_ == nullptr ? 0 : in_->tx_free;
-  if (frame.fd || tx_count_ >= free || tx_count_ >= tx_.size()) {
+  if (tx_count_ >= free || tx_count_ >= tx_.size()) {
     ++counters_.tx_dropped;
     ++tx_refused_;
     return false;
   }
-  hal::sim::insert_in_tx_order(tx_, tx_count_, frame.classic());  // as the simulator's port does
+  hal::sim::insert_in_tx_order(tx_, tx_count_, frame);  // as the simulator's port does
   ++tx_count_;
   ++counters_.tx_frames;
   return true;

@@ -14,7 +14,7 @@ void inputs_from(const hal::sim::SimHal& node, TickInputs& in) {
   in.counters = node.can.counters();
   in.tx_free = static_cast<std::uint8_t>(hal::sim::kTxQueueCapacity - node.can.tx_depth());
   const std::size_t waiting = node.can.rx_depth();
-  for (std::size_t k = 0; k < waiting; ++k) in.rx[k] = node.can.rx_frame(k).classic();
+  for (std::size_t k = 0; k < waiting; ++k) in.rx[k] = node.can.rx_frame(k);
   in.rx_count = static_cast<std::uint16_t>(waiting);
 }
 

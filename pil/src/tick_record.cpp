@@ -6,6 +6,7 @@ namespace swarm::pil {
 namespace {
 
 constexpr std::uint32_t kExtendedBit = 0x80000000u;
+constexpr std::uint32_t kFdBit = 0x40000000u;
 constexpr std::uint32_t kIdMask = 0x1FFFFFFFu;
 constexpr std::uint16_t kRunBit = 0x8000u;
 constexpr std::size_t kMaxToken = 0x7FFFu;
@@ -32,19 +33,26 @@ void read_counters(Reader& r, hal::CanCounters& c) {
 
 }  // namespace
 
-void write_frame(Writer& w, const can::Frame& f) {
-  w.u32((f.id & kIdMask) | (f.extended ? kExtendedBit : 0u));
-  w.u8(f.dlc);
-  w.bytes(f.data.data(), f.data.size());
+void write_frame(Writer& w, const can::WireFrame& f) {
+  w.u32((f.id & kIdMask) | (f.extended ? kExtendedBit : 0u) | (f.fd ? kFdBit : 0u));
+  w.u8(f.len);
+  // Classic: all 8 data bytes, as before CAN FD; CAN FD: its length.
+  w.bytes(f.data.data(),
+          f.fd ? (f.len > can::kMaxFdBytes ? can::kMaxFdBytes : f.len) : can::kMaxDlc);
 }
 
-bool read_frame(Reader& r, can::Frame& f) {
+bool read_frame(Reader& r, can::WireFrame& f) {
   const std::uint32_t id = r.u32();
+  f = can::WireFrame{};
   f.extended = (id & kExtendedBit) != 0;
+  f.fd = (id & kFdBit) != 0;
   f.id = id & kIdMask;
-  f.dlc = r.u8();
-  r.bytes(f.data.data(), f.data.size());
-  if (id & ~(kIdMask | kExtendedBit) || f.dlc > can::kMaxDlc) r.fail();
+  f.len = r.u8();
+  if (id & ~(kIdMask | kExtendedBit | kFdBit) || f.len > (f.fd ? can::kMaxFdBytes : can::kMaxDlc)) {
+    r.fail();
+    return false;
+  }
+  r.bytes(f.data.data(), f.fd ? f.len : can::kMaxDlc);
   return r.ok();
 }
 

@@ -38,9 +38,9 @@ void print_outputs(const char* who, const swarm::pil::TickOutputs& o) {
       static_cast<double>(o.setpoint.heading_rad), static_cast<unsigned>(o.tx_count),
       static_cast<unsigned>(o.tx_refused));
   for (std::size_t i = 0; i < o.tx_count; ++i) {
-    const swarm::can::Frame& f = o.tx[i];
-    std::printf("    %08X#", static_cast<unsigned>(f.id));
-    for (std::size_t b = 0; b < f.dlc && b < f.data.size(); ++b) {
+    const swarm::can::WireFrame& f = o.tx[i];
+    std::printf(f.fd ? "    %08X##1" : "    %08X#", static_cast<unsigned>(f.id));
+    for (std::size_t b = 0; b < f.bytes() && b < f.data.size(); ++b) {
       std::printf("%02X", static_cast<unsigned>(f.data[b]));
     }
     std::printf("\n");

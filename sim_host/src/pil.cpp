@@ -76,13 +76,6 @@ TraceRecorder::TraceRecorder(const Simulation& sim, std::size_t agent_index, rep
 
 void TraceRecorder::before_step(const Simulation& sim) {
   const hal::sim::SimHal& h = sim.node_hal(index_);
-  for (std::size_t k = 0; k < h.can.rx_depth(); ++k) {
-    if (h.can.rx_frame(k).fd) {
-      throw std::runtime_error(
-          "pil: the trace format holds classic frames only; a run with CAN FD frames (a "
-          "scenario with a [security] key) cannot be recorded");
-    }
-  }
   replay::inputs_from(h, *in_);  // rx trimmed to what was taken, after the step
   tx_before_.clear();
   for (std::size_t k = 0; k < h.can.tx_depth(); ++k) tx_before_.push_back(h.can.tx_frame(k));
@@ -110,8 +103,7 @@ void TraceRecorder::after_step(const Simulation& sim) {
       ++old;
       continue;
     }
-    if (f.fd) throw std::runtime_error("pil: the trace format holds classic frames only");
-    out.tx[out.tx_count++] = f.classic();
+    out.tx[out.tx_count++] = f;
   }
   const std::uint32_t accepted = c.tx_frames - in.counters.tx_frames;
   if (old != tx_before_.size() || accepted != out.tx_count) {
@@ -279,11 +271,12 @@ std::optional<Difference> first_difference(const replay::TickOutputs& e,
   }
   const std::size_t n = std::min(e.tx_count, a.tx_count);
   for (std::size_t i = 0; i < n; ++i) {
-    const can::Frame& x = e.tx[i];
-    const can::Frame& y = a.tx[i];
+    const can::WireFrame& x = e.tx[i];
+    const can::WireFrame& y = a.tx[i];
     const std::string at = "tx[" + std::to_string(i) + "]";
     if (x.id != y.id) return Difference{at + ".id", hex32(x.id), hex32(y.id)};
-    if (x.dlc != y.dlc) return Difference{at + ".dlc", num(x.dlc), num(y.dlc)};
+    if (x.fd != y.fd) return Difference{at + ".fd", num(x.fd), num(y.fd)};
+    if (x.len != y.len) return Difference{at + ".dlc", num(x.len), num(y.len)};
     if (x.extended != y.extended) {
       return Difference{at + ".extended", num(x.extended), num(y.extended)};
     }
@@ -358,7 +351,9 @@ std::vector<ModeSpan> mode_spans(const TraceFile& trace) {
     const replay::TickOutputs& o = trace.outputs[k];
     for (std::size_t i = 0; i < o.tx_count; ++i) {
       can::Message m;
-      if (can::decode(o.tx[i], m) != can::Status::Ok || m.type != can::MessageType::AgentMotion) {
+      can::Frame block = o.tx[i].classic();  // a secured frame's first 8 bytes are the block
+      block.dlc = o.tx[i].fd ? can::kMaxDlc : block.dlc;
+      if (can::decode(block, m) != can::Status::Ok || m.type != can::MessageType::AgentMotion) {
         continue;
       }
       if (spans.empty() || spans.back().mode != m.motion.mode) {

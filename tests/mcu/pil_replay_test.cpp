@@ -201,9 +201,9 @@ TEST(PilCompare, FindsASingleFlippedBitAndNamesTheField) {
   a.setpoint = {1.0f, 2.0f, 0.5f};
   a.tx_count = 2;
   a.tx[0].id = 0x0C800001;
-  a.tx[0].dlc = 8;
+  a.tx[0].len = 8;
   a.tx[1].id = 0x0C840001;
-  a.tx[1].dlc = 8;
+  a.tx[1].len = 8;
   replay::TickOutputs b = a;
   EXPECT_FALSE(pil::first_difference(a, b).has_value());
   b.tx[1].data[5] ^= 0x10;

@@ -15,8 +15,6 @@ namespace swarm::pil {
 
 class ReplayCanPort final : public hal::CanPort {
  public:
-  // The trace holds classic frames (tick_record.hpp): a CAN FD frame is refused and counted
-  // as a refused send, as a full mailbox would be.
   bool send(const can::WireFrame& frame) override;
   bool receive(can::WireFrame& frame) override;
   hal::CanCounters counters() const override { return counters_; }
@@ -32,7 +30,7 @@ class ReplayCanPort final : public hal::CanPort {
   const TickInputs* in_ = nullptr;
   std::size_t next_rx_ = 0;
   hal::CanCounters counters_{};
-  std::array<can::Frame, kMaxTxFramesPerTick> tx_{};
+  std::array<can::WireFrame, kMaxTxFramesPerTick> tx_{};
   std::size_t tx_count_ = 0;
   std::size_t tx_refused_ = 0;
 };

@@ -22,7 +22,8 @@
 //              in the order the transmit mailboxes present them to arbitration (identifier
 //              order, first come first among equal identifiers);
 //            u16 tx_refused: sends refused (no free mailbox)
-//   frame    13 bytes: u32 identifier (bit 31 set = extended), u8 dlc, 8 data bytes (all 8)
+//   frame    u32 identifier (bit 31 set = extended, bit 30 set = CAN FD), u8 length (classic:
+//            the DLC, then 8 data bytes, all 8; CAN FD: 0..64 data bytes, then that many)
 //   beams    tokens until kRangeBeams beams are told: u16 (0x8000 | n) then one f32 for a run
 //            of n >= 3 bit-identical beams, or u16 n then n f32 (an open sky is one token)
 #include <array>
@@ -44,7 +45,7 @@ namespace swarm::pil {
 // recorder must not exceed (sim_host/src/pil.cpp checks at compile time).
 inline constexpr std::size_t kMaxRxFramesPerTick = 256;
 inline constexpr std::size_t kMaxTxFramesPerTick = 32;
-inline constexpr std::size_t kFrameBytes = 13;
+inline constexpr std::size_t kFrameBytes = 13;  // a classic frame; a CAN FD frame 5 + length
 
 struct TickInputs {
   hal::Tick tick = 0;
@@ -53,7 +54,7 @@ struct TickInputs {
   hal::CanCounters counters{};
   std::uint8_t tx_free = 0;
   std::uint16_t rx_count = 0;
-  std::array<can::Frame, kMaxRxFramesPerTick> rx{};
+  std::array<can::WireFrame, kMaxRxFramesPerTick> rx{};
 };
 
 struct TickOutputs {
@@ -61,12 +62,12 @@ struct TickOutputs {
   std::uint8_t motion_commands = 0;
   hal::MotionSetpoint setpoint{};
   std::uint16_t tx_count = 0;
-  std::array<can::Frame, kMaxTxFramesPerTick> tx{};
+  std::array<can::WireFrame, kMaxTxFramesPerTick> tx{};
   std::uint16_t tx_refused = 0;
 };
 
-void write_frame(Writer& w, const can::Frame& f);
-bool read_frame(Reader& r, can::Frame& f);
+void write_frame(Writer& w, const can::WireFrame& f);
+bool read_frame(Reader& r, can::WireFrame& f);
 void write_beams(Writer& w, std::span<const float> beams);
 // Reads exactly beams.size() beams; false when the tokens are malformed or too short.
 bool read_beams(Reader& r, std::span<float> beams);

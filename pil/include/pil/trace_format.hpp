@@ -45,7 +45,7 @@ inline constexpr std::array<std::uint8_t, 8> kResultMagic = {'S', 'W', 'P', 'I',
 //    version), the result header names the digest of the block the image flew.
 // 7: the tick record of tick_record.hpp, the hosted nodes' plant link's too (13-byte frames,
 //    run-length coded beams, the frames the controller took among the outputs).
-inline constexpr std::uint16_t kFormatVersion = 7;
+inline constexpr std::uint16_t kFormatVersion = 8;  // 8: frames may be CAN FD (tick_record.hpp)
 
 struct TraceHeader {
   std::uint32_t tick_period_us = 0;
