@@ -12,14 +12,14 @@ void ReplayCanPort::load(const TickInputs& in) {
   tx_refused_ = 0;
 }
 
-bool ReplayCanPort::receive(can::Frame& frame) {
+bool ReplayCanPort::receive(can::WireFrame& frame) {
   if (in_ == nullptr || next_rx_ >= in_->rx_count) return false;
   frame = in_->rx[next_rx_++];
   ++counters_.rx_frames;
   return true;
 }
 
-bool ReplayCanPort::send(const can::Frame& frame) {
+bool ReplayCanPort::send(const can::WireFrame& frame) {
   const std::size_t free = in_ == nullptr ? 0 : in_->tx_free;
   if (tx_count_ >= free || tx_count_ >= tx_.size()) {
     ++counters_.tx_dropped;

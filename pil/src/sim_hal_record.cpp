@@ -19,7 +19,7 @@ void inputs_from(const hal::sim::SimHal& node, TickInputs& in) {
 }
 
 bool apply_outputs(const TickOutputs& out, hal::sim::SimHal& node) {
-  can::Frame f;
+  can::WireFrame f;
   for (std::uint16_t k = 0; k < out.rx_taken; ++k) {
     if (!node.can.receive(f)) return false;
   }

@@ -98,7 +98,7 @@ void TraceRecorder::after_step(const Simulation& sim) {
   out.setpoint = h.motion.setpoint();
   std::size_t old = 0;
   for (std::size_t k = 0; k < h.can.tx_depth(); ++k) {
-    const can::Frame& f = h.can.tx_frame(k);
+    const can::WireFrame& f = h.can.tx_frame(k);
     if (old < tx_before_.size() && f == tx_before_[old]) {
       ++old;
       continue;
@@ -271,11 +271,12 @@ std::optional<Difference> first_difference(const replay::TickOutputs& e,
   }
   const std::size_t n = std::min(e.tx_count, a.tx_count);
   for (std::size_t i = 0; i < n; ++i) {
-    const can::Frame& x = e.tx[i];
-    const can::Frame& y = a.tx[i];
+    const can::WireFrame& x = e.tx[i];
+    const can::WireFrame& y = a.tx[i];
     const std::string at = "tx[" + std::to_string(i) + "]";
     if (x.id != y.id) return Difference{at + ".id", hex32(x.id), hex32(y.id)};
-    if (x.dlc != y.dlc) return Difference{at + ".dlc", num(x.dlc), num(y.dlc)};
+    if (x.fd != y.fd) return Difference{at + ".fd", num(x.fd), num(y.fd)};
+    if (x.len != y.len) return Difference{at + ".dlc", num(x.len), num(y.len)};
     if (x.extended != y.extended) {
       return Difference{at + ".extended", num(x.extended), num(y.extended)};
     }
@@ -350,7 +351,9 @@ std::vector<ModeSpan> mode_spans(const TraceFile& trace) {
     const replay::TickOutputs& o = trace.outputs[k];
     for (std::size_t i = 0; i < o.tx_count; ++i) {
       can::Message m;
-      if (can::decode(o.tx[i], m) != can::Status::Ok || m.type != can::MessageType::AgentMotion) {
+      can::Frame block = o.tx[i].classic();  // a secured frame's first 8 bytes are the block
+      block.dlc = o.tx[i].fd ? can::kMaxDlc : block.dlc;
+      if (can::decode(block, m) != can::Status::Ok || m.type != can::MessageType::AgentMotion) {
         continue;
       }
       if (spans.empty() || spans.back().mode != m.motion.mode) {

@@ -15,8 +15,8 @@ namespace swarm::pil {
 
 class ReplayCanPort final : public hal::CanPort {
  public:
-  bool send(const can::Frame& frame) override;
-  bool receive(can::Frame& frame) override;
+  bool send(const can::WireFrame& frame) override;
+  bool receive(can::WireFrame& frame) override;
   hal::CanCounters counters() const override { return counters_; }
 
   // Before a step: the frames to hand out, the counters and the free mailboxes of the tick.
@@ -30,7 +30,7 @@ class ReplayCanPort final : public hal::CanPort {
   const TickInputs* in_ = nullptr;
   std::size_t next_rx_ = 0;
   hal::CanCounters counters_{};
-  std::array<can::Frame, kMaxTxFramesPerTick> tx_{};
+  std::array<can::WireFrame, kMaxTxFramesPerTick> tx_{};
   std::size_t tx_count_ = 0;
   std::size_t tx_refused_ = 0;
 };
