@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "can_protocol/message_set.hpp"
 #include "sim_host/run_recorder.hpp"
 #include "sim_host/simulation.hpp"
 
@@ -18,6 +19,27 @@ nlohmann::json time_or_null(double t) {
 }
 
 }  // namespace
+
+std::size_t acting_leader(const Simulation& sim, std::size_t previous) {
+  std::size_t best = previous;
+  int best_votes = -1;
+  for (std::size_t i = 0; i < sim.agents(); ++i) {
+    if (sim.crashed(i) || sim.agent(i).status().role != can::Role::Leader) continue;
+    int votes = 0;
+    for (std::size_t j = 0; j < sim.agents(); ++j) {
+      if (j != i && !sim.crashed(j) && sim.agent(j).status().leader == i + 1) ++votes;
+    }
+    if (votes > best_votes) {
+      best = i;
+      best_votes = votes;
+    }
+  }
+  return best;
+}
+
+void MissionMetrics::follow_leader(const Simulation& sim) {
+  leader_ = acting_leader(sim, leader_);
+}
 
 void MissionMetrics::init(const Simulation& sim) {
   const Scenario& s = sim.scenario();
@@ -50,8 +72,9 @@ void MissionMetrics::init(const Simulation& sim) {
 }
 
 void MissionMetrics::sample(const Simulation& sim) {
+  follow_leader(sim);
   errors_.resize(sim.agents());  // kept: no allocation per tick
-  for (std::size_t i = 0; i < errors_.size(); ++i) errors_[i] = slot_error_m(sim, i);
+  for (std::size_t i = 0; i < errors_.size(); ++i) errors_[i] = slot_error_m(sim, i, leader_);
   sample(sim, errors_);
 }
 
@@ -65,14 +88,15 @@ void MissionMetrics::sample(const Simulation& sim, std::span<const double> slot_
   double worst = 0.0;
   for (std::size_t i = 0; i < sim.agents(); ++i) {
     const Vec2 p = w.vehicle(i).position;
-    const double along = (p.x - start_x_) * route_ux_ + (p.y - start_y_) * route_uy_;
-    if (along < zone_end_) all_past = false;
-    if (along >= zone_begin_) any_in = true;
     path_[i] += std::hypot(p.x - last_x_[i], p.y - last_y_[i]);
     last_x_[i] = p.x;
     last_y_[i] = p.y;
-    // A crashed agent (a fault) is out of the mission: the survivors' figures are measured.
+    // A crashed agent (a fault) is out of the mission: the survivors' figures are measured
+    // (a wreck left before or inside the obstacles must not keep the swarm from leaving them).
     if (sim.crashed(i)) continue;
+    const double along = (p.x - start_x_) * route_ux_ + (p.y - start_y_) * route_uy_;
+    if (along < zone_end_) all_past = false;
+    if (along >= zone_begin_) any_in = true;
     const double err = slot_errors_m[i];
     max_slot_error_[i] = std::max(max_slot_error_[i], err);
     worst = std::max(worst, err);
@@ -104,7 +128,7 @@ void MissionMetrics::sample(const Simulation& sim, std::span<const double> slot_
     in_since_ = -1.0;
   }
   if (reform_t_ >= 0) after_reform_max_error_ = std::max(after_reform_max_error_, worst);
-  if (destination_t_ < 0 && sim.agent(0).status().route_done) destination_t_ = t;
+  if (destination_t_ < 0 && sim.agent(leader_).status().route_done) destination_t_ = t;
 }
 
 nlohmann::json MissionMetrics::json(const Simulation& sim) const {

@@ -56,19 +56,21 @@ class CsvLine {
 
 // slot_error_m() with the leader's pose and the V read once for all agents.
 struct SlotFrame {
-  explicit SlotFrame(const Simulation& sim)
-      : leader(sim.world().vehicle(0)),
+  SlotFrame(const Simulation& sim, std::size_t leader_index)
+      : index(leader_index),
+        leader(sim.world().vehicle(leader_index)),
         shape(formation_shape(sim.scenario())),
         c(std::cos(leader.heading_rad)),
         s(std::sin(leader.heading_rad)) {}
   double error_m(const Simulation& sim, std::size_t i) const {
-    if (i == 0) return 0.0;
+    if (i == index) return 0.0;
     const fw::Offset o =
         fw::slot_offset(sim.agent(i).slots().slot_of(static_cast<can::NodeId>(i + 1)), shape);
     const Vec2 slot{leader.position.x + c * o.forward_m - s * o.left_m,
                     leader.position.y + s * o.forward_m + c * o.left_m};
     return distance(sim.world().vehicle(i).position, slot);
   }
+  std::size_t index;
   const VehicleState& leader;
   fw::VShape shape;
   double c, s;
@@ -92,8 +94,8 @@ nlohmann::json RunRecorder::Stat::json() const {
           {"max", round_to(max, 1e-6)}};
 }
 
-double slot_error_m(const Simulation& sim, std::size_t i) {
-  return SlotFrame(sim).error_m(sim, i);
+double slot_error_m(const Simulation& sim, std::size_t i, std::size_t leader) {
+  return SlotFrame(sim, leader).error_m(sim, i);
 }
 
 RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
@@ -128,7 +130,8 @@ void RunRecorder::sample(const Simulation& sim) {
   const double t = sim.time_s();
   const World& w = sim.world();
   const std::size_t n = sim.agents();
-  const SlotFrame slots(sim);
+  mission_.follow_leader(sim);
+  const SlotFrame slots(sim, mission_.leader());
   // Per agent on the simulation's threads: what depends on agent i alone, and its closest
   // partner j > i (the first one, as a scan in (i, j) order finds it). Then merged in index
   // order below, so every sum, minimum and trace row comes out as a serial loop makes it.
@@ -183,7 +186,7 @@ void RunRecorder::sample(const Simulation& sim) {
     last_position_[i] = v.position;
     const double err = a.slot_error_m;
     const bool crashed = sim.crashed(i);
-    if (i > 0 && t >= options_.settle_s && !crashed) {
+    if (i > 0 && i != mission_.leader() && t >= options_.settle_s && !crashed) {
       slot_error_.add(err);
       slot_error_by_agent_[i].add(err);
     }
@@ -267,7 +270,8 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
   formation["by_agent"] = per_agent;
   double final_max = 0;
   for (std::size_t i = 1; i < sim.agents(); ++i)
-    final_max = std::max(final_max, slot_error_m(sim, i));
+    if (i != mission_.leader() && !sim.crashed(i))
+      final_max = std::max(final_max, slot_error_m(sim, i, mission_.leader()));
   formation["final_slot_error_max_m"] = round_to(final_max, 1e-6);
   m["formation"] = formation;
 

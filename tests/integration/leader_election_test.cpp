@@ -1,11 +1,12 @@
 // Leader loss (issue 11; docs/ALGORITHM.md "Leader loss"): the reference run (paper.toml, 5
 // agents) with the leader lost in V flight (transmitter silent 10..40 s, and crashed at 30 s
 // just before the gap), inside the gap with the queue behind it (silent from 36 s to the end)
-// and in Turn-Back (crashed at 62 s). Asserted from the simulation itself, not the metrics
-// (mission_metrics measures the V around agent 1): a new leader within offline_after plus a
-// tick, never two leaders among the agents whose frames reach the bus beyond one state period
-// after a partition heals, every bound kept, the survivors in the V around the new leader and
-// the new leader at the destination by the end.
+// and in Turn-Back (crashed at 62 s). The election is checked from the simulation itself (a
+// new leader within offline_after plus a tick, never two leaders among the agents whose frames
+// reach the bus beyond one state period after a partition heals); the formation and the
+// destination from metrics.json, which measures them around the acting leader
+// (mission_metrics.hpp): every bound kept, the survivors back in the V around the new leader
+// and the new leader at the destination.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,8 +34,6 @@ struct Flown {
   double elected_s = -1.0;            // first tick a survivor other than 1 leads
   double two_leaders_s = 0.0;         // time with two transmitting leaders (the healed partition)
   double two_leaders_silent_s = 0.0;  // time with two leaders, one of them silent (partition)
-  double reformed_s = -1.0;           // from here on every survivor within tolerance of its slot
-  double final_leader_error_m = 0.0;  // the last leader's distance to the destination
   int final_leaders = 0;              // transmitting leaders at the end
   int final_leader = 0;
   bool followers_agree = true;  // at the end every survivor follows leader()'s agent
@@ -45,9 +44,7 @@ Flown fly(const std::string& name, const Lost& lost) {
   RecorderOptions out;
   out.out_dir = swarm::test::out_dir("leader_" + name);
   out.trace = false;
-  const swarm::fw::VShape v = swarm::sim::formation_shape(s);
   Flown f;
-  double last_bad_s = 0.0;
   f.metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
     const double t = sim.time_s();
     int leaders = 0;
@@ -65,36 +62,21 @@ Flown fly(const std::string& name, const Lost& lost) {
     if (leaders > 1 && transmitting <= 1) f.two_leaders_silent_s += sim.dt_s();
     f.final_leaders = transmitting;
     f.final_leader = leader;
-    if (leader == 0 || leader == 1) return true;
-    // The true V around the leader that the survivors (not agent 1) fly in.
-    const auto& lv = sim.world().vehicle(static_cast<std::size_t>(leader - 1));
-    const auto& table = sim.controller(static_cast<std::size_t>(leader - 1)).slots();
-    bool ok = true;
-    for (std::size_t i = 1; i < sim.agents(); ++i) {
+    if (sim.tick() + 1 < sim.total_ticks() || leader == 0) return true;
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
       if (static_cast<int>(i) + 1 == leader || sim.crashed(i)) continue;
-      const auto o = swarm::fw::slot_offset(table.slot_of(static_cast<std::uint8_t>(i + 1)), v);
-      const double c = std::cos(lv.heading_rad);
-      const double sn = std::sin(lv.heading_rad);
-      const double x = lv.position.x + c * o.forward_m - sn * o.left_m;
-      const double y = lv.position.y + sn * o.forward_m + c * o.left_m;
-      const auto& p = sim.world().vehicle(i).position;
-      if (std::hypot(p.x - x, p.y - y) > s.slot_tolerance_m) ok = false;
-      if (sim.tick() + 1 >= sim.total_ticks() && sim.controller(i).status().leader == 0) {
-        f.followers_agree = false;
-      }
+      if (sim.controller(i).status().leader == 0) f.followers_agree = false;
     }
-    if (!ok) last_bad_s = t;
-    f.reformed_s = last_bad_s + sim.dt_s();
-    const auto& dest = s.route.back();
-    f.final_leader_error_m = std::hypot(lv.position.x - dest.x, lv.position.y - dest.y);
     return true;
   });
   std::printf(
       "%s: leader lost at %.2f s, new leader at %.2f s (+%.2f s), two transmitting leaders "
-      "%.2f s, two leaders with one silent %.2f s, survivors in the V from %.2f s, min "
-      "separation %.3f m, min clearance %.3f m\n",
+      "%.2f s, two leaders with one silent %.2f s, survivors in the V from %s s, at the "
+      "destination %s s, min separation %.3f m, min clearance %.3f m\n",
       name.c_str(), lost.fault_from_s, f.elected_s, f.elected_s - lost.fault_from_s,
-      f.two_leaders_s, f.two_leaders_silent_s, f.reformed_s,
+      f.two_leaders_s, f.two_leaders_silent_s,
+      f.metrics["mission"]["reformation_t_s"].dump().c_str(),
+      f.metrics["mission"]["destination_t_s"].dump().c_str(),
       f.metrics["safety"]["min_separation_m"].get<double>(),
       f.metrics["safety"]["min_clearance_m"].get<double>());
   return f;
@@ -113,15 +95,19 @@ void expect_safe_and_elected(const Flown& f, const Lost& lost, const std::string
   EXPECT_EQ(f.final_leaders, 1);
 }
 
-// And where the lost leader does not close the way: re-formed within 60 s of the loss, in
-// the V for the last 5 s, the new leader within 2 m of the destination at the end
-// (waypoint_radius_m; the run ends 20 s after the reference arrives).
+// And where the lost leader does not close the way, from metrics.json (around the acting
+// leader): re-formed (every survivor within tolerance of its slot around the new leader for
+// formation_hold_s) within 60 s of the loss and in the V at the end, and the new leader at
+// the destination within 20 s of the reference's arrival (paper.toml: 146.54 s).
 void expect_survived(const Flown& f, const Lost& lost, const std::string& name) {
   expect_safe_and_elected(f, lost, name);
+  const auto& mission = f.metrics["mission"];
+  ASSERT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
+  EXPECT_LT(mission["reformation_t_s"].get<double>() - lost.fault_from_s, 60.0);
   const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
-  EXPECT_LT(f.reformed_s - lost.fault_from_s, 60.0);
-  EXPECT_LT(f.reformed_s, s.duration_s - 5.0) << "not in the V for the last 5 s";
-  EXPECT_LT(f.final_leader_error_m, 2.0);
+  EXPECT_LT(f.metrics["formation"]["final_slot_error_max_m"].get<double>(), s.slot_tolerance_m);
+  ASSERT_FALSE(mission["destination_t_s"].is_null()) << "the new leader never arrived";
+  EXPECT_LT(mission["destination_t_s"].get<double>(), 146.54 + 20.0);
   EXPECT_TRUE(f.followers_agree);
 }
 

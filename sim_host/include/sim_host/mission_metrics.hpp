@@ -11,6 +11,12 @@
 // an event long after (the approach to the destination, a second obstacle) no longer moves
 // the reformation time, as "within tolerance to the end of the run" did. That older reading
 // is kept as formation_held_to_end, with the largest slot error after the reformation.
+//
+// Around the real leader (issue 11): every figure is measured around the agent acting as the
+// swarm's leader at that step (acting_leader()), not agent 1: after a leader loss the V, the
+// slot errors and the destination are the successor's. Crashed agents are out of the mission:
+// entry and exit of the obstacles are the survivors'.
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -24,12 +30,25 @@ namespace swarm::sim {
 
 class Simulation;
 
+// The index of the agent acting as the swarm's leader this step, from what every controller
+// reports (its status: the trace's role column and the agent it follows): among the agents
+// that are not crashed and report Role::Leader, the one the most others follow (ties: the
+// lowest index). Two report it only while a partition lasts or for the state period after it
+// heals (docs/ALGORITHM.md "Leader loss"): the one leading nobody is not the swarm's. When
+// none reports it (every survivor in failsafe before an election), `previous` stays.
+std::size_t acting_leader(const Simulation& sim, std::size_t previous);
+
 class MissionMetrics {
  public:
   static constexpr double kFormationHold_s = 5.0;
 
-  void sample(const Simulation& sim);
-  // The same with every agent's slot_error_m(sim, i) already worked out (the recorder has it).
+  // Once per tick before sample(sim, errors): the acting leader of this step (acting_leader).
+  void follow_leader(const Simulation& sim);
+  std::size_t leader() const { return leader_; }
+
+  void sample(const Simulation& sim);  // follow_leader(), the slot errors, and sample() below
+  // The same with every agent's slot_error_m(sim, i, leader()) already worked out (the
+  // recorder has it).
   void sample(const Simulation& sim, std::span<const double> slot_errors_m);
   nlohmann::json json(const Simulation& sim) const;
 
@@ -38,6 +57,7 @@ class MissionMetrics {
 
   std::vector<double> errors_;  // sample(sim)'s slot errors
 
+  std::size_t leader_ = 0;  // index of the acting leader (agent 1 until another acts)
   bool initialised_ = false;
   bool has_obstacles_ = false;
   double route_ux_ = 1.0, route_uy_ = 0.0, start_x_ = 0.0, start_y_ = 0.0;

@@ -28,8 +28,9 @@ struct RecorderOptions {
 std::vector<std::string> recorder_outputs(const RecorderOptions& options);
 
 // Ground-truth slot error of agent i: distance from the V slot it holds (its controller's slot
-// table) around the true leader pose.
-double slot_error_m(const Simulation& sim, std::size_t i);
+// table) around the true pose of the leader, agent index `leader` (acting_leader(),
+// mission_metrics.hpp); 0 for the leader itself.
+double slot_error_m(const Simulation& sim, std::size_t i, std::size_t leader);
 
 class RunRecorder {
  public:
