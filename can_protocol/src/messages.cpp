@@ -109,6 +109,7 @@ Status encode(const Heartbeat& m, NodeId sender, std::uint8_t counter, Frame& ou
       .integer(1, m.health)
       .integer(2, static_cast<std::int64_t>(m.mode))
       .integer(3, m.rejected)
+      .integer(4, static_cast<std::int64_t>(m.failsafe))
       .finish(sender, counter, out);
 }
 
@@ -160,7 +161,7 @@ Status decode(const Frame& f, Message& out) {
       break;
     case MessageType::Heartbeat:
       m.heartbeat = Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)), as<Mode>(raw(2)),
-                              as<std::uint8_t>(raw(3))};
+                              as<std::uint8_t>(raw(3)), as<FailsafeReason>(raw(4))};
       break;
   }
   out = m;

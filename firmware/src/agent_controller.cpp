@@ -28,18 +28,34 @@ void AgentController::step() {
   // Link: the others and the leader's words.
   link_.receive(hal_.can, now, cfg_, swarm_, diag_);
   link_.update_membership(cfg_.id, now, boot_tick_, cfg_.offline_after_ticks);
-  elect();
+  // An agent that hears nobody cannot tell a lost leader from a lost bus: it elects nobody
+  // (electing itself would leave every agent leading itself when the bus comes back).
+  const bool silent = bus_silent(now);
+  if (!silent) elect();
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
 
-  // Detect, plan, safety.
+  // Detect, plan, safety. Failsafe reasons in their order (can::FailsafeReason); the ID
+  // conflict that FrameSecurity holds goes first here once the link opens frames with it.
+  const can::FailsafeReason before = status_.failsafe;
+  status_.failsafe = can::FailsafeReason::None;
   Announcements announce;
   if (!in.fix.valid) {
     ++diag_.localization_invalid;
-    status_.mode = can::Mode::Standby;
+    status_.mode = had_fix_ ? can::Mode::Failsafe : can::Mode::Standby;
+    if (had_fix_) {
+      status_.failsafe =
+          silent ? can::FailsafeReason::BusSilent : can::FailsafeReason::LocalizationInvalid;
+    }
     status_.setpoint = {0.0f, 0.0f, in.fix.heading_rad};  // hold until we know where we are
+  } else if (silent) {
+    had_fix_ = true;
+    detection_ = detect_obstacles(
+        in.scan, DetectionParams{cfg_.detection_range_m, cfg_.obstacle_split_m, cfg_.safe_dist_m});
+    hold(in, others, can::FailsafeReason::BusSilent);
   } else {
+    had_fix_ = true;
     detection_ = detect_obstacles(
         in.scan, DetectionParams{cfg_.detection_range_m, cfg_.obstacle_split_m, cfg_.safe_dist_m});
     if (swarm_.leads(cfg_.id)) {
@@ -48,6 +64,7 @@ void AgentController::step() {
       follow(in, others);
     }
   }
+  count_failsafe(before);
   // Command: the one motion setpoint of the step.
   hal_.motion.command(status_.setpoint);
 
@@ -81,6 +98,32 @@ void AgentController::elect() {
   }
 }
 
+bool AgentController::bus_silent(hal::Tick now) {
+  bool heard = false;
+  for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents && !heard; ++id) {
+    heard = id != cfg_.id && link_.neighbours().heard(id, now, cfg_.state_stale_after_ticks);
+  }
+  heard_swarm_ = heard_swarm_ || heard;
+  return heard_swarm_ && !heard;
+}
+
+void AgentController::hold(const SensorFrame& in, const NeighbourView& others,
+                           can::FailsafeReason reason) {
+  if (!swarm_.leads(cfg_.id)) status_.leader = 0;
+  status_.target_valid = false;
+  fly(in, others, VelocityRequest{Point{0.0f, 0.0f}, in.fix.heading_rad, true},
+      can::Mode::Failsafe);
+  status_.mode = can::Mode::Failsafe;
+  status_.failsafe = reason;
+}
+
+void AgentController::count_failsafe(can::FailsafeReason before) {
+  const auto r = static_cast<std::size_t>(status_.failsafe);
+  if (status_.failsafe == can::FailsafeReason::None || r >= can::kFailsafeReasonCount) return;
+  ++diag_.failsafe_steps[r];
+  if (status_.failsafe != before) ++diag_.failsafe_entries[r];
+}
+
 Announcements AgentController::lead(const SensorFrame& in, const NeighbourView& others) {
   status_.role = can::Role::Leader;
   status_.leader = 0;
@@ -105,11 +148,15 @@ void AgentController::follow(const SensorFrame& in, const NeighbourView& others)
   const FollowerPlan p =
       follower_.plan(in.fix, detection_, others, link_.membership(), swarm_, cfg_);
   if (!p.ok) {
-    if (p.mode == can::Mode::Failsafe) ++diag_.leader_lost;
-    status_.mode = p.mode;
+    if (p.mode == can::Mode::Failsafe) {
+      ++diag_.leader_lost;
+      hold(in, others, can::FailsafeReason::LeaderLost);
+      return;
+    }
+    status_.mode = p.mode;  // Standby: waiting for the leader's first broadcast, hovering
     status_.leader = 0;
     status_.target_valid = false;
-    status_.setpoint = {0.0f, 0.0f, in.fix.heading_rad};  // hover in place
+    status_.setpoint = {0.0f, 0.0f, in.fix.heading_rad};
     return;
   }
   status_.leader = p.leader;

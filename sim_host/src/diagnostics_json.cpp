@@ -10,6 +10,12 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
     if (d.rx_rejected[k] != 0)
       rejected[can::to_string(static_cast<can::Status>(k))] = d.rx_rejected[k];
   }
+  // Failsafe states by reason name (can::kFailsafeNames): steps held and times entered.
+  nlohmann::json failsafe = nlohmann::json::object();
+  for (std::size_t k = 1; k < can::kFailsafeReasonCount; ++k) {
+    failsafe[can::kFailsafeNames[k].name] = {{"steps", d.failsafe_steps[k]},
+                                             {"entries", d.failsafe_entries[k]}};
+  }
   return {{"steps", d.steps},
           {"overruns", d.overruns},
           {"repeated_ticks", d.repeated_ticks},
@@ -32,6 +38,7 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
           {"leader_yields", d.leader_yields},
           {"leader_take_overs", d.leader_take_overs},
           {"separation_infeasible_steps", d.separation_infeasible},
+          {"failsafe", failsafe},
           {"rejected_total", d.rejected_total()}};
 }
 

@@ -173,6 +173,7 @@ TEST(FieldLimits, Heartbeat) {
   check_int<T>(k, "Health", 0, kU8, INT(T, health, heartbeat, std::uint8_t));
   check_int<T>(k, "Mode", 0, kU8, INT(T, mode, heartbeat, Mode));
   check_int<T>(k, "Rejected", 0, kU8, INT(T, rejected, heartbeat, std::uint8_t));
+  check_int<T>(k, "Failsafe", 0, kU8, INT(T, failsafe, heartbeat, FailsafeReason));
 }
 
 // --- wrapping angles -----------------------------------------------------------------------

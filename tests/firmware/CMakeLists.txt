@@ -13,5 +13,6 @@ swarm_gtest(firmware_test unit
   safe_velocity_test.cpp
   fix_filter_test.cpp
   registration_test.cpp
+  safety_filter_test.cpp
 )
 target_link_libraries(firmware_test PRIVATE firmware hal_sim sim_host)

@@ -66,6 +66,11 @@ can::Frame frame_of(const can::AgentMotion& m, can::NodeId sender, std::uint8_t 
   EXPECT_EQ(can::encode(m, sender, counter, f), can::Status::Ok);
   return f;
 }
+can::Frame frame_of(const can::Heartbeat& m, can::NodeId sender, std::uint8_t counter) {
+  can::Frame f;
+  EXPECT_EQ(can::encode(m, sender, counter, f), can::Status::Ok);
+  return f;
+}
 
 }  // namespace
 
@@ -113,10 +118,56 @@ TEST(AgentController, FollowerWaitsForTheLeaderThenFailsSafeWhenItIsLost) {
       frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
   n.step_at(1);
   EXPECT_EQ(n.controller.status().mode, can::Mode::Formation);
+  n.hal.can.deliver(frame_of(can::Heartbeat{}, 3, 0));  // agent 3 still heard: the bus is not
+  n.step_at(1 + 20);
   n.step_at(1 + 26);  // leader silent beyond the 25-tick staleness bound
   EXPECT_EQ(n.controller.status().mode, can::Mode::Failsafe);
+  EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::LeaderLost);
   EXPECT_FLOAT_EQ(n.hal.motion.setpoint().vx_mps, 0.0f);  // no reference: hover in place
   EXPECT_EQ(n.controller.diagnostics().leader_lost, 1u);
+  const auto lost = static_cast<std::size_t>(can::FailsafeReason::LeaderLost);
+  EXPECT_EQ(n.controller.diagnostics().failsafe_steps[lost], 1u);
+  EXPECT_EQ(n.controller.diagnostics().failsafe_entries[lost], 1u);
+}
+
+// Nobody heard for the staleness bound after someone was: the bus-silent failsafe (hover,
+// no election, counted), on the bus in the Heartbeat; left at the first frame heard.
+TEST(AgentController, AnAgentThatHearsNobodyHoldsTheBusSilentFailsafeAndLeavesIt) {
+  Node n(follower_config(2, 3));
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.step_at(0);
+  EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
+  bool said = false;
+  for (hal::Tick t = 1; t <= 200; ++t) {  // 4 s unheard: past offline_after too
+    n.step_at(t);
+    for (const can::Message& m : n.drain_tx()) {
+      if (m.type == can::MessageType::Heartbeat && t > 30) {
+        EXPECT_EQ(m.heartbeat.failsafe, can::FailsafeReason::BusSilent);
+        EXPECT_EQ(m.heartbeat.mode, can::Mode::Failsafe);
+        said = true;
+      }
+    }
+    if (t < 25) {
+      EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None) << t;
+    } else if (t >= 26) {
+      EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::BusSilent) << t;
+    }
+  }
+  EXPECT_TRUE(said) << "no Heartbeat carried the failsafe";
+  EXPECT_EQ(n.controller.diagnostics().leader_elections, 0u) << "it elected itself";
+  EXPECT_EQ(n.controller.status().role, can::Role::Follower);
+  const auto silent = static_cast<std::size_t>(can::FailsafeReason::BusSilent);
+  EXPECT_GE(n.controller.diagnostics().failsafe_steps[silent], 170u);
+  EXPECT_EQ(n.controller.diagnostics().failsafe_entries[silent], 1u);
+  EXPECT_EQ(n.controller.diagnostics().leader_lost, 0u);
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 1));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 1));
+  n.step_at(201);
+  EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Formation);
 }
 
 TEST(AgentController, FollowerFliesTowardsItsSlotBehindTheLeader) {
@@ -266,7 +317,8 @@ TEST(AgentController, InvalidLocalizationHoldsPosition) {
   Node n(follower_config(2, 3));
   n.hal.localization.set(hal::LocalizationFix{});
   n.step_at(0);
-  EXPECT_EQ(n.controller.status().mode, can::Mode::Standby);
+  EXPECT_EQ(n.controller.status().mode, can::Mode::Standby);  // never valid: not a failsafe
+  EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
   EXPECT_EQ(n.controller.diagnostics().localization_invalid, 1u);
   for (const can::Message& m : n.drain_tx()) EXPECT_NE(m.type, can::MessageType::AgentPose);
 }

@@ -7,8 +7,10 @@ swarm_gtest(integration_test integration
   gap_class_test.cpp
   leader_election_test.cpp
   membership_test.cpp
+  failsafe_test.cpp
+  frame_loss_test.cpp
 )
-target_link_libraries(integration_test PRIVATE sim_host)
+target_link_libraries(integration_test PRIVATE sim_host candump_format)
 target_compile_definitions(integration_test PRIVATE
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"

@@ -125,6 +125,25 @@ enum class Phase : std::uint8_t { Formation = 0, Reshape = 1, Queue = 2, TurnBac
 inline constexpr ValueName kPhaseNames[] = {
     {0, "formation"}, {1, "reshape"}, {2, "queue"}, {3, "turn_back"}};
 
+// Why an agent holds its failsafe state (Heartbeat "Failsafe"; none while it does not). One
+// reason at a time, the first that holds in this order: an ID conflict (another node sends
+// with our ID: nothing we send can be trusted to be ours), the bus silent (no other agent
+// heard: the swarm's frames do not reach us), the localization invalid (we do not know where
+// we are), the leader lost (a follower without its reference). docs/ALGORITHM.md "Failsafe".
+enum class FailsafeReason : std::uint8_t {
+  None = 0,
+  LeaderLost = 1,
+  LocalizationInvalid = 2,
+  BusSilent = 3,
+  IdConflict = 4,
+};
+inline constexpr ValueName kFailsafeNames[] = {{0, "none"},
+                                               {1, "leader_lost"},
+                                               {2, "localization_invalid"},
+                                               {3, "bus_silent"},
+                                               {4, "id_conflict"}};
+inline constexpr std::size_t kFailsafeReasonCount = 5;
+
 // Heartbeat health bits.
 inline constexpr std::uint8_t kHealthLocalization = 1u << 0;
 inline constexpr std::uint8_t kHealthRangeSensor = 1u << 1;
@@ -247,6 +266,8 @@ inline constexpr SignalSpec kHeartbeatSignals[] = {
     {"Health", 32, 8, false, false, 1, 0, 0, 255, "", "health bits (see PROTOCOL.md)"},
     {"Mode", 40, 4, false, false, 1, 0, 0, 7, "", "controller mode", kModeNames, 8},
     {"Rejected", 44, 8, false, false, 1, 0, 0, 255, "", "received frames rejected, saturating"},
+    {"Failsafe", 52, 4, false, false, 1, 0, 0, 4, "", "failsafe reason (none unless Mode failsafe)",
+     kFailsafeNames, 5},
 };
 
 template <std::size_t N>

@@ -57,6 +57,7 @@ struct Heartbeat {
   std::uint8_t health = 0;
   Mode mode = Mode::Standby;
   std::uint8_t rejected = 0;
+  FailsafeReason failsafe = FailsafeReason::None;
 };
 
 // Any decoded message: the header every frame carries, and its typed body.

@@ -68,6 +68,13 @@ class AgentController {
   // The plan and safety stages of one step with a valid fix; returns what the broadcast
   // must announce.
   void elect();
+  // No other agent heard within state_stale_after_ticks, after one was (docs/ALGORITHM.md
+  // "Failsafe": the bus silent).
+  bool bus_silent(hal::Tick now);
+  // The failsafe state every reason holds with a fix: brake to a hover where we are, through
+  // the safety filter (neighbours where they were last heard, obstacles from our own scan).
+  void hold(const SensorFrame& in, const NeighbourView& others, can::FailsafeReason reason);
+  void count_failsafe(can::FailsafeReason before);
   Announcements lead(const SensorFrame& in, const NeighbourView& others);
   void follow(const SensorFrame& in, const NeighbourView& others);
   void fly(const SensorFrame& in, const NeighbourView& others, const VelocityRequest& request,
@@ -78,6 +85,8 @@ class AgentController {
   hal::Hal hal_;
   StepClock clock_;
   hal::Tick boot_tick_ = 0;
+  bool heard_swarm_ = false;  // some other agent was heard once (we are in a swarm)
+  bool had_fix_ = false;      // the localization was valid once (before: Standby, not Failsafe)
   Diagnostics diag_;
   ControllerStatus status_;  // written by step() only, from the stages' results
 

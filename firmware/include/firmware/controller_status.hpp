@@ -10,6 +10,9 @@ namespace swarm::fw {
 
 struct ControllerStatus {
   can::Mode mode = can::Mode::Standby;
+  // Why it holds its failsafe state (mode Failsafe); None otherwise. can::FailsafeReason and
+  // docs/ALGORITHM.md "Failsafe" say which state each reason holds.
+  can::FailsafeReason failsafe = can::FailsafeReason::None;
   can::Role role = can::Role::Follower;
   can::Phase phase = can::Phase::Formation;  // swarm phase as this agent knows it
   std::uint8_t slot = 0;

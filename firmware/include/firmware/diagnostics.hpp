@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 
+#include "can_protocol/message_set.hpp"
 #include "can_protocol/status.hpp"
 
 namespace swarm::fw {
@@ -35,6 +36,10 @@ struct Diagnostics {
   // Steps in which no velocity could keep every neighbour's braking constraint (crowded
   // against obstacles): the obstacles' held, the neighbours' worst violation was minimised.
   std::uint32_t separation_infeasible = 0;
+  // Failsafe states by reason (indexed by can::FailsafeReason; [0], none, stays 0): steps held
+  // in each and times each was entered. leader_lost above is failsafe_steps[LeaderLost].
+  std::array<std::uint32_t, can::kFailsafeReasonCount> failsafe_steps{};
+  std::array<std::uint32_t, can::kFailsafeReasonCount> failsafe_entries{};
 
   std::uint32_t rejected_total() const {
     std::uint32_t n = rx_own_id + rx_foreign_id + rx_repeated;

@@ -1,0 +1,107 @@
+// Frame loss (issue 11; docs/ALGORITHM.md "Collision avoidance", the age margin): the
+// reference run (paper.toml, 5 agents) with 20 % and 30 % random loss at every receiver from
+// 10 s (fault_loss_random*.toml) and a Gilbert-Elliott burst loss of mean 50 % for 2 s
+// (fault_loss_burst.toml). A neighbour's state carries its age; the separation layer predicts
+// it over the gap (its last velocity) and widens its margin with the age, up to
+// state_stale_after (0.5 s). Asserted: every bound kept, the V regained, the destination, the
+// leader never replaced, and under random loss no agent taken for deaf (bus-silent failsafe:
+// 0.5 s with no frame of anyone, which 20 to 30 % loss of about 100 frames a second never
+// gives).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+#include "run_helpers.hpp"
+
+namespace {
+
+using swarm::sim::RecorderOptions;
+using swarm::sim::Simulation;
+
+struct Flown {
+  nlohmann::json metrics;
+  float max_age_s = 0.0f;  // the oldest neighbour state any agent flew on
+};
+
+Flown fly(const std::string& name) {
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  RecorderOptions out;
+  out.out_dir = swarm::test::out_dir("loss_" + name);
+  out.trace = false;
+  Flown f;
+  f.metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
+      const auto& c = sim.controller(i);
+      const auto& cfg = c.config();
+      const float dt = static_cast<float>(sim.dt_s());
+      for (std::uint8_t id = 1; id <= sim.agents(); ++id) {
+        swarm::fw::NeighbourState st;
+        if (id != cfg.id &&
+            c.neighbours().state(id, sim.tick(), cfg.state_stale_after_ticks, dt, st)) {
+          f.max_age_s = std::max(f.max_age_s, st.age_s);
+        }
+      }
+    }
+    return true;
+  });
+  return f;
+}
+
+int sum_over_agents(const Flown& f, const char* reason, const char* what) {
+  int n = 0;
+  for (const auto& a : f.metrics["agent_diagnostics"]) n += a["failsafe"][reason][what].get<int>();
+  return n;
+}
+
+void expect_flown_through(const Flown& f, const std::string& name, bool deaf_allowed) {
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  const auto& safety = f.metrics["safety"];
+  const auto& mission = f.metrics["mission"];
+  int elections = 0;
+  for (const auto& a : f.metrics["agent_diagnostics"])
+    elections += a["leader_elections"].get<int>();
+  std::printf(
+      "%s: min separation %.3f m, min clearance %.3f m, oldest neighbour state flown on %.2f s, "
+      "V regained %s s, destination %s s, leader-lost failsafe %d steps, bus-silent %d steps "
+      "(%d entries), elections %d\n",
+      name.c_str(), safety["min_separation_m"].get<double>(),
+      safety["min_clearance_m"].get<double>(), static_cast<double>(f.max_age_s),
+      mission["reformation_t_s"].dump().c_str(), mission["destination_t_s"].dump().c_str(),
+      sum_over_agents(f, "leader_lost", "steps"), sum_over_agents(f, "bus_silent", "steps"),
+      sum_over_agents(f, "bus_silent", "entries"), elections);
+  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
+  EXPECT_GE(safety["min_separation_m"].get<double>(), s.separation_m);
+  EXPECT_GE(safety["min_clearance_m"].get<double>(), s.clearance_m);
+  // The age is bounded by state_stale_after: an older state is not flown on.
+  EXPECT_LE(f.max_age_s, s.state_stale_after_ms / 1000.0 + 0.021);
+  EXPECT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
+  ASSERT_FALSE(mission["destination_t_s"].is_null());
+  EXPECT_LT(mission["destination_t_s"].get<double>(), 146.54 + 20.0);
+  EXPECT_EQ(elections, 0) << "frame loss alone replaced the leader";
+  if (!deaf_allowed) {
+    EXPECT_EQ(sum_over_agents(f, "bus_silent", "entries"), 0);
+  }
+}
+
+TEST(FrameLoss, TwentyPercentRandomLossIsFlownThrough) {
+  const Flown f = fly("fault_loss_random");
+  expect_flown_through(f, "fault_loss_random", false);
+  EXPECT_GT(f.max_age_s, 0.2f) << "the loss never aged a state: the test tests nothing";
+}
+
+TEST(FrameLoss, ThirtyPercentRandomLossIsFlownThrough) {
+  const Flown f = fly("fault_loss_random_30");
+  expect_flown_through(f, "fault_loss_random_30", false);
+}
+
+// Bursts of about 20 frames lost at a receiver (0.2 s of traffic): a receiver whose burst
+// outlasts 0.5 s holds the bus-silent state until it ends (allowed, counted); the rest flies
+// on predicted states.
+TEST(FrameLoss, FiftyPercentBurstLossForTwoSecondsIsFlownThrough) {
+  const Flown f = fly("fault_loss_burst");
+  expect_flown_through(f, "fault_loss_burst", true);
+}
+
+}  // namespace
