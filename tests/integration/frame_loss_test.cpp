@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <string>
 
@@ -102,6 +103,57 @@ TEST(FrameLoss, ThirtyPercentRandomLossIsFlownThrough) {
 TEST(FrameLoss, FiftyPercentBurstLossForTwoSecondsIsFlownThrough) {
   const Flown f = fly("fault_loss_burst");
   expect_flown_through(f, "fault_loss_burst", true);
+}
+
+}  // namespace
+
+namespace {
+
+// A missed command is recovered (issue 11): every frame to agent 4 is lost from 16.0 to
+// 16.45 s, while the leader starts its gap episode (16.36 s) and sends its first
+// ReshapeCommand. The leader repeats the command every state period while the episode lasts
+// (broadcast.hpp), which is what a late joiner needs: agent 4 takes the leader's epoch and
+// phase within one state period (0.1 s) plus a tick of the window's end, and never before it
+// (it really missed it); the others within a period of the leader. Then the queue, the V and
+// the destination as in the reference.
+TEST(FrameLoss, AFollowerThatMissedTheReshapeCommandJoinsTheEpisodeWithinAPeriod) {
+  const auto s = swarm::test::scenario("scenarios/fault_missed_command.toml");
+  RecorderOptions out;
+  out.out_dir = swarm::test::out_dir("loss_fault_missed_command");
+  out.trace = false;
+  double leader_s = -1.0;
+  std::array<double, 6> joined_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+  const nlohmann::json metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
+    const auto& leader = sim.controller(0).status();
+    if (leader_s < 0.0 && leader.phase != swarm::can::Phase::Formation) leader_s = sim.time_s();
+    if (leader_s < 0.0) return true;
+    for (std::size_t i = 1; i < sim.agents() && i < joined_s.size(); ++i) {
+      const auto& st = sim.controller(i).status();
+      if (joined_s[i] < 0.0 && st.epoch == leader.epoch && st.phase != swarm::can::Phase::Formation)
+        joined_s[i] = sim.time_s();
+    }
+    return true;
+  });
+  std::printf("fault_missed_command: the leader's episode from %.2f s; joined by", leader_s);
+  for (std::size_t i = 1; i < 5; ++i) std::printf(" agent %zu at %.2f s", i + 1, joined_s[i]);
+  std::printf("; min separation %.3f m, destination %s s\n",
+              metrics["safety"]["min_separation_m"].get<double>(),
+              metrics["mission"]["destination_t_s"].dump().c_str());
+  ASSERT_GT(leader_s, 16.0);
+  ASSERT_LT(leader_s, 16.45) << "the episode no longer starts inside the loss window";
+  for (std::size_t i = 1; i < 5; ++i) {
+    ASSERT_GT(joined_s[i], 0.0) << "agent " << i + 1 << " never joined";
+    if (i == 3) {
+      EXPECT_GE(joined_s[i], 16.45) << "agent 4 heard the command inside the loss window";
+      EXPECT_LE(joined_s[i], 16.45 + 0.1 + 0.02);
+    } else {
+      EXPECT_LE(joined_s[i] - leader_s, 0.1 + 0.02);
+    }
+  }
+  EXPECT_TRUE(metrics["safety"]["bounds_kept"].get<bool>());
+  EXPECT_TRUE(metrics["mission"]["formation_regained"].get<bool>());
+  ASSERT_FALSE(metrics["mission"]["destination_t_s"].is_null());
+  EXPECT_LT(metrics["mission"]["destination_t_s"].get<double>(), 146.54 + 5.0);
 }
 
 }  // namespace
