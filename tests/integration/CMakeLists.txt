@@ -32,3 +32,12 @@ if(NOT SWARM_SANITIZE)
   set_tests_properties(integration.output_digests PROPERTIES LABELS integration TIMEOUT 900
                        PROCESSORS 2)
 endif()
+
+# The fault table of docs/ALGORITHM.md ("Leader loss") is written by tools/leader_loss_table.py
+# from every scenarios/fault_*.toml; this fails when the doc is stale (about 30 s: 14 runs).
+if(NOT SWARM_SANITIZE)
+  add_test(NAME docs.fault_table_up_to_date
+           COMMAND ${SWARM_DIGEST_PYTHON} ${PROJECT_SOURCE_DIR}/tools/leader_loss_table.py --check
+                   --sim $<TARGET_FILE:swarm_sim>)
+  set_tests_properties(docs.fault_table_up_to_date PROPERTIES LABELS integration TIMEOUT 300)
+endif()
