@@ -26,7 +26,8 @@ swarm_host(attack_frames)
 set(SWARM_VCAN_REFERENCE ${PROJECT_SOURCE_DIR}/scenarios/paper.toml CACHE FILEPATH
     "Scenario the vcan suite flies with one process per agent and compares to the in-process run")
 set(vcan_out ${CMAKE_CURRENT_BINARY_DIR}/suite)
-set(vcan_checks port cli mirror hosted_equal bad_input node_killed node_loss_allowed interrupt)
+set(vcan_checks port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed
+    interrupt)
 add_test(NAME vcan.suite
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_suite.sh ${vcan_out} ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${SWARM_VCAN_REFERENCE} ${vcan_checks})

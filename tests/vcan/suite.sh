@@ -223,23 +223,38 @@ check_node_killed() {
   echo "swarm_sim exited 6 within $took s of the kill"
 }
 
-# With --allow-node-loss the swarm flies on; the others mark the lost node offline after the
-# heartbeat timeout (3 s).
-check_node_loss_allowed() {
-  local d=$OUT/node_loss_allowed sim_pid rc pid
+# A hosted run of v_flight_5 with --allow-node-loss for DURATION s, node NODE_ID killed with
+# kill -9 once it is 10 % in: the run must complete and note the loss. Outputs in DIR/run.
+run_killing_node() {
+  local d=$1 node=$2 duration=$3 sim_pid rc pid
   mkdir -p "$d"
-  timeout 300 "$SIM" -s "$V5" --duration 12 --realtime 2 -o "$d/run" --can vcan0 --hosted \
-    --spawn "$NODE" --allow-node-loss 2>"$d/sim.err" &
+  timeout 300 "$SIM" -s "$V5" --duration "$duration" --realtime 2 -o "$d/run" --can vcan0 \
+    --hosted --spawn "$NODE" --allow-node-loss 2>"$d/sim.err" &
   sim_pid=$!
   wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
-  pid=$(node_pid "$d/run/node_5.log")
+  pid=$(node_pid "$d/run/node_$node.log")
+  [ -n "$pid" ] || { kill "$sim_pid"; fail "no pid for node $node"; return 1; }
   kill -9 "$pid"
   wait "$sim_pid"
   rc=$?
   [ "$rc" -eq 0 ] || fail "swarm_sim exit $rc: $(tail -3 "$d/sim.err")" || return 1
-  grep -q "node 5 (pid $pid) was killed by signal 9 (SIGKILL) at tick [0-9]*; continuing without it" "$d/sim.err" ||
+  grep -q "node $node (pid $pid) was killed by signal 9 (SIGKILL) at tick [0-9]*; continuing without it" "$d/sim.err" ||
     fail "no note of the loss: $(grep node "$d/sim.err" | tail -2)" || return 1
-  verify node_loss "$d/run" 5
+}
+
+# With --allow-node-loss the swarm flies on; the others mark the lost node offline after the
+# heartbeat timeout (3 s).
+check_node_loss_allowed() {
+  run_killing_node "$OUT/node_loss_allowed" 5 12 || return 1
+  verify node_loss "$OUT/node_loss_allowed/run" 5
+}
+
+# kill -9 of the leader's process (issue 11): the survivors elect agent 2 within the heartbeat
+# timeout (3 s) plus 0.2 s and re-form the V around it (verify.py leader_loss reads trace.csv,
+# whose slot errors are measured around the acting leader, and metrics.json).
+check_leader_killed() {
+  run_killing_node "$OUT/leader_killed" 1 40 || return 1
+  verify leader_loss "$OUT/leader_killed/run"
 }
 
 # SIGINT during a mirror run and during a hosted run: the run ends at a tick boundary with
@@ -263,7 +278,7 @@ check_interrupt() {
   done
 }
 
-ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed interrupt)
+ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed interrupt)
 [ $# -gt 0 ] && ALL=("$@")
 for c in "${ALL[@]}"; do
   rm -rf "${OUT:?}/$c" "$OUT/verdicts/$c" "$OUT/$c.log"

@@ -6,6 +6,7 @@ start (process start-up is slow inside user-mode Linux).
     verify.py bad_input RUN_DIR SENT_FRAMES
     verify.py node_killed RUN_DIR KILLED_NODE
     verify.py node_loss RUN_DIR LOST_NODE
+    verify.py leader_loss RUN_DIR
     verify.py mirror_inject RUN_DIR FRAME
     verify.py mirror_echo RUN_DIR
     verify.py interrupted RUN_DIR mirror|hosted
@@ -127,6 +128,53 @@ def node_loss(run, lost):
           "every other node online" % (lost, info["why"], m["ticks"], lost))
 
 
+def leader_loss(run):
+    """Node 1 (the leader) killed: agent 2 leads within offline_after (150 ticks) plus 10, no
+    other agent leads after that, and at the end agents 3..5 are within the slot tolerance of
+    their slots around agent 2 (trace.csv's slot_error_m is measured around the acting leader)
+    and every bound was kept."""
+    import csv
+    h = load(run, "hosted.json")
+    m = load(run, "metrics.json")
+    expect(h["completed"], "run not completed: %s" % h["error"])
+    info = h["nodes"][0]
+    expect(info["lost"], "node 1 not marked lost")
+    lost = info["lost_at_tick"]
+    elected = None
+    leaders_after = set()
+    last = {}
+    bad_tick = lost  # the last tick some survivor was out of its slot around the acting leader
+    with open(os.path.join(run, "trace.csv"), newline="") as f:
+        for r in csv.DictReader(f):
+            tick, agent = int(r["tick"]), int(r["agent"])
+            if agent == 1 or tick < lost:
+                continue
+            if r["role"] == "1":
+                if elected is None:
+                    elected = (tick, agent)
+                if tick > elected[0] + 10:
+                    leaders_after.add(agent)
+            last[agent] = r
+            if agent != 2 and float(r["slot_error_m"]) > 1.0:
+                bad_tick = max(bad_tick, tick)
+    expect(elected is not None, "no successor leader after node 1 was lost at tick %d" % lost)
+    expect(elected[1] == 2, "agent %d took the lead, expected 2" % elected[1])
+    expect(elected[0] - lost <= 150 + 10, "successor after %d ticks" % (elected[0] - lost))
+    expect(leaders_after <= {2}, "other leaders after the election: %s" % sorted(leaders_after))
+    errors = {a: float(last[a]["slot_error_m"]) for a in (3, 4, 5)}
+    tolerance = 1.0
+    expect(all(e <= tolerance for e in errors.values()),
+           "not re-formed around agent 2 at the end: slot errors %s" % errors)
+    expect(m["safety"]["bounds_kept"], "bounds not kept: %s" % m["safety"])
+    dt = m["step_ms"] / 1000.0
+    print("node 1 %s; agent 2 leads from tick %d (+%.2f s); survivors within 1 m of their slots "
+          "around it from tick %d (+%.2f s after the loss) to the end (slot errors at the end %s "
+          "m); min separation %.3f m" % (
+              info["why"], elected[0], (elected[0] - lost) * dt, bad_tick + 1,
+              (bad_tick + 1 - lost) * dt, {a: round(e, 3) for a, e in errors.items()},
+              m["safety"]["min_separation_m"]))
+
+
 def mirror_inject(run, frame):
     """A frame sent from outside during a mirror-mode run joined the simulated bus: it is in
     the log once, and every agent's firmware rejected it."""
@@ -201,6 +249,8 @@ def main():
         node_killed(run, int(sys.argv[3]))
     elif what == "node_loss":
         node_loss(run, int(sys.argv[3]))
+    elif what == "leader_loss":
+        leader_loss(run)
     elif what == "mirror_inject":
         mirror_inject(run, sys.argv[3])
     elif what == "mirror_echo":
