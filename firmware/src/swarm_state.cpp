@@ -7,6 +7,7 @@ namespace swarm::fw {
 SwarmState::SwarmState(const AgentConfig& cfg) : leader_(kFirstLeader) {
   slots_.reset(cfg.agent_count);
   queue_slots_ = slots_;
+  followed_slots_ = slots_;
 }
 
 void SwarmState::on_reshape_command(const can::ReshapeCommand& m, const AgentConfig& cfg) {
@@ -93,6 +94,10 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
     }
   }
   if (change != LeaderChange::None && next != leader_) {
+    if (change == LeaderChange::Yielded && leader_ == self) {
+      slots_ = followed_slots_;  // back to the table it followed (take_over())
+      queue_slots_ = slots_;
+    }
     leader_ = next;
     ++term_;
     if (leader_ == self) take_over_due_ = true;
@@ -108,6 +113,7 @@ void SwarmState::take_over() {
   std::uint8_t base = epoch_;
   if (has_rival_epoch_ && static_cast<std::int8_t>(rival_epoch_ - epoch_) > 0) base = rival_epoch_;
   epoch_ = static_cast<std::uint8_t>(base + 1u);
+  followed_slots_ = slots_;
   phase_ = can::Phase::Formation;
   assignment_applied_ = false;
   has_gap_centre_ = false;

@@ -233,3 +233,26 @@ TEST(LeaderElection, TheNewLeadersSlotTableTakesItInSlotOne) {
   EXPECT_TRUE(s.apply_assignment(slot_of, 4));
   EXPECT_EQ(s.slots().slot_of(2), 1);
 }
+
+// A successor that yields goes back to the table it followed, not to the one it made as
+// leader (itself in slot 1): the leader it yields to announces a table only when it takes
+// over, which it does only for a rival it heard (fault_bus_errors: agent 2 led for a tick).
+TEST(LeaderElection, AYieldingSuccessorGoesBackToTheTableItFollowed) {
+  const AgentConfig c = follower(2, 3);
+  SwarmState s(c);
+  EXPECT_EQ(s.elect(set_of({2, 3}), set_of({}), 3, 2), SwarmState::LeaderChange::Elected);
+  ASSERT_TRUE(s.take_over_due());
+  s.take_over();
+  std::array<std::uint8_t, kMaxAgents + 1> table{};
+  table[1] = 3;  // the successor's registration: itself in slot 1
+  table[2] = 1;
+  table[3] = 2;
+  ASSERT_TRUE(s.apply_assignment(table, 3));
+  EXPECT_EQ(s.slots().slot_of(2), 1);
+  EXPECT_EQ(s.elect(set_of({1, 2, 3}), set_of({1}), 3, 2), SwarmState::LeaderChange::Yielded);
+  EXPECT_EQ(s.leader(), 1);
+  EXPECT_EQ(s.slots().slot_of(1), 1);
+  EXPECT_EQ(s.slots().slot_of(2), 2);
+  EXPECT_EQ(s.slots().slot_of(3), 3);
+  EXPECT_EQ(s.queue_slots().slot_of(2), 2);
+}

@@ -110,9 +110,10 @@ TEST(Failsafe, ABabblingNodeHoldsEveryAgentInTheBusSilentStateAndTheMissionResum
 
 // Bus-off of agent 2 alone (60..63 s): it alone holds the bus-silent state, from within
 // 0.5 s plus a tick, and leaves it within 0.1 s of the bus coming back; the others, who hear
-// each other, never do. (The swarm's formation after this fault is not asserted: agent 2,
-// unheard for 3 s, is elected out and takes the lead for a tick on its return, and keeps slot
-// 1 afterwards: a known defect, docs/ALGORITHM.md "Failsafe".)
+// each other, never do. Unheard for 3 s, it is out of the membership and, heard again, leads
+// for a tick before it hears the leader's claim; yielding, it goes back to the slot table it
+// followed (before: it kept its own, with itself in slot 1, and rode beside the leader to the
+// end, pushing it 50 m off the route: no V, no destination). Then the V and the destination.
 TEST(Failsafe, ANodeInBusOffAloneHoldsTheBusSilentStateUntilTheBusComesBack) {
   const Flown f = fly("fault_bus_errors");
   expect_safe(f, "fault_bus_errors");
@@ -130,6 +131,11 @@ TEST(Failsafe, ANodeInBusOffAloneHoldsTheBusSilentStateUntilTheBusComesBack) {
     EXPECT_LT(h.last_in_s, 63.0 + 0.1);
     EXPECT_GE(h.last_in_s, 62.9);
   }
+  const auto& mission = f.metrics["mission"];
+  EXPECT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
+  EXPECT_LT(f.metrics["formation"]["final_slot_error_max_m"].get<double>(), 1.0);
+  ASSERT_FALSE(mission["destination_t_s"].is_null()) << mission.dump();
+  EXPECT_LT(mission["destination_t_s"].get<double>(), 146.54 + 10.0);
 }
 
 // The leader crashed at 30 s (fault_leader_crash.toml): the followers without its state hold

@@ -53,7 +53,11 @@ class SwarmState {
   bool take_over_due() const { return take_over_due_; }
   // The successor leader's start (leader planner): another epoch, beyond this agent's and any
   // rival's, in Formation with no decision, so that every follower drops the old leader's
-  // episode on the first ReshapeCommand of it.
+  // episode on the first ReshapeCommand of it. The slot table in force until then is kept: a
+  // leader that yields goes back to it (elect()), not to the table it made as leader, which
+  // has itself in slot 1 and which the leader it yields to may never replace (it announces a
+  // table only when it takes over, and it takes over only a rival it heard claim the lead:
+  // one that led for a tick between two AgentMotions was never heard; fault_bus_errors).
   void take_over();
   // A ReshapeCommand from an agent that is not leader(): a rival's epoch, which a take-over
   // must pass.
@@ -116,6 +120,7 @@ class SwarmState {
   bool assignment_applied_ = false;  // Turn-Back slots of this epoch in force
   SlotTable slots_;
   SlotTable queue_slots_;
+  SlotTable followed_slots_;  // the table in force before this agent's last take-over
   SlotAssignmentCollector collector_;
   Navigation nav_;
   bool has_gap_centre_ = false;
