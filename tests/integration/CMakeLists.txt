@@ -7,8 +7,10 @@ swarm_gtest(integration_test integration
   gap_class_test.cpp
   leader_election_test.cpp
   membership_test.cpp
+  failsafe_test.cpp
+  frame_loss_test.cpp
 )
-target_link_libraries(integration_test PRIVATE sim_host)
+target_link_libraries(integration_test PRIVATE sim_host candump_format)
 target_compile_definitions(integration_test PRIVATE
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"
@@ -29,4 +31,13 @@ if(NOT SWARM_SANITIZE)
                    --work ${CMAKE_CURRENT_BINARY_DIR} -j 2)
   set_tests_properties(integration.output_digests PROPERTIES LABELS integration TIMEOUT 900
                        PROCESSORS 2)
+endif()
+
+# The fault table of docs/ALGORITHM.md ("Leader loss") is written by tools/leader_loss_table.py
+# from every scenarios/fault_*.toml; this fails when the doc is stale (about 30 s: 14 runs).
+if(NOT SWARM_SANITIZE)
+  add_test(NAME docs.fault_table_up_to_date
+           COMMAND ${SWARM_DIGEST_PYTHON} ${PROJECT_SOURCE_DIR}/tools/leader_loss_table.py --check
+                   --sim $<TARGET_FILE:swarm_sim>)
+  set_tests_properties(docs.fault_table_up_to_date PROPERTIES LABELS integration TIMEOUT 300)
 endif()
