@@ -178,42 +178,8 @@ const RegistrationResult& Registration::solve(const float* src_xy, const float* 
   return result_;
 }
 
-// Work units of the next piece (a pure function of k and the stage: the same count on every
-// target). Each is an estimate of its inner-loop operations, exp and log weighted.
 std::uint32_t Registration::chunk_work() const {
-  const std::uint32_t k = k_;
-  const std::uint32_t s = k + 3u;
-  constexpr std::uint32_t e = kTranscendentalWork;
-  switch (stage_) {
-    case Stage::Kernel:
-      return cursor_ < k ? k * (e + 2u) + 3u : 3u;
-    case Stage::Lu: {
-      const std::uint32_t rest = s - cursor_ - 1u;
-      return 3u * s + rest * rest;
-    }
-    case Stage::Distances:
-    case Stage::RowShift:
-      return 2u * k * k;
-    case Stage::ColumnExp:
-      return k * (e + 2u);
-    case Stage::Outliers:
-      return 2u * k * e + 2u * k;
-    case Stage::SinkhornRows:
-    case Stage::SinkhornColumns:
-      return k * k + 2u * k;
-    case Stage::Absorb:
-      return k * k + 2u * k * e;
-    case Stage::TpsUpdate:
-      return max_chunk_work(k);
-    case Stage::Harden:
-      return (k - cursor_) * k + k + 8u;  // the free entries, the column checks, the pass
-    case Stage::Level:
-      return 8u;  // the level's bookkeeping: measured about 90 instructions on the M4F
-    case Stage::Idle:
-    case Stage::Done:
-      break;
-  }
-  return 1u;
+  return piece_work(stage_, k_, cursor_);
 }
 
 const char* Registration::stage_name(Stage s) {
@@ -240,8 +206,10 @@ const char* Registration::stage_name(Stage s) {
       return "sinkhorn_columns";
     case Stage::Absorb:
       return "absorb";
-    case Stage::TpsUpdate:
-      return "tps_update";
+    case Stage::TpsTargets:
+      return "tps_targets";
+    case Stage::TpsSolve:
+      return "tps_solve";
     case Stage::Harden:
       return "harden";
     case Stage::Done:
@@ -270,13 +238,18 @@ void Registration::do_chunk() {
       }
       return;
     case Stage::Distances:
-      distances();
-      stage_ = Stage::RowShift;
+      distances(cursor_);
+      if (++cursor_ >= k_) {
+        cursor_ = 0;
+        stage_ = Stage::RowShift;
+      }
       return;
     case Stage::RowShift:
-      row_shift();
-      cursor_ = 0;
-      stage_ = Stage::ColumnExp;
+      row_shift(cursor_);
+      if (++cursor_ >= k_) {
+        cursor_ = 0;
+        stage_ = Stage::ColumnExp;
+      }
       return;
     case Stage::ColumnExp:
       column_exp(cursor_);
@@ -302,11 +275,22 @@ void Registration::do_chunk() {
     }
     case Stage::Absorb:
       absorb();
-      stage_ = Stage::TpsUpdate;
+      cursor_ = 0;
+      stage_ = Stage::TpsTargets;
       return;
-    case Stage::TpsUpdate:
-      tps_update();
-      end_iteration();
+    case Stage::TpsTargets:
+      tps_targets(cursor_);
+      if (++cursor_ >= k_) {
+        cursor_ = 0;
+        stage_ = Stage::TpsSolve;
+      }
+      return;
+    case Stage::TpsSolve:
+      tps_solve(cursor_);
+      if (++cursor_ >= 2) {
+        cursor_ = 0;
+        end_iteration();
+      }
       return;
     case Stage::Harden:
       harden_pass();
@@ -342,6 +326,7 @@ void Registration::begin_level() {
 void Registration::end_iteration() {
   const int iters = p_.iterations_per_temperature > 0 ? p_.iterations_per_temperature : 1;
   if (++iteration_ < iters) {
+    cursor_ = 0;
     stage_ = Stage::Distances;
     return;
   }
@@ -370,34 +355,28 @@ void Registration::end_iteration() {
 //
 // Raw column-major access (column j of M starts at m + j * kM): the same arithmetic as
 // m_(i, j), without Eigen's per-element call and assertion in debug and sanitizer builds.
-void Registration::distances() {
+void Registration::distances(int j) {
   const int k = k_;
-  float* const m = m_.data();
+  float* const col = m_.data() + j * kM;
   const float* const x = x_.data();  // x_i = (x[2i], x[2i+1])
-  const float* const fv = fv_.data();
+  const float fx = fv_.data()[2 * j], fy = fv_.data()[2 * j + 1];
   const float* const alpha = alpha_.data();
-  const float* const beta = beta_.data();
-  for (int j = 0; j < k; ++j) {
-    float* const col = m + j * kM;
-    const float fx = fv[2 * j], fy = fv[2 * j + 1];
-    for (int i = 0; i < k; ++i) {
-      const float dx = x[2 * i] - fx;
-      const float dy = x[2 * i + 1] - fy;
-      col[i] = (dx * dx + dy * dy) - alpha[i] - beta[j];
-    }
+  const float bj = beta_[j];
+  for (int i = 0; i < k; ++i) {
+    const float dx = x[2 * i] - fx;
+    const float dy = x[2 * i + 1] - fy;
+    col[i] = (dx * dx + dy * dy) - alpha[i] - bj;
   }
 }
 
-void Registration::row_shift() {
+void Registration::row_shift(int i) {
   const int k = k_;
   float* const m = m_.data();
-  for (int i = 0; i < k; ++i) {
-    float lo = m[i];
-    for (int j = 1; j < k; ++j) lo = fm::min(lo, m[j * kM + i]);
-    if (!finite(lo)) lo = 0.0f;
-    alpha_[i] += lo;
-    for (int j = 0; j < k; ++j) m[j * kM + i] -= lo;
-  }
+  float lo = m[i];
+  for (int j = 1; j < k; ++j) lo = fm::min(lo, m[j * kM + i]);
+  if (!finite(lo)) lo = 0.0f;
+  alpha_[i] += lo;
+  for (int j = 0; j < k; ++j) m[j * kM + i] -= lo;
 }
 
 void Registration::column_exp(int j) {
@@ -476,71 +455,81 @@ void Registration::absorb() {
 // The TPS of eq. (1) through the soft correspondences y_j = sum_i m_ij x_i / sum_i m_ij
 // (pulled towards v_j by the anchor): the system [K + lambda I, P; P^T, 0] [w; a] = [y; 0]
 // (with the ridge of kernel_column()), then f(v_j) = y_j - lambda w_j, its first n rows: for
-// lambda = 0 the interpolation f(v_j) = y_j.
-void Registration::tps_update() {
-  const float lambda = level_lambda_;
+// lambda = 0 the interpolation f(v_j) = y_j. In pieces: one target's correspondence, then the
+// solves of the x side and of the y side (the operations of one pass, in the same order).
+void Registration::tps_targets(int j) {
   const int k = k_;
-  const int s = k + 3;
-  const float* const m = m_.data();
+  const float* const col = m_.data() + j * kM;
   const float* const x = x_.data();
   const float* const v = v_.data();
-  float* const fv = fv_.data();
+  const float* const fv = fv_.data();
   float* const y = y_.data();
-  float* const lu = lu_.data();   // column-major, leading dimension kS
   float* const rx = rhs_.data();  // right-hand sides: x in rx[0..kS), y in rx[kS..2kS)
   float* const ry = rx + kS;
-  const float mix = 1.0f / (1.0f + anchor_);
-  for (int j = 0; j < k; ++j) {
-    const float* const col = m + j * kM;
-    float mass = 0.0f, sx = 0.0f, sy = 0.0f;
-    for (int i = 0; i < k; ++i) {
-      mass += col[i];
-      sx += col[i] * x[2 * i];
-      sy += col[i] * x[2 * i + 1];
-    }
-    float yx = fv[2 * j], yy = fv[2 * j + 1];
-    if (mass > kTiny) {
-      yx = sx / mass;
-      yy = sy / mass;
-    }
-    if (anchor_ > 0.0f) {
-      yx = (yx + anchor_ * v[2 * j]) * mix;
-      yy = (yy + anchor_ * v[2 * j + 1]) * mix;
-    }
-    y[2 * j] = yx;
-    y[2 * j + 1] = yy;
-    rx[j] = yx;
-    ry[j] = yy;
+  float mass = 0.0f, sx = 0.0f, sy = 0.0f;
+  for (int i = 0; i < k; ++i) {
+    mass += col[i];
+    sx += col[i] * x[2 * i];
+    sy += col[i] * x[2 * i + 1];
   }
-  for (int a = k; a < s; ++a) rx[a] = ry[a] = 0.0f;
-  // Row swaps, forward substitution (unit lower factor), back substitution (upper).
-  for (int a = 0; a < s; ++a) {
-    const int pa = perm_[static_cast<std::size_t>(a)];
-    if (pa == a) continue;
-    float tmp = rx[a];
-    rx[a] = rx[pa];
-    rx[pa] = tmp;
-    tmp = ry[a];
-    ry[a] = ry[pa];
-    ry[pa] = tmp;
+  float yx = fv[2 * j], yy = fv[2 * j + 1];
+  if (mass > kTiny) {
+    yx = sx / mass;
+    yy = sy / mass;
   }
-  bool ok = true;
-  float* const sides[2] = {rx, ry};
-  for (float* const rc : sides) {
-    for (int a = 1; a < s; ++a) {
-      float acc = rc[a];
-      for (int q = 0; q < a; ++q) acc -= lu[q * kS + a] * rc[q];
-      rc[a] = acc;
-    }
-    for (int a = s - 1; a >= 0; --a) {
-      float acc = rc[a];
-      for (int q = a + 1; q < s; ++q) acc -= lu[q * kS + a] * rc[q];
-      rc[a] = acc / lu[a * kS + a];
-      ok = ok && finite(rc[a]);
-    }
+  if (anchor_ > 0.0f) {
+    const float mix = 1.0f / (1.0f + anchor_);
+    yx = (yx + anchor_ * v[2 * j]) * mix;
+    yy = (yy + anchor_ * v[2 * j + 1]) * mix;
   }
+  y[2 * j] = yx;
+  y[2 * j + 1] = yy;
+  rx[j] = yx;
+  ry[j] = yy;
+}
+
+// Side 0 (x) first takes the affine rows' zeros and the row swaps of both sides; side 1 (y)
+// ends with the warp.
+void Registration::tps_solve(int side) {
+  const int k = k_;
+  const int s = k + 3;
+  const float* const lu = lu_.data();  // column-major, leading dimension kS
+  float* const rx = rhs_.data();
+  float* const ry = rx + kS;
+  if (side == 0) {
+    for (int a = k; a < s; ++a) rx[a] = ry[a] = 0.0f;
+    // Row swaps, forward substitution (unit lower factor), back substitution (upper).
+    for (int a = 0; a < s; ++a) {
+      const int pa = perm_[static_cast<std::size_t>(a)];
+      if (pa == a) continue;
+      float tmp = rx[a];
+      rx[a] = rx[pa];
+      rx[pa] = tmp;
+      tmp = ry[a];
+      ry[a] = ry[pa];
+      ry[pa] = tmp;
+    }
+    solved_ = true;
+  }
+  float* const rc = side == 0 ? rx : ry;
+  for (int a = 1; a < s; ++a) {
+    float acc = rc[a];
+    for (int q = 0; q < a; ++q) acc -= lu[q * kS + a] * rc[q];
+    rc[a] = acc;
+  }
+  bool ok = solved_;
+  for (int a = s - 1; a >= 0; --a) {
+    float acc = rc[a];
+    for (int q = a + 1; q < s; ++q) acc -= lu[q * kS + a] * rc[q];
+    rc[a] = acc / lu[a * kS + a];
+    ok = ok && finite(rc[a]);
+  }
+  solved_ = ok;
+  if (side == 0) return;
   // A non-finite solution (it should not happen with the ridge) falls back to interpolation.
-  const float lam = lambda + eps_;
+  const float lam = level_lambda_ + eps_;
+  const float* const y = y_.data();
+  float* const fv = fv_.data();
   for (int j = 0; j < k; ++j) {
     fv[2 * j] = y[2 * j] - (ok ? lam * rx[j] : 0.0f);
     fv[2 * j + 1] = y[2 * j + 1] - (ok ? lam * ry[j] : 0.0f);

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <vector>
 
+#include "firmware/agent_config.hpp"
 #include "firmware/fmath.hpp"
 #include "firmware/formation.hpp"
 
@@ -310,6 +311,29 @@ TEST(Registration, WorkFollowsTheSizeOfTheProblem) {
   EXPECT_FALSE(reg->run(1));
   EXPECT_EQ(reg->work(), 8u);  // one piece, whatever its cost: the first level's set-up
   EXPECT_EQ(reg->stage(), Registration::Stage::Kernel);
+}
+
+// The leader's step bound rests on this: at the largest swarm (kMaxAgents - 1 followers
+// registered) no piece of work is larger than a step's share, so run() never exceeds it.
+// (The TPS update was one piece of 3k^2 + 2(k+3)^2 units, 20 619 at k = 63, above the
+// 16 000-unit share; it is now one piece per target and one per side of the solve.)
+TEST(Registration, EveryPieceFitsTheLeadersShareAtTheLargestSwarm) {
+  const std::uint32_t share = AgentConfig{}.registration_work_per_step;
+  for (std::uint32_t k = 2; k < kMaxAgents; ++k) {
+    ASSERT_LE(Registration::max_chunk_work(k), share) << k;
+  }
+  // max_chunk_work is the largest piece a real run does (run(1) does exactly one piece).
+  const int n = static_cast<int>(kMaxAgents) - 1;
+  const Xy x = queue(n), v = v_slots(n);
+  auto reg = make();
+  reg->start(x.data(), v.data(), static_cast<std::uint8_t>(n), turn_back_params());
+  std::uint32_t largest = 0;
+  bool finished = false;
+  while (!finished) {
+    finished = reg->run(1);
+    largest = std::max(largest, reg->last_run_work());
+  }
+  EXPECT_EQ(largest, Registration::max_chunk_work(static_cast<std::uint32_t>(n)));
 }
 
 TEST(Registration, DegenerateInputsStillGiveAPermutation) {

@@ -85,10 +85,76 @@ class Registration {
   static constexpr int kS = kN + 3;  // TPS system: n kernel rows + 3 affine rows
   // Work units of one exp or log (our fmath polynomials) against a multiply-add.
   static constexpr std::uint32_t kTranscendentalWork = 6;
-  // The largest indivisible piece of work for k points (the TPS update: the soft
-  // correspondences, 3 k^2, and two triangular solves, 2 (k+3)^2).
+  // The pieces, in order (Kernel and Lu only when the bending weight changed), then the
+  // hardening passes. cursor_ walks the columns, rows, sides or passes of a stage.
+  enum class Stage : std::uint8_t {
+    Idle,
+    Level,            // next level: refactor the TPS system or go straight to soft-assign
+    Kernel,           // TPS system, column cursor_
+    Lu,               // its LU factorisation, column cursor_
+    Distances,        // soft-assign: reduced squared distances of column cursor_
+    RowShift,         // the potential of row cursor_
+    ColumnExp,        // column potential and exponentials of column cursor_
+    Outliers,         // outlier row and column
+    SinkhornRows,     // half-sweep sweep_: row scalings
+    SinkhornColumns,  // half-sweep sweep_: column scalings
+    Absorb,           // M and the potentials take the scalings
+    TpsTargets,       // the TPS update: soft correspondence of target cursor_
+    TpsSolve,         // ... the triangular solves of side cursor_ (x, y); ends the iteration
+    Harden,           // greedy pass cursor_
+    Done,
+  };
+
+  // Work units of a piece (a pure function of k, the stage and its cursor: the same count on
+  // every target). Each is an estimate of its inner-loop operations, exp and log weighted.
+  static constexpr std::uint32_t piece_work(Stage stage, std::uint32_t k, std::uint32_t cursor) {
+    const std::uint32_t s = k + 3u;
+    constexpr std::uint32_t e = kTranscendentalWork;
+    switch (stage) {
+      case Stage::Kernel:
+        return cursor < k ? k * (e + 2u) + 3u : 3u;
+      case Stage::Lu: {
+        const std::uint32_t rest = s - cursor - 1u;
+        return 3u * s + rest * rest;
+      }
+      case Stage::Distances:  // the constant: a piece's own cost, measured on the M4F
+        return 2u * k + 6u;
+      case Stage::RowShift:
+        return 2u * k + 8u;
+      case Stage::ColumnExp:
+        return k * (e + 2u);
+      case Stage::Outliers:
+        return 2u * k * e + 2u * k;
+      case Stage::SinkhornRows:
+      case Stage::SinkhornColumns:
+        return k * k + 2u * k;
+      case Stage::Absorb:
+        return k * k + 2u * k * e;
+      case Stage::TpsTargets:
+        return 3u * k + 4u;
+      case Stage::TpsSolve:  // both triangles of one side, then f(v) after the y side
+        return s * s + 3u * s + (cursor == 0u ? 0u : 2u * k);
+      case Stage::Harden:
+        return (k - cursor) * k + k + 8u;  // the free entries, the column checks, the pass
+      case Stage::Level:
+        return 8u;  // the level's bookkeeping: measured about 90 instructions on the M4F
+      case Stage::Idle:
+      case Stage::Done:
+        break;
+    }
+    return 1u;
+  }
+  // The largest indivisible piece of work for k points (a stage's largest piece is its
+  // first or, for TpsSolve, its second).
   static constexpr std::uint32_t max_chunk_work(std::uint32_t k) {
-    return 3u * k * k + 2u * (k + 3u) * (k + 3u);
+    std::uint32_t most = 0;
+    for (int st = static_cast<int>(Stage::Level); st < static_cast<int>(Stage::Done); ++st) {
+      for (std::uint32_t cursor = 0; cursor < 2u; ++cursor) {
+        const std::uint32_t w = piece_work(static_cast<Stage>(st), k, cursor);
+        most = w > most ? w : most;
+      }
+    }
+    return most;
   }
 
   // Starts a registration of n source points (x0, y0, x1, y1, ...) onto n target points.
@@ -106,24 +172,6 @@ class Registration {
   std::uint32_t work() const { return work_; }
   std::uint32_t last_run_work() const { return last_run_work_; }
 
-  // The pieces of one annealing level, in order (Kernel and Lu only when the bending weight
-  // changed), then the hardening passes. cursor_ walks the columns or passes of a stage.
-  enum class Stage : std::uint8_t {
-    Idle,
-    Level,            // next level: refactor the TPS system or go straight to soft-assign
-    Kernel,           // TPS system, column cursor_
-    Lu,               // its LU factorisation, column cursor_
-    Distances,        // soft-assign: reduced squared distances
-    RowShift,         // row potentials
-    ColumnExp,        // column potential and exponentials of column cursor_
-    Outliers,         // outlier row and column
-    SinkhornRows,     // half-sweep sweep_: row scalings
-    SinkhornColumns,  // half-sweep sweep_: column scalings
-    Absorb,           // M and the potentials take the scalings
-    TpsUpdate,        // the warp through the soft correspondences; ends the iteration
-    Harden,           // greedy pass cursor_
-    Done,
-  };
   // The piece the next run() starts with, and its name (the Cortex-M work meter reports per
   // stage).
   Stage stage() const { return stage_; }
@@ -143,14 +191,15 @@ class Registration {
   void end_iteration();
   void kernel_column(int b);
   void lu_column(int col);
-  void distances();
-  void row_shift();
+  void distances(int j);
+  void row_shift(int i);
   void column_exp(int j);
   void outliers();
   void sinkhorn_rows();
   void sinkhorn_columns();
   void absorb();
-  void tps_update();
+  void tps_targets(int j);
+  void tps_solve(int side);
   void harden_pass();
 
   RegistrationParams p_{};
@@ -159,6 +208,7 @@ class Registration {
   std::uint16_t cursor_ = 0;
   std::uint8_t sweep_ = 0;      // Sinkhorn sweeps done in this soft-assign
   std::uint8_t iteration_ = 0;  // soft-assign + TPS alternations done at this temperature
+  bool solved_ = true;          // the TPS update's solves so far were finite
   std::uint32_t work_ = 0;
   std::uint32_t last_run_work_ = 0;
   std::uint8_t off_ = 0;  // 1 when point 0 is pinned
