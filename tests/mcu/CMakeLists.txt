@@ -38,19 +38,21 @@ set(SWARM_MCU_BUDGET_CPI 1.5 CACHE STRING "Assumed cycles per instruction on the
 set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a step may use")
 # Issue 13's target, stated per agent in the reports as met or not (not a failure).
 set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
-# Regression bounds: the worst step of every metered agent, the measured worst plus a margin
-# (docs/MCU.md "Step budget"): a change that makes a step heavier fails here, long before it
-# reaches the budget.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 241000
+# Regression bounds: the worst step of every metered agent, the measured worst plus 3 %
+# (docs/MCU.md "Step budget"; measured at h/fast: 162 080 at N = 5 and 202 120 at N = 64, both
+# the leader's Turn-Back): a change that makes a step heavier fails here, long before it
+# reaches the budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 167000
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 284000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 209000
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
-# instructions (about half of the step budget at CPI 1.5).
+# instructions (measured at h/fast: at most 113 160 for 63 points, in 10 000-unit shares; the
+# bound is that plus 3 %).
 set(SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS 16
     CACHE STRING "Largest instructions per registration work unit, any stage")
-set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 240000
+set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 117000
     CACHE STRING "Largest instructions of one control step's registration share")
 # The reference part's memories (STM32F405/407: 1 MiB flash, 128 KiB SRAM plus 64 KiB CCM).
 set(SWARM_MCU_PART_FLASH 1048576 CACHE STRING "Flash of the reference part, bytes")
@@ -216,7 +218,15 @@ add_test(NAME mcu.registration_work_meter
                  --max-step-instructions ${SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS}
                  --report ${CMAKE_CURRENT_BINARY_DIR}/registration_work_meter.md)
 
+# docs/MCU.md's step-budget and registration tables are what these tests measured
+# (tools/mcu_doc.py writes them; this fails when they are stale).
+add_test(NAME mcu.docs_current
+         COMMAND ${SWARM_MCU_PYTHON} ${PROJECT_SOURCE_DIR}/tools/mcu_doc.py
+                 --build ${CMAKE_BINARY_DIR} --doc ${PROJECT_SOURCE_DIR}/docs/MCU.md --check)
+set_tests_properties(mcu.docs_current PROPERTIES
+                     DEPENDS "mcu.step_budget;mcu.step_budget_max;mcu.registration_work_meter")
+
 set_tests_properties(mcu.pil_leader mcu.pil_follower mcu.no_heap_elf mcu.no_heap_elf_catches
                      mcu.image_fits mcu.step_budget mcu.step_budget_max
-                     mcu.registration_work_meter
+                     mcu.registration_work_meter mcu.docs_current
                      PROPERTIES LABELS mcu TIMEOUT 900)
