@@ -39,20 +39,20 @@ set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a st
 # Issue 13's target, stated per agent in the reports as met or not (not a failure).
 set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
 # Regression bounds: the worst step of every metered agent, the measured worst plus 3 %
-# (docs/MCU.md "Step budget"; measured at h/fast: 162 080 at N = 5 and 202 120 at N = 64, both
+# (docs/MCU.md "Step budget"; measured at h/fast: 171 680 at N = 5 and 211 520 at N = 64, both
 # the leader's Turn-Back): a change that makes a step heavier fails here, long before it
 # reaches the budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 167000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 177000
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 209000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 218000
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
-# instructions (measured at h/fast: at most 113 160 for 63 points, in 10 000-unit shares; the
+# instructions (measured at h/fast: at most 135 920 for 63 points, in 11 000-unit shares; the
 # bound is that plus 3 %).
 set(SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS 16
     CACHE STRING "Largest instructions per registration work unit, any stage")
-set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 117000
+set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 140000
     CACHE STRING "Largest instructions of one control step's registration share")
 # The reference part's memories (STM32F405/407: 1 MiB flash, 128 KiB SRAM plus 64 KiB CCM).
 set(SWARM_MCU_PART_FLASH 1048576 CACHE STRING "Flash of the reference part, bytes")

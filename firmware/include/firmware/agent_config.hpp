@@ -73,9 +73,9 @@ struct AgentConfig {
   std::uint16_t state_stale_after_ticks = 25;  // a neighbour's state older than 0.5 s is not used
   // Turn-Back's registration spread over steps: work units per step (Registration::run).
   // Bounds the leader's share of a step whatever the swarm size (every piece of the work is
-  // smaller): at most 113 160 Cortex-M4 instructions measured, so that the leader's whole step
+  // smaller): at most 135 920 Cortex-M4 instructions measured, so that the leader's whole step
   // stays within 10 % of the period at 64 agents (docs/MCU.md).
-  std::uint32_t registration_work_per_step = 10000;
+  std::uint32_t registration_work_per_step = 11000;
   std::uint8_t slot_frames_per_tick = 4;  // SlotAssignment frames sent per tick
   std::uint8_t slot_repeats = 3;          // each agent's frame is sent this often
 };
