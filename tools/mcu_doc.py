@@ -98,10 +98,12 @@ def registration_block(build: Path) -> str:
     return "\n".join(out)
 
 
-def provenance() -> str:
+def provenance(doc: Path) -> str:
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "unknown"
-    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+    # Dirty: a tracked change other than the document being written.
+    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no",
+                            "--", ".", f":(exclude){doc.resolve()}"],
                            capture_output=True, text=True).stdout.strip()
     return (f"{PROVENANCE} from the mcu tests' reports, firmware of commit "
             f"{commit}{'+dirty' if dirty else ''}._")
@@ -143,7 +145,7 @@ def main() -> int:
                 stale.append(f"{name}: line {first + 1}: the doc has "
                              f"'{have[first] if first < len(have) else '(nothing)'}', the reports give "
                              f"'{want[first] if first < len(want) else '(nothing)'}'")
-            doc = pattern.sub(lambda mm: mm.group(1) + provenance() + "\n\n" + body + "\n" + mm.group(3),
+            doc = pattern.sub(lambda mm: mm.group(1) + provenance(doc_path) + "\n\n" + body + "\n" + mm.group(3),
                               doc, count=1)
     except Failure as e:
         print(f"mcu_doc: error: {e}", file=sys.stderr)

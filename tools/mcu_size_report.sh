@@ -66,7 +66,9 @@ EOF
 table
 if [ -n "$doc" ]; then
   commit=$(git -C "$ROOT" rev-parse --short HEAD)
-  [ -z "$(git -C "$ROOT" status --porcelain --untracked-files=no)" ] || commit="$commit+dirty"
+  # Dirty: a tracked change other than the document being written.
+  [ -z "$(git -C "$ROOT" status --porcelain --untracked-files=no -- . ":(exclude)$(realpath --relative-to="$ROOT" "$doc")")" ] ||
+    commit="$commit+dirty"
   body="_Written by \`tools/mcu_size_report.sh --doc\` at commit $commit ($(date -u '+%Y-%m-%d'))._
 
 $(table)"
