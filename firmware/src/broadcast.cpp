@@ -74,6 +74,14 @@ void Broadcast::send(hal::CanPort& can, const BroadcastInputs& in, const AgentCo
   const can::Phase phase = in.swarm.phase();
   const auto rate_phase = static_cast<std::uint16_t>(cfg.id);
   const bool leader = in.swarm.leads(cfg.id) && cfg.algorithm == Algorithm::Dfrpsr;
+  // While Turn-Back flies to a table in force, the table goes out again, each agent's frame
+  // once, every heartbeat period after its first burst: a follower that missed its frame, or
+  // the whole set, has it within a period (as the ReshapeCommand's repeat does for the phase).
+  if (leader && assignment_frames_left_ == 0 && phase == can::Phase::TurnBack &&
+      in.swarm.assignment_applied() && rate_due(in.now, cfg.heartbeat_period_ticks, rate_phase)) {
+    assignment_frames_left_ = cfg.agent_count;
+    assignment_cursor_ = 0;
+  }
   if (leader) send_slot_assignments(can, in.swarm, cfg, diag);
   if (rate_due(in.now, cfg.state_period_ticks, rate_phase)) {
     if (fix.valid) {

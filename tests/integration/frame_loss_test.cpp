@@ -156,4 +156,60 @@ TEST(FrameLoss, AFollowerThatMissedTheReshapeCommandJoinsTheEpisodeWithinAPeriod
   EXPECT_LT(metrics["mission"]["destination_t_s"].get<double>(), 146.54 + 5.0);
 }
 
+// Every frame to agent 3 lost while the leader sends the Turn-Back slot table (40.82 s, each
+// agent's frame three times): agent 3 misses the whole set. The leader sends the table in
+// force again every heartbeat period while Turn-Back lasts (broadcast.cpp), so agent 3 holds
+// it within a period of the loss's end. Without the repeat it never did: it stayed in the
+// queue, the leader in Turn-Back, and the V was never regained.
+TEST(FrameLoss, AFollowerThatMissedTheSlotTableTakesItFromTheRepeat) {
+  const auto s = swarm::test::scenario("scenarios/fault_missed_slots.toml");
+  RecorderOptions out;
+  out.out_dir = swarm::test::out_dir("loss_fault_missed_slots");
+  out.trace = false;
+  double table_s = -1.0;  // the leader's table of this Turn-Back in force
+  std::array<double, 6> held_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+  const auto same_table = [](const swarm::fw::SlotTable& a, const swarm::fw::SlotTable& b,
+                             std::uint8_t n) {
+    for (std::uint8_t id = 1; id <= n; ++id) {
+      if (a.slot_of(id) != b.slot_of(id)) return false;
+    }
+    return true;
+  };
+  const nlohmann::json metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
+    const auto& leader = sim.controller(0);
+    const auto n = static_cast<std::uint8_t>(sim.agents());
+    if (table_s < 0.0 && leader.status().phase == swarm::can::Phase::TurnBack) {
+      bool reordered = false;  // the V's table is the identity: the registration's is not
+      for (std::uint8_t id = 1; id <= n; ++id) reordered |= leader.slots().slot_of(id) != id;
+      if (reordered) table_s = sim.time_s();
+    }
+    if (table_s < 0.0) return true;
+    for (std::size_t i = 1; i < sim.agents() && i < held_s.size(); ++i) {
+      if (held_s[i] < 0.0 && same_table(sim.controller(i).slots(), leader.slots(), n))
+        held_s[i] = sim.time_s();
+    }
+    return true;
+  });
+  std::printf("fault_missed_slots: the leader's table from %.2f s; held by", table_s);
+  for (std::size_t i = 1; i < 5; ++i) std::printf(" agent %zu at %.2f s", i + 1, held_s[i]);
+  std::printf("; V regained %s s, destination %s s\n",
+              metrics["mission"]["reformation_t_s"].dump().c_str(),
+              metrics["mission"]["destination_t_s"].dump().c_str());
+  ASSERT_GT(table_s, 40.5);
+  ASSERT_LT(table_s, 40.98) << "the table is no longer sent inside the loss window";
+  for (std::size_t i = 1; i < 5; ++i) {
+    ASSERT_GT(held_s[i], 0.0) << "agent " << i + 1 << " never held the leader's table";
+    if (i == 2) {
+      EXPECT_GE(held_s[i], 40.98) << "agent 3 heard the table inside the loss window";
+      EXPECT_LE(held_s[i], 40.98 + 1.0 + 0.1) << "not within a heartbeat period";
+    } else {
+      EXPECT_LE(held_s[i] - table_s, 0.1);
+    }
+  }
+  EXPECT_TRUE(metrics["safety"]["bounds_kept"].get<bool>());
+  EXPECT_TRUE(metrics["mission"]["formation_regained"].get<bool>()) << metrics["mission"].dump();
+  ASSERT_FALSE(metrics["mission"]["destination_t_s"].is_null());
+  EXPECT_LT(metrics["mission"]["destination_t_s"].get<double>(), 146.54 + 5.0);
+}
+
 }  // namespace
