@@ -3,6 +3,8 @@
 // and a run stopped by a signal ending at a tick boundary with whole files that say so.
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -183,6 +185,27 @@ TEST(RunOutputs, InterruptEndsAtATickBoundary) {
   const nlohmann::json man = json_of(dir / "manifest.json");
   EXPECT_EQ(man["run"]["end"], "interrupted");
   EXPECT_EQ(man["files"]["trace.csv"]["sha256"], sha256_hex(trace));
+}
+
+// Two signals before the run reads the first (`timeout` forwards SIGINT to its child, then
+// to its process group) are one request: the run still ends at a tick boundary with whole
+// outputs. A signal after the run has read the request ends the process at once.
+TEST(RunOutputs, ADuplicateSignalBeforeTheRunReadsTheFirstIsOneRequest) {
+  {
+    InterruptGuard guard;
+    ASSERT_EQ(std::raise(SIGINT), 0);
+    ASSERT_EQ(std::raise(SIGINT), 0);  // with SA_RESETHAND this one killed the process
+    EXPECT_TRUE(interrupt_requested());
+  }
+  clear_interrupt();
+  EXPECT_EXIT(
+      {
+        InterruptGuard guard;
+        std::raise(SIGINT);
+        if (interrupt_requested()) std::raise(SIGINT);  // the run has read it: at once
+        std::exit(0);
+      },
+      testing::KilledBySignal(SIGINT), "");
 }
 
 // An observer that stops the run: "stopped", not "complete".
