@@ -548,6 +548,18 @@ class Analysis(unittest.TestCase):
         self.assertEqual(sum(r["sense_avoid"]["n"] for r in rows), 60)
         self.assertLess(rows[0]["sense_avoid"]["rate"], rows[-1]["sense_avoid"]["rate"])
 
+    def test_a_simulator_that_cannot_start_is_a_crashed_run(self):
+        """A binary that is gone or being relinked (a build during a campaign) fails its run,
+        recorded with the reason, instead of ending the tool with a traceback."""
+        from campaign import simulator
+        with tempfile.TemporaryDirectory() as d:
+            not_executable = write(d, "swarm_sim", "not a program\n")
+            os.chmod(not_executable, 0o644)
+            for sim in (not_executable, os.path.join(d, "missing")):
+                r = simulator.run(sim, d, "s.toml", "out", 10.0, 0.0)
+                self.assertEqual(r["status"], simulator.CRASHED)
+                self.assertIn("cannot start", r["message"])
+
     def test_flags_and_extract_from_metrics(self):
         """simulator.extract on a metrics.json as swarm_sim writes it, and the flags."""
         from campaign import simulator, results

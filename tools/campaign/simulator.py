@@ -116,9 +116,14 @@ def run(sim: str, cwd: str, scenario: str, out_rel: str, duration_s: float, time
             if proc.killed_for:
                 return {"status": INTERRUPTED, "exit_code": None, "message": proc.killed_for,
                         "metrics": None, "frames_digest": None, "wall_s": 0.0, "cpu_s": 0.0}
-            proc.popen = subprocess.Popen(command(sim, scenario, out_rel), cwd=cwd,
-                                          stdout=subprocess.DEVNULL, stderr=err,
-                                          stdin=subprocess.DEVNULL)
+            try:
+                proc.popen = subprocess.Popen(command(sim, scenario, out_rel), cwd=cwd,
+                                              stdout=subprocess.DEVNULL, stderr=err,
+                                              stdin=subprocess.DEVNULL)
+            except OSError as e:  # the binary gone or being relinked: this run, not the tool
+                return {"status": CRASHED, "exit_code": None,
+                        "message": f"cannot start {sim}: {e.strerror or e}", "metrics": None,
+                        "frames_digest": None, "wall_s": 0.0, "cpu_s": 0.0}
         timer = threading.Timer(timeout_s, proc.kill, args=(f"timeout after {timeout_s:g} s",)) \
             if timeout_s > 0 else None
         if timer:
