@@ -103,10 +103,8 @@ void AgentController::elect() {
 }
 
 bool AgentController::bus_silent(hal::Tick now) {
-  bool heard = false;
-  for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents && !heard; ++id) {
-    heard = id != cfg_.id && link_.neighbours().heard(id, now, cfg_.state_stale_after_ticks);
-  }
+  // The link puts only other agents' frames (1..agent_count, not our own ID) in the table.
+  const bool heard = link_.neighbours().heard_any(now, cfg_.state_stale_after_ticks);
   heard_swarm_ = heard_swarm_ || heard;
   return heard_swarm_ && !heard;
 }

@@ -54,6 +54,8 @@ void NeighbourTable::on_frame(can::NodeId id, hal::Tick now) {
   if (!valid_id(id)) return;
   entries_[id].frame_tick = now;
   entries_[id].has_frame = true;
+  any_frame_tick_ = now;
+  has_any_frame_ = true;
 }
 
 bool NeighbourTable::heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const {

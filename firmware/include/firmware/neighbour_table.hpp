@@ -56,6 +56,11 @@ class NeighbourTable {
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
   // Some frame of `id` accepted within `timeout` ticks.
   bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
+  // Any sender heard within `timeout` ticks (the link stage's bus-silent check): O(1), from
+  // the latest on_frame of anyone.
+  bool heard_any(hal::Tick now, std::uint16_t timeout) const {
+    return has_any_frame_ && now - any_frame_tick_ < timeout;
+  }
   // Where `id` was last heard to be (its last AgentPose) if that was within `within` ticks;
   // false if never heard or longer ago.
   bool last_position(can::NodeId id, hal::Tick now, std::uint32_t within, Point& out) const {
@@ -87,6 +92,8 @@ class NeighbourTable {
   static constexpr bool valid_id(can::NodeId id) { return id >= 1 && id <= kMaxAgents; }
 
   std::array<Entry, kMaxAgents + 1> entries_{};  // index = node ID; 0 unused
+  hal::Tick any_frame_tick_ = 0;                 // the latest on_frame of any sender
+  bool has_any_frame_ = false;
 };
 
 }  // namespace swarm::fw
