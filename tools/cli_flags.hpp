@@ -49,4 +49,25 @@ inline CLI::Validator number_in(double lo, double hi, bool lo_open = false) {
       "NUMBER in " + std::string(lo_open ? "(" : "[") + text(lo) + ", " + text(hi) + "]");
 }
 
+// CLI11's parse with one change of order: an argument nobody expected is reported before
+// anything its presence may have caused. CLI11 checks values and required options first and
+// the leftovers last, so "swarm_sim --bogus" said only "--scenario is required", hiding the
+// typo that is the real mistake. Requests for help still win.
+inline void parse(CLI::App& app, int argc, const char* const* argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    throw;
+  } catch (const CLI::CallForAllHelp&) {
+    throw;
+  } catch (const CLI::CallForVersion&) {
+    throw;
+  } catch (const CLI::ParseError&) {
+    if (!app.get_allow_extras() && app.remaining_size(true) > 0) {
+      throw CLI::ExtrasError(app.get_name(), app.remaining(true));
+    }
+    throw;
+  }
+}
+
 }  // namespace swarm::cli

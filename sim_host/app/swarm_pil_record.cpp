@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
           ->option_text("N");
   app.add_flag("-q,--quiet", quiet, "no summary lines");
   try {
-    app.parse(argc, argv);
+    swarm::cli::parse(app, argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;

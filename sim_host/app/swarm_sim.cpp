@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
   LiveCli live;
   add_live_options(app, live);
   try {
-    app.parse(argc, argv);
+    swarm::cli::parse(app, argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;

@@ -110,6 +110,12 @@ def main():
         refused(sim, out + ["--hosted"], ["--hosted"], cwd)
         refused(sim, out + ["--realtime", "1"], ["--realtime"], cwd)
         refused(sim, out + ["--no-such-flag"], ["--no-such-flag"], cwd)
+        # An unexpected argument is named even when it also leaves a required option out or
+        # comes with another bad value (CLI11 alone reported only "--scenario is required").
+        refused(sim, ["--bogus"], ["--bogus", "not expected"], cwd)
+        refused(sim, ["-o", "run", "--bogus"], ["--bogus", "not expected"], cwd)
+        refused(sim, out + ["--threads", "0", "--bogus"], ["--bogus", "not expected"], cwd)
+        refused(sim, ["-s", S, "run"], ["run", "not expected"], cwd, "swarm_sim -s S run")
         # The escape of a value in a message: control characters never reach the terminal.
         refused(sim, out + ["--duration", "\x1b[2J"], ["--duration", "\\x1B[2J"], cwd)
 
@@ -142,6 +148,7 @@ def main():
         refused(rec, ["-s", S, "-a", "1", "-o", ""], ["--out", "must not be empty"], cwd)
         refused(rec, ["-s", "", "-a", "1", "-o", "t"], ["--scenario", "must not be empty"], cwd)
         refused(rec, ["-s", S, "-a", "1", "-a", "2", "-o", "t.trace"], ["{agent}"], cwd)
+        refused(rec, ["--bogus"], ["--bogus", "not expected"], cwd)
 
         # --- swarm_pil_check ---
         bud = ["budget", "r.result"]
@@ -157,6 +164,7 @@ def main():
         refused(chk, ["replay", ""], ["trace", "must not be empty"], cwd)
         refused(chk, ["budget"], ["results"], cwd)
         refused(chk, [], ["subcommand"], cwd)
+        refused(chk, ["budget", "--bogus"], ["--bogus", "not expected"], cwd)
 
         # --- swarm_decode, swarm_dbc ---
         refused(dec, [""], ["must not be empty"], cwd)

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
       ->check(swarm::cli::non_empty());
   app.add_flag("--markdown", markdown, "Print the PROTOCOL.md message and bus-load tables");
   try {
-    app.parse(argc, argv);
+    swarm::cli::parse(app, argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;

@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
       ->option_text("SECONDS")
       ->check(CLI::Range(0.0, 1.8e10));
   try {
-    app.parse(argc, argv);
+    swarm::cli::parse(app, argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
