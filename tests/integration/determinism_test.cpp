@@ -86,3 +86,17 @@ TEST(Determinism, AnotherSeedOtherBytes) {
   const Outputs b = run(s, {}, "det_seed2");
   EXPECT_NE(a.trace, b.trace);
 }
+
+TEST(Determinism, SixtyFourAgentsOneOrTwoThreadsSameBytes) {
+  // The size the two-thread speed-up is measured at (docs/PERFORMANCE.md): 64 agents, with
+  // localization and range noise so that every agent's random streams take part, and a 64th
+  // agent so that the bus carries the firmware's maximum of senders.
+  auto s = swarm::test::scenario("scenarios/v_flight_16.toml");
+  s.agents = 64;
+  s.duration_s = 8.0;
+  s.position_noise_m = 0.05;
+  s.range_noise_m = 0.02;
+  const Outputs one = run(s, {}, "det64_threads_1");
+  expect_same(one, run(s, {swarm::sim::StepOrder::InOrder, 2}, "det64_threads_2"));
+  expect_same(one, run(s, {swarm::sim::StepOrder::Shuffled, 2}, "det64_threads_2_shuffled"));
+}
