@@ -1,18 +1,19 @@
 #include "sim_host/worker_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <limits>
 #include <stdexcept>
+
+#if defined(__linux__)
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 namespace swarm::sim {
 
 namespace {
-
-// A few microseconds of spinning (a pause is some 10 to 140 cycles) before sleeping on the
-// futex: enough to catch a loop that follows at once, short enough that a waiting thread
-// burns little of a core the machine shares (with 4000 rounds, two threads on a loaded
-// 2-core machine took a third more CPU time than one for the same run).
-constexpr int kSpinRounds = 300;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -20,6 +21,61 @@ inline void cpu_relax() {
 #elif defined(__aarch64__)
   asm volatile("yield");
 #endif
+}
+
+// How long a thread with nothing to do spins (pause) before it sleeps. The gaps between a
+// tick's loops are the serial parts (the bus model, the recorder's merge): tens of
+// microseconds at 64 agents. A thread that sleeps in a gap costs a futex wake on the
+// publishing thread (some 10 us of system call on the VMs this runs on) and the sleeper's
+// wake-up latency on the critical path, four times a tick: with a spin of a few
+// microseconds that made two threads slower than one. Spinning through the gaps costs a
+// busy core while the run lasts; between runs (or when a tick's serial part takes longer, a
+// hosted node's round trip) the thread still sleeps. On a machine whose cores other
+// processes hold, a longer spin only takes CPU from the thread that has work.
+constexpr std::chrono::microseconds kSpinBudget{100};
+// With more threads than cores a spinning thread takes the core a working one needs.
+constexpr std::chrono::microseconds kOversubscribedSpin{2};
+
+// Sleeps while `word` holds `expected` (returns at once if it does not any longer).
+void futex_wait(std::atomic<std::uint32_t>& word, std::uint32_t expected) {
+#if defined(__linux__)
+  static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t));
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, expected, nullptr,
+          nullptr, 0);
+#else
+  word.wait(expected, std::memory_order_seq_cst);
+#endif
+}
+
+void futex_wake_all(std::atomic<std::uint32_t>& word) {
+#if defined(__linux__)
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE,
+          std::numeric_limits<int>::max(), nullptr, nullptr, 0);
+#else
+  word.notify_all();
+#endif
+}
+
+// Waits until done(word) holds: spins for `budget`, then announces itself in `sleepers` and
+// sleeps on the word. The publisher changes the word first, then reads `sleepers` (both
+// sequentially consistent): either it sees the announcement and wakes the sleeper, or the
+// sleeper's re-read after announcing sees the changed word. No wake-up is lost, and no
+// system call is made while nobody sleeps.
+template <typename Done>
+void await(std::atomic<std::uint32_t>& word, std::atomic<std::uint32_t>& sleepers,
+           std::chrono::microseconds budget, Done done) {
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point since = Clock::now();
+  for (unsigned spin = 1;; ++spin) {
+    if (done(word.load(std::memory_order_acquire))) return;
+    cpu_relax();
+    if (spin % 64 != 0 || Clock::now() - since < budget) continue;
+    sleepers.fetch_add(1, std::memory_order_seq_cst);
+    const std::uint32_t seen = word.load(std::memory_order_seq_cst);
+    if (!done(seen)) futex_wait(word, seen);
+    sleepers.fetch_sub(1, std::memory_order_seq_cst);
+    since = Clock::now();
+  }
 }
 
 // The index of a loop word while the loop's parameters are being written.
@@ -33,15 +89,17 @@ constexpr std::uint64_t pack(std::uint32_t loop, std::uint32_t index) {
 
 WorkerPool::WorkerPool(unsigned threads) {
   if (threads > 1) {
+    const unsigned cores = std::thread::hardware_concurrency();
+    spin_budget_ = cores != 0 && threads > cores ? kOversubscribedSpin : kSpinBudget;
     workers_.reserve(threads - 1);
     for (unsigned i = 1; i < threads; ++i) workers_.emplace_back([this] { worker_main(); });
   }
 }
 
 WorkerPool::~WorkerPool() {
-  stop_.store(true, std::memory_order_release);
-  started_.fetch_add(1, std::memory_order_release);
-  started_.notify_all();
+  stop_.store(true, std::memory_order_seq_cst);
+  started_.fetch_add(1, std::memory_order_seq_cst);
+  futex_wake_all(started_);
   for (std::thread& t : workers_) t.join();
 }
 
@@ -59,21 +117,13 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   ctx_.store(ctx, std::memory_order_release);
   done_.store(0, std::memory_order_relaxed);
   claim_.store(pack(loop, 0), std::memory_order_release);
-  started_.fetch_add(1, std::memory_order_release);
-  started_.notify_all();
+  started_.fetch_add(1, std::memory_order_seq_cst);
+  if (worker_sleepers_.load(std::memory_order_seq_cst) != 0) futex_wake_all(started_);
 
   work(loop);
 
   const auto total = static_cast<std::uint32_t>(n);
-  int spins = 0;
-  for (std::uint32_t d = done_.load(std::memory_order_acquire); d != total;
-       d = done_.load(std::memory_order_acquire)) {
-    if (++spins < kSpinRounds) {
-      cpu_relax();
-    } else {
-      done_.wait(d, std::memory_order_acquire);
-    }
-  }
+  await(done_, caller_sleeps_, spin_budget_, [total](std::uint32_t d) { return d == total; });
   if (error_) {
     std::exception_ptr e;
     std::swap(e, error_);
@@ -105,7 +155,10 @@ void WorkerPool::work(std::uint32_t loop) {
       if (!error_) error_ = std::current_exception();
     }
     const std::uint32_t count = last - first;
-    if (done_.fetch_add(count, std::memory_order_acq_rel) + count == n) done_.notify_one();
+    if (done_.fetch_add(count, std::memory_order_seq_cst) + count == n &&
+        caller_sleeps_.load(std::memory_order_seq_cst) != 0) {
+      futex_wake_all(done_);
+    }
     word = claim_.load(std::memory_order_acquire);
   }
 }
@@ -113,17 +166,8 @@ void WorkerPool::work(std::uint32_t loop) {
 void WorkerPool::worker_main() {
   std::uint32_t seen = 0;
   for (;;) {
-    int spins = 0;
-    std::uint32_t now = started_.load(std::memory_order_acquire);
-    while (now == seen) {
-      if (++spins < kSpinRounds) {
-        cpu_relax();
-      } else {
-        started_.wait(seen, std::memory_order_acquire);
-      }
-      now = started_.load(std::memory_order_acquire);
-    }
-    seen = now;
+    await(started_, worker_sleepers_, spin_budget_, [seen](std::uint32_t s) { return s != seen; });
+    seen = started_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_acquire)) return;
     work(static_cast<std::uint32_t>(claim_.load(std::memory_order_acquire) >> 32));
   }

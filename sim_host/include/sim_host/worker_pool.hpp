@@ -6,9 +6,12 @@
 // not depend on which thread runs which range: in the simulator each index touches only its
 // own agent, and whatever depends on the order is merged afterwards in index order.
 //
-// Between loops the workers spin briefly, then sleep on a futex (std::atomic::wait): a tick
-// has several loops a few microseconds apart, and the machine's cores may be shared.
+// Between loops the workers spin (pause) for up to 100 microseconds, then sleep on a futex:
+// a tick has several loops some microseconds apart, and a sleeping thread's wake-up (a system
+// call on the publishing thread, the scheduler's latency on the sleeper) costs more than the
+// work it would share. Nobody makes a system call while nobody sleeps.
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
@@ -55,14 +58,17 @@ class WorkerPool {
   // The current loop: its number in the high half of `claim_`, the next unclaimed index in
   // the low half. A thread claims a range with a compare-exchange on the whole word, so a
   // thread still holding a finished loop's word can never claim from the next loop.
-  std::atomic<std::uint64_t> claim_{0};
+  alignas(64) std::atomic<std::uint64_t> claim_{0};
   std::atomic<std::size_t> n_{0};
   std::atomic<std::size_t> grain_{1};
   std::atomic<Call> call_{nullptr};
   std::atomic<void*> ctx_{nullptr};
-  std::atomic<std::uint32_t> done_{0};     // indices finished in the current loop
-  std::atomic<std::uint32_t> started_{0};  // loops published; workers sleep on it
+  alignas(64) std::atomic<std::uint32_t> done_{0};     // indices finished in the current loop
+  alignas(64) std::atomic<std::uint32_t> started_{0};  // loops published; workers sleep on it
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint32_t> worker_sleepers_{0};  // workers asleep (or about to be) on started_
+  std::atomic<std::uint32_t> caller_sleeps_{0};    // the caller asleep (or about to be) on done_
+  std::chrono::microseconds spin_budget_{0};
   std::mutex error_mutex_;
   std::exception_ptr error_;
   std::vector<std::thread> workers_;
