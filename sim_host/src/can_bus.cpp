@@ -417,7 +417,7 @@ void CanBus::complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> 
       ports[i]->deliver(f.frame);
     }
     if (f.babble) ++stats_.babble_frames;
-  } else {
+  } else if (!defer_delivery_) {
     for (std::size_t i = 0; i < ports.size(); ++i) {
       if (i != f.sender && ports[i] != nullptr) ports[i]->deliver(f.frame);
     }
@@ -566,7 +566,34 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
   stats_.last_window_load =
       length == 0 ? 0.0 : static_cast<double>(busy) / static_cast<double>(length);
   stats_.max_window_load = std::max(stats_.max_window_load, stats_.last_window_load);
+  finish_delivery(ports);
+}
 
+bool CanBus::transfer_deferred(std::span<hal::sim::SimCanPort* const> ports,
+                               std::uint64_t window_start_ns, std::uint64_t window_end_ns,
+                               std::vector<DeliveredFrame>& delivered) {
+  defer_delivery_ = faults_ == nullptr;
+  try {
+    transfer(ports, window_start_ns, window_end_ns, delivered);
+  } catch (...) {
+    defer_delivery_ = false;
+    throw;
+  }
+  const bool deferred = defer_delivery_;
+  defer_delivery_ = false;
+  return deferred;
+}
+
+void CanBus::deliver(std::span<hal::sim::SimCanPort* const> ports, std::size_t i,
+                     const std::vector<DeliveredFrame>& delivered, std::size_t from) {
+  hal::sim::SimCanPort* const port = ports[i];
+  if (port == nullptr) return;
+  for (std::size_t k = from; k < delivered.size(); ++k) {
+    if (delivered[k].sender != i) port->deliver(delivered[k].frame);
+  }
+}
+
+void CanBus::finish_delivery(std::span<hal::sim::SimCanPort* const> ports) {
   stats_.tx_dropped = 0;
   stats_.rx_dropped = 0;
   for (hal::sim::SimCanPort* p : ports) {

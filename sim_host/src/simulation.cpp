@@ -165,15 +165,32 @@ void Simulation::step_controllers() {
 }
 
 void Simulation::finish_tick(std::vector<DeliveredFrame>& delivered) {
-  // World::integrate(i) moves vehicle i alone.
-  pool_->for_each(nodes_.size(), kPlantGrain, [this](std::size_t first, std::size_t last) {
-    for (std::size_t i = first; i < last; ++i) {
-      world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(),
-                       dt_s_);
-    }
-  });
   const std::uint64_t start = tick_ * tick_ns_;
-  bus_.transfer(ports_, start, start + tick_ns_, delivered);
+  const auto plant = [this](std::size_t i) {  // moves vehicle i alone
+    world_.integrate(i, crashed(i) ? crashed_setpoint(i) : nodes_[i]->hal.motion.setpoint(), dt_s_);
+  };
+  if (faults_) {
+    // The plant, then the bus with its faults (serial: a fault decides per receiver, in bus
+    // order, whether a frame arrives).
+    pool_->for_each(nodes_.size(), kPlantGrain, [&plant](std::size_t first, std::size_t last) {
+      for (std::size_t i = first; i < last; ++i) plant(i);
+    });
+    bus_.transfer(ports_, start, start + tick_ns_, delivered);
+  } else {
+    // The bus reads the transmit queues and writes the receive queues, the plant reads the
+    // setpoints and moves the vehicles: independent, so the arbitration (serial) goes first
+    // and each agent's plant step and frame delivery share one parallel loop (some 1 700
+    // deliveries a tick at 64 agents, a quarter of the bus model's time, no longer serial).
+    const std::size_t from = delivered.size();
+    const bool deferred = bus_.transfer_deferred(ports_, start, start + tick_ns_, delivered);
+    pool_->for_each(nodes_.size(), kPlantGrain, [&](std::size_t first, std::size_t last) {
+      for (std::size_t i = first; i < last; ++i) {
+        plant(i);
+        if (deferred) CanBus::deliver(ports_, i, delivered, from);
+      }
+    });
+    if (deferred) bus_.finish_delivery(ports_);
+  }
   ++tick_;
 }
 

@@ -724,5 +724,63 @@ TEST(Determinism, SameQueuesSameBusOrderWhateverTheEnqueueOrder) {
   EXPECT_EQ(a, run_swarm(false));
 }
 
+TEST(DeferredDelivery, SameReceiveQueuesAndCountsAsTransfer) {
+  // Simulation::finish_tick() spreads the receive side over its threads; each receiver must
+  // see what transfer() gives it: the same frames in the same order, a full queue dropping the
+  // same ones, nothing to the sender, nothing to a port that is off the bus (nullptr), a frame
+  // still in flight at the window's end delivered by the next window.
+  constexpr std::size_t kNodes = 6;
+  Nodes a(kNodes), b(kNodes);
+  CanBus bus_a(CanBusConfig{1'000'000, 256}), bus_b(CanBusConfig{1'000'000, 256});
+  a.ptrs[4] = nullptr;
+  b.ptrs[4] = nullptr;
+  std::mt19937 rng(7);
+  std::vector<DeliveredFrame> da, db;
+  constexpr std::uint64_t kWindow = 500'000;  // a few frames: some still in flight at its end
+  unsigned in_flight = 0;
+  for (std::uint64_t w = 0; w < 80; ++w) {
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      const auto count = rng() % 4;
+      for (unsigned k = 0; k < count; ++k) {
+        const Frame f =
+            ext_frame(can::make_id(static_cast<std::uint8_t>(rng() % 8), MessageType::AgentPose,
+                                   static_cast<std::uint8_t>(i + 1)),
+                      static_cast<std::uint8_t>(rng() % 9), static_cast<std::uint8_t>(rng()));
+        ASSERT_EQ(a.ports[i].send(f), b.ports[i].send(f));
+      }
+    }
+    // Receiver 5 never reads: its queue fills and drops.
+    for (std::size_t i = 0; i + 1 < kNodes; ++i) {
+      can::WireFrame x;
+      if (w % 3 == 0) {
+        while (a.ports[i].receive(x)) {
+        }
+        while (b.ports[i].receive(x)) {
+        }
+      }
+    }
+    da.clear();
+    db.clear();
+    bus_a.transfer(a.ptrs, w * kWindow, (w + 1) * kWindow, da);
+    ASSERT_TRUE(bus_b.transfer_deferred(b.ptrs, w * kWindow, (w + 1) * kWindow, db));
+    for (std::size_t i = kNodes; i-- > 0;) CanBus::deliver(b.ptrs, i, db, 0);  // any order
+    bus_b.finish_delivery(b.ptrs);
+    ASSERT_EQ(da.size(), db.size());
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      ASSERT_EQ(a.ports[i].rx_depth(), b.ports[i].rx_depth()) << "window " << w << " node " << i;
+      for (std::size_t k = 0; k < a.ports[i].rx_depth(); ++k)
+        ASSERT_TRUE(a.ports[i].rx_frame(k) == b.ports[i].rx_frame(k));
+      EXPECT_EQ(a.ports[i].counters().rx_dropped, b.ports[i].counters().rx_dropped);
+    }
+    EXPECT_EQ(bus_a.stats().rx_dropped, bus_b.stats().rx_dropped);
+    EXPECT_EQ(bus_a.stats().frames, bus_b.stats().frames);
+    ASSERT_EQ(bus_a.in_flight(), bus_b.in_flight());
+    in_flight += bus_a.in_flight() ? 1u : 0u;
+  }
+  EXPECT_GT(in_flight, 0u);
+  EXPECT_GT(bus_a.stats().rx_dropped, 0u);  // the full-queue case took part
+  EXPECT_GT(bus_a.stats().frames, 100u);
+}
+
 }  // namespace
 }  // namespace swarm::sim

@@ -194,6 +194,23 @@ class CanBus {
   // go first. False (and counted) when the external queue is full.
   bool inject(const can::WireFrame& frame);
 
+  // The same window with the receive side left to the caller, so that it can be spread over
+  // threads (a receiver's port is touched only by its own delivery): every completed frame is
+  // popped and appended to `delivered` as above, but reaches the receivers only through
+  // deliver() below, which the caller must run for every receiver before the ports are read
+  // again, and then finish_delivery(). Only without faults (a fault decides per receiver, in
+  // bus order, whether a frame arrives): with faults installed this is transfer() itself.
+  // Returns true when the delivery is left to the caller.
+  bool transfer_deferred(std::span<hal::sim::SimCanPort* const> ports,
+                         std::uint64_t window_start_ns, std::uint64_t window_end_ns,
+                         std::vector<DeliveredFrame>& delivered);
+  // Delivers delivered[from, end) to the port of receiver i, in bus order, exactly as
+  // transfer() would have (not to the frame's sender, not to a nullptr port).
+  static void deliver(std::span<hal::sim::SimCanPort* const> ports, std::size_t i,
+                      const std::vector<DeliveredFrame>& delivered, std::size_t from);
+  // After the deferred deliveries: the ports' drop counters summed into stats().
+  void finish_delivery(std::span<hal::sim::SimCanPort* const> ports);
+
   // Installs the faults the bus applies from the next transfer() on (nullptr: none); the
   // caller keeps the object alive.
   void set_faults(BusFaults* faults) { faults_ = faults; }
@@ -268,6 +285,7 @@ class CanBus {
   std::uint64_t last_window_end_ = 0;
   BusStats stats_;
   BusFaults* faults_ = nullptr;
+  bool defer_delivery_ = false;  // inside transfer_deferred()
   std::vector<NodeErrorState> errors_;
   std::vector<BusOffEpisode> bus_off_;
   std::vector<can::WireFrame> babble_;  // each node's babble frame of the current arbitration
