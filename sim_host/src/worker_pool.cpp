@@ -7,6 +7,7 @@
 
 #if defined(__linux__)
 #include <linux/futex.h>
+#include <sched.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 #endif
@@ -61,15 +62,38 @@ void futex_wake_all(std::atomic<std::uint32_t>& word) {
 // sequentially consistent): either it sees the announcement and wakes the sleeper, or the
 // sleeper's re-read after announcing sees the changed word. No wake-up is lost, and no
 // system call is made while nobody sleeps.
-template <typename Done>
+// The processor the calling thread runs on, -1 where that is unknown.
+int current_cpu() {
+#if defined(__linux__)
+  return sched_getcpu();
+#else
+  return -1;
+#endif
+}
+
+// Waits until done(word) holds: spins for `budget`, then announces itself in `sleepers` and
+// sleeps on the word. The publisher changes the word first, then reads `sleepers` (both
+// sequentially consistent): either it sees the announcement and wakes the sleeper, or the
+// sleeper's re-read after announcing sees the changed word. No wake-up is lost, and no
+// system call is made while nobody sleeps.
+//
+// The scheduler of a shared machine sometimes puts both threads on one processor: a thread
+// that spins there delays the very thread it waits for. So every 64 pauses the waiter
+// publishes its processor in `mine` and, when `shares(cpu)` says a thread it waits for runs
+// on the same one, yields it instead of spinning on.
+template <typename Done, typename Shares>
 void await(std::atomic<std::uint32_t>& word, std::atomic<std::uint32_t>& sleepers,
-           std::chrono::microseconds budget, Done done) {
+           std::chrono::microseconds budget, std::atomic<int>& mine, Shares shares, Done done) {
   using Clock = std::chrono::steady_clock;
   Clock::time_point since = Clock::now();
   for (unsigned spin = 1;; ++spin) {
     if (done(word.load(std::memory_order_acquire))) return;
     cpu_relax();
-    if (spin % 64 != 0 || Clock::now() - since < budget) continue;
+    if (spin % 64 != 0) continue;
+    const int cpu = current_cpu();
+    mine.store(cpu, std::memory_order_relaxed);
+    if (cpu >= 0 && shares(cpu)) std::this_thread::yield();
+    if (Clock::now() - since < budget) continue;
     sleepers.fetch_add(1, std::memory_order_seq_cst);
     const std::uint32_t seen = word.load(std::memory_order_seq_cst);
     if (!done(seen)) futex_wait(word, seen);
@@ -91,8 +115,10 @@ WorkerPool::WorkerPool(unsigned threads) {
   if (threads > 1) {
     const unsigned cores = std::thread::hardware_concurrency();
     spin_budget_ = cores != 0 && threads > cores ? kOversubscribedSpin : kSpinBudget;
+    worker_cpu_ = std::vector<Slot>(threads - 1);
     workers_.reserve(threads - 1);
-    for (unsigned i = 1; i < threads; ++i) workers_.emplace_back([this] { worker_main(); });
+    for (std::size_t i = 0; i + 1 < threads; ++i)
+      workers_.emplace_back([this, i] { worker_main(i); });
   }
 }
 
@@ -111,6 +137,7 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   // First the word moves on (no index of it can be claimed), then the parameters change: a
   // thread that reads a new parameter is then bound to see the new word and fail its claim.
   claim_.store(pack(loop, kNoIndex), std::memory_order_seq_cst);
+  caller_cpu_.store(current_cpu(), std::memory_order_relaxed);
   n_.store(n, std::memory_order_release);
   grain_.store(grain, std::memory_order_release);
   call_.store(fn, std::memory_order_release);
@@ -123,7 +150,14 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   work(loop);
 
   const auto total = static_cast<std::uint32_t>(n);
-  await(done_, caller_sleeps_, spin_budget_, [total](std::uint32_t d) { return d == total; });
+  await(
+      done_, caller_sleeps_, spin_budget_, caller_cpu_,
+      [this](int cpu) {
+        for (const auto& w : worker_cpu_)
+          if (w.cpu.load(std::memory_order_relaxed) == cpu) return true;
+        return false;
+      },
+      [total](std::uint32_t d) { return d == total; });
   if (error_) {
     std::exception_ptr e;
     std::swap(e, error_);
@@ -163,10 +197,14 @@ void WorkerPool::work(std::uint32_t loop) {
   }
 }
 
-void WorkerPool::worker_main() {
+void WorkerPool::worker_main(std::size_t index) {
+  Slot& mine = worker_cpu_[index];
   std::uint32_t seen = 0;
   for (;;) {
-    await(started_, worker_sleepers_, spin_budget_, [seen](std::uint32_t s) { return s != seen; });
+    await(
+        started_, worker_sleepers_, spin_budget_, mine.cpu,
+        [this](int cpu) { return caller_cpu_.load(std::memory_order_relaxed) == cpu; },
+        [seen](std::uint32_t s) { return s != seen; });
     seen = started_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_acquire)) return;
     work(static_cast<std::uint32_t>(claim_.load(std::memory_order_acquire) >> 32));

@@ -53,7 +53,7 @@ class WorkerPool {
   void run(std::size_t n, std::size_t grain, Call fn, void* ctx);
   // Claims and runs ranges of the current loop until none is left.
   void work(std::uint32_t loop);
-  void worker_main();
+  void worker_main(std::size_t index);
 
   // The current loop: its number in the high half of `claim_`, the next unclaimed index in
   // the low half. A thread claims a range with a compare-exchange on the whole word, so a
@@ -69,6 +69,13 @@ class WorkerPool {
   std::atomic<std::uint32_t> worker_sleepers_{0};  // workers asleep (or about to be) on started_
   std::atomic<std::uint32_t> caller_sleeps_{0};    // the caller asleep (or about to be) on done_
   std::chrono::microseconds spin_budget_{0};
+  // The processor each thread last waited on (-1 unknown), so that a waiter on the same
+  // processor as the thread it waits for yields instead of spinning.
+  struct alignas(64) Slot {
+    std::atomic<int> cpu{-1};
+  };
+  alignas(64) std::atomic<int> caller_cpu_{-1};
+  std::vector<Slot> worker_cpu_;
   std::mutex error_mutex_;
   std::exception_ptr error_;
   std::vector<std::thread> workers_;
