@@ -174,11 +174,18 @@ def section_runs(build: Path, work: Path, repeat: int) -> str:
         rows.append(f"| `scenarios/paper.toml` (5 agents, {simulated:.0f} s), {label} | 1 | {t:.2f} s | "
                     f"{simulated / t:.0f} | {cpu:.2f} s |")
     v64 = v_flight(64, 120.0, work)
-    times, cpus, digests = {}, {}, {}
-    for threads in (1, 2):
-        out = work / f"v64_t{threads}"
-        times[threads], cpus[threads] = measured_run(sim, v64, out, ["--threads", str(threads)], repeat)
-        digests[threads] = digest(out, ("frames.log", "trace.csv", "metrics.json"), skip_json_keys=("file",))
+    times, cpus, digests = {1: float("inf"), 2: float("inf")}, {1: 0.0, 2: 0.0}, {}
+    load_before = os.getloadavg()[0]
+    # Side by side: one run on 1 thread, then one on 2, repeated, so that a burst of other load
+    # on the machine falls on both counts alike; the best wall clock of each is kept, with the
+    # CPU time of that run.
+    for _ in range(repeat):
+        for threads in (1, 2):
+            out = work / f"v64_t{threads}"
+            t, cpu = measured_run(sim, v64, out, ["--threads", str(threads)], 1)
+            if t < times[threads]:
+                times[threads], cpus[threads] = t, cpu
+            digests[threads] = digest(out, ("frames.log", "trace.csv", "metrics.json"), skip_json_keys=("file",))
     for threads in (1, 2):
         rows.append(f"| 64-agent V flight, 120 s, with trace | {threads} | {times[threads]:.2f} s | "
                     f"{120.0 / times[threads]:.0f} | {cpus[threads]:.2f} s |")
@@ -188,9 +195,11 @@ def section_runs(build: Path, work: Path, repeat: int) -> str:
              "|---|---:|---:|---:|---:|\n" % repeat)
     load = os.getloadavg()[0]
     return (table + "\n".join(rows) + "\n\n"
-            f"Two threads against one on the 64-agent run: {times[1] / times[2]:.2f}x in wall clock, "
-            f"with {cpus[2] / cpus[1]:.2f}x the CPU time (load average {load:.1f} at the end of these runs "
-            f"on {os.cpu_count()} cores: with other work on the machine a second thread gets only part of a core); "
+            f"Two threads against one on the 64-agent run (runs interleaved, 1 then 2 threads, best of {repeat} each): "
+            f"{times[1] / times[2]:.2f}x in wall clock, with {cpus[2] / cpus[1]:.2f}x the CPU time (load average "
+            f"{load_before:.1f} before and {load:.1f} after these runs on {os.cpu_count()} cores: a load above about 0.5 "
+            "means other processes hold cores, and a lockstep run whose threads meet four times a tick loses whenever "
+            "one of them is preempted, so the ratio says little about an idle machine then); "
             "frames.log, trace.csv and metrics.json byte-identical (checked by the script).\n")
 
 
