@@ -146,12 +146,12 @@ OpenResult FrameSecurity::own_id_frame(const can::WireFrame& in, std::uint32_t t
   can::FreshnessReceiver scratch;
   can::Frame unused;
   if (can::authenticate(mac_, s, tick, scratch, unused) == can::Authenticity::Authentic) {
-    ++counters_.id_conflict_keyed;
+    ++report_.counters.id_conflict_keyed;
   } else {
-    ++counters_.id_conflict_forged;
+    ++report_.counters.id_conflict_forged;
   }
-  id_conflict_ = true;
-  last_id_conflict_tick_ = tick;
+  report_.id_conflict = true;
+  report_.last_id_conflict_tick = tick;
   return OpenResult::IdConflict;
 }
 

@@ -5,9 +5,9 @@
 namespace swarm::pil {
 
 TickRunner::TickRunner(const fw::AgentConfig& config, std::uint32_t tick_period_us,
-                       ControllerStorage& storage)
+                       ControllerStorage& storage, fw::FrameSecurity* security)
     : hal_(tick_period_us),
-      controller_(new (storage.bytes) fw::AgentController(config, hal_.hal())) {}
+      controller_(new (storage.bytes) fw::AgentController(config, hal_.hal(), security)) {}
 
 TickRunner::~TickRunner() {
   controller_->~AgentController();

@@ -120,6 +120,14 @@ inline LiveOutcome run_live_cli(const LiveCli& c, const Scenario& scenario,
                       std::to_string(node_wait),
                       "--start-timeout-ms",
                       std::to_string(c.start_timeout_ms + 5000)};
+    // The node reads the scenario's key itself; naming the file says which key it flies
+    // (node_N.log shows the command, never the key).
+    if (scenario.has_swarm_key) {
+      std::filesystem::path key(scenario.key_file);
+      if (key.is_relative()) key = std::filesystem::path(scenario_path).parent_path() / key;
+      live.node_args.push_back("--key-file");
+      live.node_args.push_back(std::filesystem::absolute(key).string());
+    }
   }
   return run_live(scenario, options, outputs, observer, live);
 }

@@ -2,6 +2,8 @@
 // `swarm_sim --hosted` over SocketCAN (docs/HOSTED_NODES.md).
 //
 //   swarm_node --scenario scenarios/v_flight_5.toml --id 3 --can vcan0 --plant vcan1
+//   swarm_node --scenario scenarios/secured_v_flight_5.toml --id 3 --can vcan2
+//              --key-file scenarios/keys/test_swarm.key   (a keyed swarm: CAN FD bus)
 //
 // It hears SYNC frames on the swarm bus interface and its inputs (position, range beams, what
 // the simulated bus delivered) on the plant interface, steps the firmware once per tick and
@@ -19,6 +21,7 @@
 
 #include "can_protocol/message_set.hpp"
 #include "cli_flags.hpp"
+#include "key_file.hpp"
 #include "firmware/capacities.hpp"
 #include "hal/linux/clocks.hpp"
 #include "hal/linux/linux_can_port.hpp"
@@ -100,6 +103,9 @@ bool write_diagnostics(const std::string& path, const NodeRuntime& rt, const Out
               {"messages", down.completed()},
               {"rejected", down.rejected()},
               {"last_error", down.last_error()}}}};
+  if (const swarm::fw::FrameSecurity* s = rt.security()) {
+    j["security"] = swarm::sim::security_json(s->report(), c.diagnostics());
+  }
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::out | std::ios::trunc);
@@ -120,7 +126,8 @@ int main(int argc, char** argv) {
       "Exit status: 0 the simulator ended the run, 2 usage or scenario error, 3 diagnostics "
       "file not written, 5 interface error, 6 lockstep broken (simulator silent, protocol "
       "error, or the simulator gave this node up), 130 interrupted.");
-  std::string scenario_path, can_iface = "vcan0", plant_iface = "vcan1", diagnostics, algorithm;
+  std::string scenario_path, can_iface = "vcan0", plant_iface = "vcan1", diagnostics, algorithm,
+      key_path;
   unsigned id = 0;
   int timeout_ms = 10000, start_timeout_ms = 60000;
   bool quiet = false;
@@ -139,6 +146,11 @@ int main(int argc, char** argv) {
   auto* alg_opt = app.add_option("--algorithm", algorithm,
                                  "override the scenario's run.algorithm (dfrpsr or sense_avoid), "
                                  "as swarm_sim");
+  app.add_option("--key-file", key_path,
+                 "the swarm key (32 hexadecimal digits, docs/PROTOCOL.md \"Keys\"): seal and open "
+                 "the swarm's frames with it; overrides the scenario's [security] key_file. "
+                 "Without either the node flies classic frames. The key is never printed")
+      ->check(swarm::cli::non_empty());
   app.add_option("--diagnostics", diagnostics, "write the node's diagnostics (JSON) here at exit")
       ->check(swarm::cli::non_empty());
   app.add_option("--timeout-ms", timeout_ms, "give up when the next tick takes longer than this")
@@ -174,6 +186,24 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   const auto node = static_cast<swarm::can::NodeId>(id);
+  // The one key-file reader (tools/key_file.hpp), as the scenario's [security] key_file.
+  swarm::can::AesKey key{};
+  bool keyed = false;
+  if (!key_path.empty()) {
+    swarm::keys::SwarmKey k{};
+    std::string problem;
+    if (!swarm::keys::read_key_file(key_path, k, problem)) {
+      std::fprintf(stderr, "swarm_node: --key-file: %s\n", problem.c_str());
+      return kExitUsage;
+    }
+    std::copy(k.begin(), k.end(), key.begin());
+    k.fill(0);
+    keyed = true;
+  } else if (scenario.has_swarm_key) {
+    std::copy(scenario.swarm_key.begin(), scenario.swarm_key.end(), key.begin());
+    keyed = true;
+  }
+  scenario.swarm_key.fill(0);  // from here on only the node's key schedule holds it
 
   sc::LinuxCanPort bus, plant_port;
   std::string error;
@@ -199,15 +229,18 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  NodeRuntime rt(config, static_cast<std::uint8_t>(scenario.step_ms));
+  NodeRuntime rt(config, static_cast<std::uint8_t>(scenario.step_ms), keyed ? &key : nullptr);
   const plant::Hello hello = swarm::sim::hosted::hello_of(
-      config, static_cast<std::uint16_t>(scenario.step_ms), static_cast<std::uint32_t>(getpid()));
+      config, static_cast<std::uint16_t>(scenario.step_ms), static_cast<std::uint32_t>(getpid()),
+      keyed ? &key : nullptr);
+  key.fill(0);
   std::vector<plant::PlantFrame> hello_frames, out_frames;
   std::vector<sc::FdFrame> fd_out;
   plant::encode(hello, hello_frames);
   if (!quiet) {
-    std::fprintf(stderr, "swarm_node %u: pid %d, waiting for the simulator on %s / %s\n", id,
-                 static_cast<int>(getpid()), can_iface.c_str(), plant_iface.c_str());
+    std::fprintf(stderr, "swarm_node %u: pid %d, %s, waiting for the simulator on %s / %s\n", id,
+                 static_cast<int>(getpid()), keyed ? "frames secured" : "classic frames",
+                 can_iface.c_str(), plant_iface.c_str());
   }
 
   const sc::LinuxMonotonicClock ms(1000);  // 1 ms ticks for the timeouts

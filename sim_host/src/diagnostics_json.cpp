@@ -42,8 +42,8 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d) {
           {"rejected_total", d.rejected_total()}};
 }
 
-nlohmann::json security_json(const fw::FrameSecurity& s, const fw::Diagnostics& d) {
-  const fw::FrameSecurityCounters& c = s.counters();
+nlohmann::json security_json(const fw::FrameSecurityReport& s, const fw::Diagnostics& d) {
+  const fw::FrameSecurityCounters& c = s.counters;
   nlohmann::json opened = nlohmann::json::object();
   for (std::size_t k = 0; k < fw::kOpenResultCount; ++k) {
     opened[fw::to_string(static_cast<fw::OpenResult>(k))] = c.opened[k];
@@ -57,7 +57,7 @@ nlohmann::json security_json(const fw::FrameSecurity& s, const fw::Diagnostics& 
           {"rejected", c.rejected()},
           {"rx_unauthentic", d.rx_unauthentic},
           {"tx_unsealed", d.tx_unsealed},
-          {"id_conflict", s.id_conflict()},
+          {"id_conflict", s.id_conflict},
           {"id_conflict_keyed", c.id_conflict_keyed},
           {"id_conflict_forged", c.id_conflict_forged}};
 }

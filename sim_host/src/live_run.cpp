@@ -31,7 +31,7 @@ LiveOutcome run_mirror(const Scenario& scenario, const SimulationOptions& option
                        const LiveOptions& live) {
   LiveOutcome out;
   SocketCanGateway gateway;
-  if (!gateway.open(live.can, live.filter, out.error)) {
+  if (!gateway.open(live.can, live.filter, scenario.has_swarm_key, out.error)) {
     out.status = kExitInterface;
     return out;
   }
@@ -67,7 +67,7 @@ LiveOutcome run_hosted(const Scenario& scenario, const SimulationOptions& option
                        const LiveOptions& live) {
   LiveOutcome out;
   SocketCanGateway gateway;
-  if (!gateway.open(live.can, live.filter, out.error)) {
+  if (!gateway.open(live.can, live.filter, scenario.has_swarm_key, out.error)) {
     out.status = kExitInterface;
     return out;
   }

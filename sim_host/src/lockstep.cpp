@@ -131,6 +131,12 @@ LockstepMaster::LockstepMaster(const Scenario& scenario, NodeLink& link, BusGate
       nodes_(scenario.agents),
       fates_(scenario.agents) {
   if (gateway_ != nullptr) pump_ = std::make_unique<GatewayPump>(*gateway_);
+  if (scenario_.has_swarm_key) {
+    can::AesKey key{};
+    std::copy(scenario_.swarm_key.begin(), scenario_.swarm_key.end(), key.begin());
+    key_check_ = hosted::key_check_value(&key);
+    key.fill(0);
+  }
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     nodes_[i].config_digest = ::swarm::pil::agent_config_digest(agent_config(scenario_, i));
   }
@@ -219,6 +225,17 @@ bool LockstepMaster::handshake() {
         return fail(who +
                     " has another configuration (its AgentConfig differs from the simulator's "
                     "for this agent: scenario file, overrides or defaults differ)");
+      }
+      // Compared by check value: a node with another key would seal frames its peers reject,
+      // and a classic node in a keyed swarm would be refused by all of them.
+      if (h.keyed != scenario_.has_swarm_key) {
+        return fail(who + (h.keyed ? " secures its frames with a swarm key; the scenario has none"
+                                   : " has no swarm key; the scenario secures its frames "
+                                     "([security] key_file): start it with --key-file or the "
+                                     "scenario's key"));
+      }
+      if (h.keyed && h.key_check != key_check_) {
+        return fail(who + " holds another swarm key than the scenario (their check values differ)");
       }
       if (!n.hello_seen) ++seen;
       n.hello_seen = true;
@@ -309,6 +326,8 @@ void LockstepMaster::take(const plant::PlantFrame& f, std::uint64_t tick) {
   if ((m.done.unchanged & plant::kSameDiagnostics) != 0)
     n.answer.report.diagnostics = previous.diagnostics;
   if ((m.done.unchanged & plant::kSameSlots) != 0) n.answer.report.slots = previous.slots;
+  if ((m.done.unchanged & plant::kSameSecurity) != 0)
+    n.answer.report.security = previous.security;
 }
 
 bool LockstepMaster::collect(std::uint64_t tick) {
@@ -437,16 +456,20 @@ LoopbackLink::LoopbackLink(const Scenario& scenario)
       silent_from_(scenario.agents, UINT64_MAX),
       exit_from_(scenario.agents, UINT64_MAX) {
   std::vector<plant::PlantFrame> frames;
+  can::AesKey key{};
+  std::copy(scenario.swarm_key.begin(), scenario.swarm_key.end(), key.begin());
+  const can::AesKey* k = scenario.has_swarm_key ? &key : nullptr;
   for (std::size_t i = 0; i < scenario.agents; ++i) {
     const fw::AgentConfig config = agent_config(scenario, i);
-    nodes_.push_back(
-        std::make_unique<hosted::NodeRuntime>(config, static_cast<std::uint8_t>(scenario.step_ms)));
+    nodes_.push_back(std::make_unique<hosted::NodeRuntime>(
+        config, static_cast<std::uint8_t>(scenario.step_ms), k));
     frames.clear();
     plant::encode(hosted::hello_of(config, static_cast<std::uint16_t>(scenario.step_ms),
-                                   static_cast<std::uint32_t>(1000 + i)),
+                                   static_cast<std::uint32_t>(1000 + i), k),
                   frames);
     up_.insert(up_.end(), frames.begin(), frames.end());
   }
+  key.fill(0);
 }
 
 bool LoopbackLink::send(std::span<const plant::PlantFrame> frames) {

@@ -126,7 +126,8 @@ const char* to_string(EndReason r) {
 Layout this_build_layout() {
   return {static_cast<std::uint16_t>(sizeof(fw::ControllerStatus)),
           static_cast<std::uint16_t>(sizeof(fw::Diagnostics)),
-          static_cast<std::uint16_t>(sizeof(fw::SlotTable))};
+          static_cast<std::uint16_t>(sizeof(fw::SlotTable)),
+          static_cast<std::uint16_t>(sizeof(fw::FrameSecurityReport))};
 }
 
 std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
@@ -151,6 +152,9 @@ void encode(const Hello& m, std::vector<PlantFrame>& out) {
   w.u16(m.layout.status);
   w.u16(m.layout.diagnostics);
   w.u16(m.layout.slots);
+  w.u16(m.layout.security);
+  w.u8(m.keyed ? 1 : 0);
+  w.u32(m.key_check);
   fragment(hello_id(m.node), Kind::Hello, 0, body, out);
 }
 
@@ -177,6 +181,7 @@ void encode(can::NodeId node, const Done& m, std::vector<PlantFrame>& out) {
   write_image(w, m.report.status, (m.unchanged & kSameStatus) != 0);
   write_image(w, m.report.diagnostics, (m.unchanged & kSameDiagnostics) != 0);
   write_image(w, m.report.slots, (m.unchanged & kSameSlots) != 0);
+  write_image(w, m.report.security, (m.unchanged & kSameSecurity) != 0);
   fragment(done_id(node), Kind::Done, m.tick, body, out);
 }
 
@@ -197,6 +202,11 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
       h.layout.status = r.u16();
       h.layout.diagnostics = r.u16();
       h.layout.slots = r.u16();
+      h.layout.security = r.u16();
+      const std::uint8_t keyed = r.u8();
+      if (keyed > 1) r.fail();
+      h.keyed = keyed == 1;
+      h.key_check = r.u32();
       break;
     }
     case Kind::Tick: {
@@ -223,16 +233,18 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
         error = "done: malformed record";
         return false;
       }
-      bool same_status = false, same_diag = false, same_slots = false;
+      bool same_status = false, same_diag = false, same_slots = false, same_security = false;
       if (!read_image(r, d.report.status, same_status) ||
           !read_image(r, d.report.diagnostics, same_diag) ||
-          !read_image(r, d.report.slots, same_slots)) {
+          !read_image(r, d.report.slots, same_slots) ||
+          !read_image(r, d.report.security, same_security)) {
         error = "done: report blocks do not match this build (sizes differ)";
         return false;
       }
       d.unchanged = static_cast<std::uint8_t>((same_status ? kSameStatus : 0) |
                                               (same_diag ? kSameDiagnostics : 0) |
-                                              (same_slots ? kSameSlots : 0));
+                                              (same_slots ? kSameSlots : 0) |
+                                              (same_security ? kSameSecurity : 0));
       break;
     }
     default:

@@ -335,7 +335,7 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
     nlohmann::json a = diagnostics_json(sim.agent(i).diagnostics());
     // Only in keyed runs (or when a stranger's CAN FD frames arrived): every classic run's
     // metrics.json stays as it was.
-    if (const fw::FrameSecurity* fs = sim.agent(i).security()) {
+    if (const fw::FrameSecurityReport* fs = sim.agent(i).security()) {
       a["security"] = security_json(*fs, sim.agent(i).diagnostics());
     }
     if (sim.agent(i).diagnostics().rx_fd_without_key != 0) {

@@ -23,7 +23,10 @@ struct Simulation::Node final : AgentView {
   const fw::ControllerStatus& status() const override {
     return reported ? report.status : controller.status();
   }
-  const fw::FrameSecurity* security() const override { return security_.get(); }
+  const fw::FrameSecurityReport* security() const override {
+    if (!security_) return nullptr;
+    return reported ? &report.security : &security_->report();
+  }
   const fw::Diagnostics& diagnostics() const override {
     return reported ? report.diagnostics : controller.diagnostics();
   }

@@ -36,15 +36,24 @@ bool from_fd(const hal::socketcan::FdFrame& f, plant::PlantFrame& out) {
 
 // --- gateway ---------------------------------------------------------------------------------
 
-bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, std::string& error) {
+bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, bool keyed,
+                            std::string& error) {
   sc::PortOptions o;
   o.filter = filter;
-  o.fd = sc::FdMode::IfAvailable;  // a keyed swarm's secured frames are CAN FD (MTU 72)
+  // A keyed swarm's secured frames are CAN FD: a classic interface is refused at the start,
+  // not at the first secured frame.
+  o.fd = keyed ? sc::FdMode::Required : sc::FdMode::IfAvailable;
   o.error_frames = true;
   o.rcvbuf_bytes = 4 << 20;  // a flood from outside is counted, not lost, as far as possible
   o.sndbuf_bytes = 1 << 20;
   o.count_own_echoes = true;  // did every frame written reach the interface's readers?
-  if (!port_.open(iface, o, error)) return false;
+  if (!port_.open(iface, o, error)) {
+    if (keyed && error.find("CAN FD needed") != std::string::npos) {
+      error = "the scenario has a swarm key ([security] key_file), so its frames are CAN FD: " +
+              error;
+    }
+    return false;
+  }
   at_open_ = read_kernel();
   return true;
 }

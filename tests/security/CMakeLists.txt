@@ -27,6 +27,7 @@ set_tests_properties(security.swarm_decode_key PROPERTIES LABELS integration
 add_test(NAME security.key_not_logged
          COMMAND ${SWARM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/key_not_logged_test.py
                  --sim $<TARGET_FILE:swarm_sim> --scenario ${PROJECT_SOURCE_DIR}/scenarios/v_flight_5.toml
+                 --node $<TARGET_FILE:swarm_node>
                  --work ${CMAKE_CURRENT_BINARY_DIR}/key_not_logged)
 set_tests_properties(security.key_not_logged PROPERTIES LABELS integration)
 

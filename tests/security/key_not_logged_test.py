@@ -3,7 +3,10 @@
 printed or logged: a run with a key leaves no trace of it (hex in either case, or its raw
 bytes) in any output file, on stdout or stderr, and `--help` neither; a missing, malformed or
 all-zero key file stops the run at start with a non-zero exit and a file:line:key message that
-does not quote the file.
+does not quote the file. The same for a hosted node (`swarm_node --key-file FILE`, with --node):
+a bad key file is exit 2 with a message naming the file and what is wrong, never its bytes;
+a good one passes the key check and the node goes on to its interfaces (exit 5 where there
+is no CAN, with nothing of the key on stdout or stderr).
 
 Exit status 0 when all holds, 1 otherwise."""
 
@@ -21,6 +24,7 @@ def main():
     ap.add_argument("--sim", required=True)
     ap.add_argument("--scenario", required=True, help="a scenario without [security]")
     ap.add_argument("--work", required=True)
+    ap.add_argument("--node", help="swarm_node, to check its --key-file too")
     args = ap.parse_args()
     shutil.rmtree(args.work, ignore_errors=True)
     os.makedirs(os.path.join(args.work, "keys"))
@@ -79,6 +83,32 @@ def main():
             errors.append(f"{name}: exit {r.returncode}, stderr {r.stderr!r} (expected {where!r})")
         if KEY[:12] in r.stderr.lower() or KEY[-12:] in r.stderr.lower():
             errors.append(f"{name}: the message quotes the key file: {r.stderr!r}")
+
+    if args.node:
+        node_checks = 0
+        r = subprocess.run([args.node, "--help"], capture_output=True, text=True)
+        if r.returncode != 0 or "--key-file" not in r.stdout:
+            errors.append(f"swarm_node --help: exit {r.returncode}, no --key-file")
+        for name, text in bad.items():
+            key_file = os.path.join(args.work, "keys", f"{name}.key")
+            r = subprocess.run([args.node, "--scenario", args.scenario, "--id", "2", "--can", "nosuch9",
+                                "--key-file", key_file, "--start-timeout-ms", "100"],
+                               capture_output=True, text=True, timeout=60)
+            node_checks += 1
+            if r.returncode != 2 or not r.stderr.startswith("swarm_node: --key-file: ") or f"'{key_file}'" not in r.stderr:
+                errors.append(f"swarm_node {name}: exit {r.returncode}, stderr {r.stderr!r}")
+            if KEY[:12] in r.stderr.lower() or KEY[-12:] in r.stderr.lower():
+                errors.append(f"swarm_node {name}: the message quotes the key file: {r.stderr!r}")
+        for scen, extra in ((args.scenario, ["--key-file", os.path.join(args.work, "keys", "swarm.key")]),
+                            (os.path.join(args.work, "keyed.toml"), [])):
+            r = subprocess.run([args.node, "--scenario", scen, "--id", "2", "--can", "nosuch9"] + extra,
+                               capture_output=True, timeout=60)
+            node_checks += 1
+            if r.returncode != 5 or b"nosuch9" not in r.stderr:
+                errors.append(f"swarm_node with a good key: exit {r.returncode} (expected 5, no interface): {r.stderr!r}")
+            if leaks(r.stdout) or leaks(r.stderr):
+                errors.append("swarm_node: the key is on stdout/stderr")
+        print(f"swarm_node --key-file: {node_checks} runs checked")
 
     for e in errors:
         print("MISMATCH " + e)

@@ -97,6 +97,78 @@ TEST(HostedLockstep, VFlightGivesTheInProcessBytes) {
   expect_same(in_process(s, "inproc_v5"), read_outputs(h.dir));
 }
 
+// Issue 12: keyed hosted nodes. Every node seals and opens its frames with the scenario's key
+// in its own NodeRuntime; the outputs (secured CAN FD frames in frames.log, metrics.json's
+// per-agent security counters carried back in each Done) are the keyed in-process run's.
+TEST(HostedLockstep, KeyedVFlightGivesTheKeyedInProcessBytes) {
+  const Scenario s = scenario("scenarios/secured_v_flight_5.toml", 30.0);
+  ASSERT_TRUE(s.has_swarm_key);
+  Hosted h(s, {});
+  const nlohmann::json m = h.run(s, "loop_secured_v5");
+  ASSERT_FALSE(h.master.failed()) << h.master.error();
+  const Outputs hosted = read_outputs(h.dir);
+  expect_same(in_process(s, "inproc_secured_v5"), hosted);
+  // Not vacuous: the frames are secured and every node opened its peers' frames.
+  EXPECT_NE(hosted.log.find("##1"), std::string::npos) << "no CAN FD frame in frames.log";
+  for (const nlohmann::json& a : m["agent_diagnostics"]) {
+    ASSERT_TRUE(a.contains("security")) << a.dump();
+    EXPECT_GT(a["security"]["opened"]["authentic"].get<int>(), 1000) << a.dump();
+    EXPECT_EQ(a["security"]["rejected"], 0) << a.dump();
+  }
+  for (can::NodeId id = 1; id <= s.agents; ++id) {
+    ASSERT_NE(h.link.node(id).security(), nullptr);
+  }
+}
+
+TEST(HostedLockstep, HandshakeRefusesAClassicNodeInAKeyedSwarmAndAnotherKey) {
+  const Scenario keyed = scenario("scenarios/secured_v_flight_5.toml", 1.0);
+  Scenario classic = keyed;
+  classic.has_swarm_key = false;
+  classic.swarm_key.fill(0);
+  {  // classic nodes, keyed simulator
+    LoopbackLink link(classic);
+    LockstepMaster master(keyed, link, nullptr, {});
+    EXPECT_FALSE(master.handshake());
+    EXPECT_NE(master.error().find("node 1 (pid 1000) has no swarm key; the scenario secures"),
+              std::string::npos)
+        << master.error();
+  }
+  {  // keyed nodes, classic simulator
+    LoopbackLink link(keyed);
+    LockstepMaster master(classic, link, nullptr, {});
+    EXPECT_FALSE(master.handshake());
+    EXPECT_NE(master.error().find("secures its frames with a swarm key; the scenario has none"),
+              std::string::npos)
+        << master.error();
+  }
+  {  // another key: one bit
+    Scenario other = keyed;
+    other.swarm_key[15] ^= 0x01;
+    LoopbackLink link(other);
+    LockstepMaster master(keyed, link, nullptr, {});
+    EXPECT_FALSE(master.handshake());
+    EXPECT_NE(master.error().find("holds another swarm key than the scenario"), std::string::npos)
+        << master.error();
+    // The message names no key bytes.
+    EXPECT_EQ(master.error().find("6a"), std::string::npos);
+  }
+  {  // the same key: accepted
+    LoopbackLink link(keyed);
+    LockstepMaster master(keyed, link, nullptr, {});
+    EXPECT_TRUE(master.handshake()) << master.error();
+  }
+}
+
+TEST(HostedLockstep, KeyCheckValueTellsKeysApartAndIsNotTheKey) {
+  can::AesKey a{}, b{};
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = b[i] = static_cast<std::uint8_t>(i * 17 + 3);
+  b[0] ^= 0x80;
+  EXPECT_EQ(hosted::key_check_value(nullptr), 0u);
+  EXPECT_NE(hosted::key_check_value(&a), 0u);
+  EXPECT_EQ(hosted::key_check_value(&a), hosted::key_check_value(&a));
+  EXPECT_NE(hosted::key_check_value(&a), hosted::key_check_value(&b));
+}
+
 TEST(HostedLockstep, ObstaclesAndNoiseGiveTheInProcessBytes) {
   // Range returns, sensor and localization noise, the DFRPSR episode: every part of the
   // inputs and the reports is exercised.

@@ -226,6 +226,9 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   d.report.diagnostics.steps = 42;
   d.report.diagnostics.rx_rejected[2] = 7;
   d.report.slots.reset(5);
+  d.report.security.counters.opened[3] = 11;
+  d.report.security.id_conflict = true;
+  d.report.security.last_id_conflict_tick = 321;
   std::vector<PlantFrame> frames;
   encode(3, d, frames);
   const Message m = reassemble(frames);
@@ -239,6 +242,9 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   EXPECT_EQ(m.done.report.diagnostics.steps, 42u);
   EXPECT_EQ(m.done.report.diagnostics.rx_rejected[2], 7u);
   EXPECT_EQ(m.done.report.slots.slot_of(4), 4);
+  EXPECT_EQ(m.done.report.security.counters.opened[3], 11u);
+  EXPECT_TRUE(m.done.report.security.id_conflict);
+  EXPECT_EQ(m.done.report.security.last_id_conflict_tick, 321u);
   EXPECT_EQ(m.done.unchanged, 0);
 
   d.unchanged = kSameSlots | kSameStatus;
@@ -247,13 +253,15 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
   EXPECT_LT(shorter.size() * kFragmentPayload, frames.size() * kFragmentPayload + 1);
   EXPECT_EQ(reassemble(shorter).done.unchanged, kSameSlots | kSameStatus);
 
-  Hello h{5, 5, 20, 4242, 1, 0x0123456789ABCDEFu, this_build_layout()};
+  Hello h{5, 5, 20, 4242, 1, 0x0123456789ABCDEFu, this_build_layout(), true, 0xDEADBEEFu};
   frames.clear();
   encode(h, frames);
   ASSERT_EQ(frames.size(), 1u);
   EXPECT_EQ(frames[0].id, hello_id(5));
   const Message mh = reassemble(frames);
   EXPECT_EQ(mh.hello.pid, 4242u);
+  EXPECT_TRUE(mh.hello.keyed);
+  EXPECT_EQ(mh.hello.key_check, 0xDEADBEEFu);
   EXPECT_EQ(mh.hello.config_digest, 0x0123456789ABCDEFu);
   EXPECT_TRUE(mh.hello.layout == this_build_layout());
 
@@ -268,7 +276,8 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
 // The bytes of one message exactly as plant_link.hpp documents them, written out by hand: the
 // little-endian codec (pil/byte_stream.hpp) must produce this layout and no other.
 TEST(PlantLink, HelloBytesAreTheDocumentedLayout) {
-  Hello h{5, 7, 20, 0x01020304u, 0x0201, 0x1122334455667788u, Layout{0x0A0B, 0x0C0D, 0x0E0F}};
+  Hello h{5,      7,    20, 0x01020304u, 0x0201, 0x1122334455667788u,
+          Layout{0x0A0B, 0x0C0D, 0x0E0F, 0x1A1B}, true, 0xC1C2C3C4u};
   std::vector<PlantFrame> frames;
   encode(h, frames);
   ASSERT_EQ(frames.size(), 1u);
@@ -277,17 +286,20 @@ TEST(PlantLink, HelloBytesAreTheDocumentedLayout) {
                                           0x01, 0x02,              // AgentConfig block version
                                           0x88, 0x77, 0x66, 0x55, 0x44, 0x33,
                                           0x22, 0x11,                           // its digest
-                                          0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E};  // layout
+                                          0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E,
+                                          0x1B, 0x1A,                           // layout
+                                          1,                                    // keyed
+                                          0xC4, 0xC3, 0xC2, 0xC1};  // key check value
   const std::uint32_t crc = crc32(body);
   std::vector<std::uint8_t> want = {0,  0,
                                     0,  0,  // tick 0
                                     1,  kFormatVersion,
                                     0,  0,  // Hello, version, fragment 0
-                                    28, 0,
-                                    0,  0};  // 24 body bytes + CRC
+                                    35, 0,
+                                    0,  0};  // 31 body bytes + CRC
   want.insert(want.end(), body.begin(), body.end());
   for (int k = 0; k < 4; ++k) want.push_back(static_cast<std::uint8_t>(crc >> (8 * k)));
-  ASSERT_EQ(frames[0].len, 48u);  // 40 bytes used: the next CAN FD length
+  ASSERT_EQ(frames[0].len, 48u);  // 47 bytes used: the next CAN FD length
   want.resize(48, 0);
   EXPECT_EQ(std::vector<std::uint8_t>(frames[0].data.begin(), frames[0].data.begin() + 48), want);
 }

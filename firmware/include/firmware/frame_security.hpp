@@ -93,6 +93,14 @@ struct FrameSecurityCounters {
   }
 };
 
+// What a node reports of its frame security (diagnostics, metrics.json, a hosted node's
+// answer to the simulator): the counters and the ID-conflict state, never key material.
+struct FrameSecurityReport {
+  FrameSecurityCounters counters{};
+  bool id_conflict = false;
+  std::uint32_t last_id_conflict_tick = 0;
+};
+
 class FrameSecurity {
  public:
   // Frames remembered as sent: an echo older than this many secured frames counts as a
@@ -106,19 +114,20 @@ class FrameSecurity {
   SealResult seal(const can::Frame& classic, std::uint32_t tick, can::WireFrame& out);
   OpenResult open(const can::WireFrame& in, std::uint32_t tick, can::Frame& classic);
 
-  const FrameSecurityCounters& counters() const { return counters_; }
+  const FrameSecurityCounters& counters() const { return report_.counters; }
   // Raised by the first IdConflict frame and held (a duplicate ID is a configuration fault:
   // it does not heal by itself); the tick of the latest one.
-  bool id_conflict() const { return id_conflict_; }
-  std::uint32_t last_id_conflict_tick() const { return last_id_conflict_tick_; }
+  bool id_conflict() const { return report_.id_conflict; }
+  std::uint32_t last_id_conflict_tick() const { return report_.last_id_conflict_tick; }
+  const FrameSecurityReport& report() const { return report_; }
 
  private:
   SealResult count(SealResult r) {
-    ++counters_.sealed[static_cast<std::size_t>(r)];
+    ++report_.counters.sealed[static_cast<std::size_t>(r)];
     return r;
   }
   OpenResult count(OpenResult r) {
-    ++counters_.opened[static_cast<std::size_t>(r)];
+    ++report_.counters.opened[static_cast<std::size_t>(r)];
     return r;
   }
   OpenResult own_id_frame(const can::WireFrame& in, std::uint32_t tick);
@@ -131,9 +140,7 @@ class FrameSecurity {
   std::array<can::SecuredFrame, kEchoMemory> sent_{};
   std::size_t sent_count_ = 0;
   std::array<std::array<can::FreshnessReceiver, kSecuredMessageCount>, kMaxAgents> receive_{};
-  FrameSecurityCounters counters_{};
-  bool id_conflict_ = false;
-  std::uint32_t last_id_conflict_tick_ = 0;
+  FrameSecurityReport report_{};
 };
 
 }  // namespace swarm::fw

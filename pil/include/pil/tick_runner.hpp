@@ -33,9 +33,11 @@ struct ControllerStorage {
 
 class TickRunner {
  public:
-  // Builds the controller in `storage`, which must outlive the runner.
+  // Builds the controller in `storage`, which must outlive the runner; `security` (the swarm
+  // key's schedule, owned by the caller and outliving the runner) seals and opens its frames,
+  // nullptr flies classic frames.
   TickRunner(const fw::AgentConfig& config, std::uint32_t tick_period_us,
-             ControllerStorage& storage);
+             ControllerStorage& storage, fw::FrameSecurity* security = nullptr);
   ~TickRunner();
   TickRunner(const TickRunner&) = delete;
   TickRunner& operator=(const TickRunner&) = delete;

@@ -16,6 +16,6 @@ nlohmann::json diagnostics_json(const fw::Diagnostics& d);
 // A keyed agent's frame security (metrics.json agent_diagnostics[].security): every open and
 // seal result by name (FrameSecurity's counters), the link's and broadcast's totals, and the
 // ID-conflict state.
-nlohmann::json security_json(const fw::FrameSecurity& s, const fw::Diagnostics& d);
+nlohmann::json security_json(const fw::FrameSecurityReport& s, const fw::Diagnostics& d);
 
 }  // namespace swarm::sim

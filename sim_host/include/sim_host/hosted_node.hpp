@@ -19,7 +19,10 @@ namespace swarm::sim::hosted {
 
 class NodeRuntime {
  public:
-  NodeRuntime(const fw::AgentConfig& config, std::uint8_t step_ms);
+  // key: the swarm key (docs/PROTOCOL.md, "Keys"): the node seals and opens its frames with
+  // it; nullptr flies classic frames. Only its schedule is kept, never the bytes.
+  NodeRuntime(const fw::AgentConfig& config, std::uint8_t step_ms,
+              const can::AesKey* key = nullptr);
   NodeRuntime(const NodeRuntime&) = delete;
   NodeRuntime& operator=(const NodeRuntime&) = delete;
 
@@ -38,9 +41,12 @@ class NodeRuntime {
   // The port's counters after the last step (the simulator's copy, as the controller saw it).
   hal::CanCounters port_counters() const { return runner_->port_counters(); }
   std::uint64_t steps() const { return steps_; }
+  // The node's frame security (nullptr without a key).
+  const fw::FrameSecurity* security() const { return security_.get(); }
 
  private:
   hal::socketcan::SyncClock clock_;
+  std::unique_ptr<fw::FrameSecurity> security_;  // before the runner's controller, which uses it
   std::unique_ptr<::swarm::pil::ControllerStorage> storage_;
   std::unique_ptr<::swarm::pil::TickRunner> runner_;
   std::uint64_t steps_ = 0;
@@ -48,9 +54,17 @@ class NodeRuntime {
   bool reported_ = false;
 };
 
+// The key check value the Hello carries (0 without a key): the first 4 bytes of
+// AES-128-CMAC(key, "swarm key check v1"), a message of another length than any frame's
+// authenticated data (16 bytes), so it says whether two ends hold the same key without
+// revealing it or tagging anything a receiver would accept.
+std::uint32_t key_check_value(const can::AesKey* key);
+
 // The Hello of the node flying `config` (node config.id of config.agent_count): its
-// configuration's digest (pil/agent_config_codec.hpp) and this build's report layout.
-plant::Hello hello_of(const fw::AgentConfig& config, std::uint16_t step_ms, std::uint32_t pid);
+// configuration's digest (pil/agent_config_codec.hpp), this build's report layout and
+// whether (with which key, by its check value) it secures its frames.
+plant::Hello hello_of(const fw::AgentConfig& config, std::uint16_t step_ms, std::uint32_t pid,
+                      const can::AesKey* key = nullptr);
 
 // The port's counters as JSON (the firmware's: sim_host/diagnostics_json.hpp).
 nlohmann::json counters_json(const hal::CanCounters& c);

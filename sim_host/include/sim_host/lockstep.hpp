@@ -202,6 +202,7 @@ class LockstepMaster final : public TickHooks {
   std::vector<NodeFate> fates_;
   std::vector<plant::PlantFrame> frames_;
   std::unique_ptr<::swarm::pil::TickInputs> inputs_ = std::make_unique<::swarm::pil::TickInputs>();
+  std::uint32_t key_check_ = 0;  // the scenario's swarm key's check value (0 without a key)
   std::uint8_t sync_counter_ = 0;
   std::uint64_t ticks_ = 0;
   std::uint64_t unexpected_frames_ = 0;

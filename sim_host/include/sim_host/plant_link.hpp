@@ -27,16 +27,19 @@
 //
 //   Hello  u8 node, u8 agent_count, u16 step_ms, u32 pid, u16 AgentConfig block version and
 //          u64 digest of the node's AgentConfig block (pil/agent_config_codec.hpp: the one
-//          serialisation of the configuration, also the PIL trace's), u16 x3
-//          sizeof(ControllerStatus, Diagnostics, SlotTable) (the report blocks of Done)
+//          serialisation of the configuration, also the PIL trace's), u16 x4
+//          sizeof(ControllerStatus, Diagnostics, SlotTable, FrameSecurityReport) (the report
+//          blocks of Done), u8 keyed (1: the node seals and opens its frames with a swarm key),
+//          u32 the key's check value (hosted::key_check_value(), 0 without a key)
 //   Tick   the inputs of the tick record (pil/tick_record.hpp, the PIL trace's record too):
 //          the clock's tick (equal to the header's), fix, range scan, the node's port as the
 //          simulator's copy has it before the step (counters, free transmit mailboxes, the
 //          frames waiting in its receive queue)
 //   End    u8 reason (EndReason)
 //   Done   the outputs of the tick record (frames taken, motion commands and setpoint, the
-//          frames the port accepted in transmit order, sends refused), then three blocks
-//          u16 length + bytes: ControllerStatus, Diagnostics, SlotTable as they are in memory
+//          frames the port accepted in transmit order, sends refused), then four blocks
+//          u16 length + bytes: ControllerStatus, Diagnostics, SlotTable, FrameSecurityReport
+//          (counters and ID-conflict state, no key material) as they are in memory
 //          (both ends are the same build: Hello checks sizes); length 0 = unchanged since
 //          this node's previous Done
 #include <array>
@@ -80,7 +83,9 @@ constexpr can::NodeId node_of(std::uint32_t id) {
 //    scenario file and sizeof(AgentConfig).
 // 3: Tick and Done carry the tick record of pil/tick_record.hpp (the node's port is the
 //    simulator's, sent each tick, instead of a replica kept in step by bus-side events).
-inline constexpr std::uint8_t kFormatVersion = 3;
+// 4: Hello says whether the node is keyed and with which key (its check value); Done carries
+//    the node's FrameSecurityReport (issue 12: hosted nodes keyed).
+inline constexpr std::uint8_t kFormatVersion = 4;
 inline constexpr std::size_t kFrameBytes = 64;
 inline constexpr std::size_t kHeaderBytes = 12;
 inline constexpr std::size_t kFragmentPayload = kFrameBytes - kHeaderBytes;  // 52
@@ -104,7 +109,7 @@ struct PlantFrame {
 
 // sizeof of the structures Done carries as memory images: the build fingerprint Hello checks.
 struct Layout {
-  std::uint16_t status = 0, diagnostics = 0, slots = 0;
+  std::uint16_t status = 0, diagnostics = 0, slots = 0, security = 0;
   friend bool operator==(const Layout&, const Layout&) = default;
 };
 Layout this_build_layout();
@@ -117,6 +122,8 @@ struct Hello {
   std::uint16_t config_version = 0;  // pil::kAgentConfigVersion of the node's build
   std::uint64_t config_digest = 0;   // pil::agent_config_digest() of the node's AgentConfig
   Layout layout;
+  bool keyed = false;              // the node secures its frames with a swarm key
+  std::uint32_t key_check = 0;     // hosted::key_check_value() of that key (0 without)
 };
 
 struct End {
@@ -134,6 +141,7 @@ struct Done {
 inline constexpr std::uint8_t kSameStatus = 1u << 0;
 inline constexpr std::uint8_t kSameDiagnostics = 1u << 1;
 inline constexpr std::uint8_t kSameSlots = 1u << 2;
+inline constexpr std::uint8_t kSameSecurity = 1u << 3;
 
 // Any decoded message.
 struct Message {

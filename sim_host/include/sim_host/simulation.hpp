@@ -48,8 +48,8 @@ class AgentView {
   virtual const fw::ControllerStatus& status() const = 0;
   virtual const fw::Diagnostics& diagnostics() const = 0;
   virtual const fw::SlotTable& slots() const = 0;
-  // The agent's frame security with its counters; nullptr without a swarm key.
-  virtual const fw::FrameSecurity* security() const { return nullptr; }
+  // The agent's frame security counters and ID-conflict state; nullptr without a swarm key.
+  virtual const fw::FrameSecurityReport* security() const { return nullptr; }
 
  protected:
   ~AgentView() = default;
@@ -60,6 +60,7 @@ struct AgentReport {
   fw::ControllerStatus status;
   fw::Diagnostics diagnostics;
   fw::SlotTable slots;
+  fw::FrameSecurityReport security;  // all zero without a swarm key
 };
 
 struct SimulationOptions {

@@ -22,8 +22,10 @@ bool from_fd(const hal::socketcan::FdFrame& f, plant::PlantFrame& out);
 class SocketCanGateway final : public BusGateway {
  public:
   // filter: All (every data frame joins the simulated bus, as every frame on a real bus
-  // occupies it) or Swarm (only the swarm's identifier space).
-  bool open(const std::string& iface, hal::socketcan::Filter filter, std::string& error);
+  // occupies it) or Swarm (only the swarm's identifier space). keyed: the swarm's frames are
+  // secured (CAN FD), so the interface must carry CAN FD (MTU 72).
+  bool open(const std::string& iface, hal::socketcan::Filter filter, bool keyed,
+            std::string& error);
   bool send(std::span<const can::WireFrame> frames) override;
   void receive(std::vector<can::WireFrame>& out, std::size_t max) override;
   hal::CanCounters counters() const override { return port_.counters(); }
