@@ -21,13 +21,16 @@ swarm_host(vcan_port_test)
 add_executable(attack_frames attack_frames.cpp)
 target_link_libraries(attack_frames PRIVATE can_protocol)
 swarm_host(attack_frames)
+add_executable(live_attacker live_attacker.cpp)
+target_link_libraries(live_attacker PRIVATE hal_linux can_protocol)
+swarm_host(live_attacker)
 
 # The reference flight of the hosted-nodes check: the DFRPSR paper's run.
 set(SWARM_VCAN_REFERENCE ${PROJECT_SOURCE_DIR}/scenarios/paper.toml CACHE FILEPATH
     "Scenario the vcan suite flies with one process per agent and compares to the in-process run")
 set(vcan_out ${CMAKE_CURRENT_BINARY_DIR}/suite)
 set(vcan_checks port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed
-    interrupt)
+    interrupt secured_hosted secured_attacks)
 add_test(NAME vcan.suite
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_suite.sh ${vcan_out} ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${SWARM_VCAN_REFERENCE} ${vcan_checks})

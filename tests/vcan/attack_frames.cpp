@@ -1,6 +1,12 @@
 // Prints the bad frames the vcan suite sends with cansend, one per line: NAME ID#DATA.
 // Built from the message set, so the "valid but wrong" ones carry correct CRCs.
 //
+//   attack_frames                          the bad classic frames below (vcan.bad_input)
+//   attack_frames attacks classic|secured  issue 12's forgeries (attack_set.hpp) in cansend
+//                                          form (CAN FD: ID##<flags><data>), for a user to
+//                                          send by hand; vcan.secured_attacks sends them with
+//                                          live_attacker, which reacts to the bus at once
+//
 //   unknown_id     our identifier space, a message type that does not exist
 //   not_extended   an 11-bit frame
 //   reserved_bits  an AgentPose of node 2 with a reserved identifier bit set
@@ -12,11 +18,19 @@
 //   error_frame    an error frame (bus-off), which cansend sends for an identifier with
 //                  CAN_ERR_FLAG: every node's port counts a bus error
 #include <cstdio>
+#include <cstring>
 
+#include "attack_set.hpp"
 #include "can_protocol/message_set.hpp"
 #include "can_protocol/messages.hpp"
 
 namespace {
+
+void print_wire(const std::string& name, const swarm::can::WireFrame& w) {
+  std::printf("%s %08X#%s", name.c_str(), static_cast<unsigned>(w.id), w.fd ? "#1" : "");
+  for (std::uint8_t i = 0; i < w.len; ++i) std::printf("%02X", w.data[i]);
+  std::printf("\n");
+}
 
 void print(const char* name, const swarm::can::Frame& f) {
   std::printf("%s ", name);
@@ -31,8 +45,19 @@ void print(const char* name, const swarm::can::Frame& f) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   using namespace swarm::can;
+  if (argc == 3 && std::strcmp(argv[1], "attacks") == 0 &&
+      (std::strcmp(argv[2], "classic") == 0 || std::strcmp(argv[2], "secured") == 0)) {
+    swarm::attack::Named frames;
+    if (!swarm::attack::forgeries(std::strcmp(argv[2], "secured") == 0, frames)) return 1;
+    for (const auto& [name, w] : frames) print_wire(name, w);
+    return 0;
+  }
+  if (argc != 1) {
+    std::fprintf(stderr, "usage: attack_frames [attacks classic|secured]\n");
+    return 2;
+  }
   Frame pose;
   if (encode(AgentPose{10.0f, -5.0f, 0.0f}, 2, 7, pose) != Status::Ok) return 1;
 

@@ -20,7 +20,11 @@ SIM=$BUILD/sim_host/swarm_sim
 NODE=$BUILD/sim_host/swarm_node
 PORT_TEST=$BUILD/tests/vcan/vcan_port_test
 ATTACK=$BUILD/tests/vcan/attack_frames
+ATTACKER=$BUILD/tests/vcan/live_attacker
 V5=$SRC/scenarios/v_flight_5.toml
+SEC5=$SRC/scenarios/secured_v_flight_5.toml
+KEY=$SRC/scenarios/keys/test_swarm.key
+DECODE=$BUILD/tools/swarm_decode/swarm_decode
 PY=/usr/bin/python3
 SYNC_ID=00040000 # SYNC of the master (node 0): priority 0, type 0x01
 
@@ -68,6 +72,7 @@ start_candump() {
 }
 
 # The id#data column of a candump -L log, without markers and (optionally) SYNC frames.
+# (CAN FD frames are id##<flags>data.)
 frames_of() { awk '$3 !~ /^7FF#/ { print $3 }' "$1"; }
 
 node_pid() { sed -nE 's/^swarm_node [0-9]+: pid ([0-9]+),.*/\1/p' "$1" | head -1; }
@@ -278,7 +283,92 @@ check_interrupt() {
   done
 }
 
-ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed interrupt)
+# Issue 12: a keyed swarm as hosted nodes. Its secured frames are CAN FD, so its swarm bus is
+# vcan2 (MTU 72); a classic interface is refused at the start. The run gives the keyed
+# in-process run's bytes; candump sees the FD frames and swarm_decode --key marks every one
+# authentic; the key is in no output.
+check_secured_hosted() {
+  local d=$OUT/secured_hosted cd_pid n rc fd_frames ticks
+  mkdir -p "$d"
+  timeout 60 "$SIM" -s "$SEC5" --duration 1 -o "$d/classic_iface" --can vcan0 --hosted -q 2>"$d/classic_iface.err"
+  rc=$?
+  [ "$rc" -eq 5 ] || fail "keyed scenario on classic vcan0: exit $rc, expected 5" || return 1
+  grep -q "the scenario has a swarm key (\[security\] key_file), so its frames are CAN FD: vcan0: CAN FD needed" "$d/classic_iface.err" ||
+    fail "no clear message: $(cat "$d/classic_iface.err")" || return 1
+  echo "keyed scenario on the classic vcan0: exit 5, $(head -1 "$d/classic_iface.err")"
+  timeout 300 "$SIM" -s "$SEC5" -o "$d/in_process" -q || fail "in-process keyed run: exit $?" || return 1
+  cd_pid=$(start_candump vcan2 "$d/capture.log")
+  timeout 900 "$SIM" -s "$SEC5" -o "$d/hosted" --can vcan2 --hosted --spawn "$NODE" -q ||
+    fail "keyed hosted run: exit $? ($(tail -3 "$d/hosted/hosted.json" 2>/dev/null))" || return 1
+  for f in frames.log trace.csv metrics.json; do
+    cmp "$d/in_process/$f" "$d/hosted/$f" || fail "$f differs between the keyed in-process and hosted runs" || return 1
+  done
+  n=$(wc -l <"$d/hosted/frames.log")
+  ticks=$(($(tail -1 "$d/hosted/trace.csv" | cut -d, -f1) + 1))
+  wait_lines "$d/capture.log" $((n + ticks + 1)) 60
+  kill "$cd_pid"
+  wait "$cd_pid" 2>/dev/null
+  frames_of "$d/capture.log" | grep -v "^$SYNC_ID#" >"$d/capture.frames"
+  frames_of "$d/hosted/frames.log" >"$d/log.frames"
+  # candump prints the FD flags the kernel hands over (5: BRS and, on newer kernels, FDF),
+  # frames.log the BRS flag: compare identifiers and data, and require BRS on every frame.
+  sed 's/##[0-9A-F]/##/' "$d/capture.frames" >"$d/capture.unflagged"
+  sed 's/##[0-9A-F]/##/' "$d/log.frames" >"$d/log.unflagged"
+  cmp -s "$d/capture.unflagged" "$d/log.unflagged" ||
+    fail "vcan2 capture ($(wc -l <"$d/capture.frames")) differs from frames.log ($n)" || return 1
+  [ "$(grep -c '##[02468ACE]' "$d/capture.frames")" -eq 0 ] || fail "CAN FD frames without BRS on vcan2" || return 1
+  fd_frames=$(grep -c '##' "$d/capture.frames")
+  [ "$fd_frames" -eq "$n" ] || fail "$fd_frames of the $n frames on vcan2 are CAN FD" || return 1
+  awk '$3 !~ /^7FF#/' "$d/capture.log" >"$d/capture.swarm.log"
+  timeout 120 "$DECODE" --key "$KEY" --summary "$d/capture.swarm.log" >"$d/decoded.txt" 2>"$d/decode_summary.txt" ||
+    fail "swarm_decode --key: exit $?" || return 1
+  grep -q "auth authentic: $n\$" "$d/decode_summary.txt" ||
+    fail "swarm_decode --key did not mark all $n frames authentic: $(grep auth "$d/decode_summary.txt" | tr '\n' ' ')" || return 1
+  [ "$(grep -c ' auth ' "$d/decode_summary.txt")" -eq 1 ] ||
+    fail "other verdicts: $(grep ' auth ' "$d/decode_summary.txt" | tr '\n' ' ')" || return 1
+  local hex
+  hex=$(tr -d '\n' <"$KEY")
+  if grep -rqi "$hex" "$d/hosted" "$d/capture.log"; then fail "the key is in an output of the hosted run"; return 1; fi
+  verify secured_hosted "$d/hosted" || return 1
+  echo "$(basename "$SEC5") as 5 keyed swarm_node processes on vcan2: $ticks ticks, $n frames; frames.log, trace.csv and metrics.json byte-identical to the keyed in-process run"
+  echo "candump -L vcan2: the log's $n frames in order, all CAN FD; swarm_decode --key: $(grep 'auth authentic' "$d/decode_summary.txt" | tr -s ' ')"
+  echo "the key is in no output file of the run, nor in the capture"
+}
+
+# Issue 12's attacks on vcan against keyed hosted nodes: forged ReshapeCommands, a forged
+# SlotAssignment table, forged leader claims, counter pre-emption of the leader's poses and the
+# replay of a recorded genuine frame, sent by live_attacker (one process on the interface that
+# hears the bus and reacts at once: cansend costs about 0.2 s a frame inside user-mode Linux,
+# too slow to pre-empt; `attack_frames attacks secured` prints the blind ones for cansend).
+# Every attack frame is rejected and counted by reason in each node's security counters, and
+# the swarm's trace equals the unattacked keyed run's. The same attacks as classic frames
+# against the unkeyed swarm (v_flight_5, the same swarm without the key) move it: the check
+# can fail.
+check_secured_attacks() {
+  local d=$OUT/secured_attacks mode iface scen att_pid rc
+  mkdir -p "$d"
+  timeout 300 "$SIM" -s "$SEC5" --duration 20 -o "$d/keyed_base" -q || fail "in-process keyed run: exit $?" || return 1
+  timeout 300 "$SIM" -s "$V5" --duration 20 -o "$d/classic_base" -q || fail "in-process classic run: exit $?" || return 1
+  for mode in secured classic; do
+    if [ "$mode" = secured ]; then iface=vcan2 scen=$SEC5; else iface=vcan0 scen=$V5; fi
+    "$ATTACKER" "$iface" "$mode" "$d/$mode.sent.json" 2>"$d/$mode.attacker.err" &
+    att_pid=$!
+    timeout 600 "$SIM" -s "$scen" --duration 20 --realtime 1 -o "$d/$mode" --can "$iface" --hosted \
+      --spawn "$NODE" 2>"$d/$mode.err"
+    rc=$?
+    wait "$att_pid" || { fail "$mode: live_attacker failed: $(cat "$d/$mode.attacker.err")"; return 1; }
+    cat "$d/$mode.attacker.err"
+    # exit 7 (a safety bound broken) is what an attack on the unkeyed swarm may well do
+    if [ "$mode" = secured ] || [ "$rc" -ne 7 ]; then
+      [ "$rc" -eq 0 ] || fail "$mode: swarm_sim exit $rc: $(tail -3 "$d/$mode.err")" || return 1
+    fi
+    echo "$mode run on $iface: swarm_sim exit $rc"
+  done
+  verify secured_attacks "$d/secured" "$d/keyed_base" "$d/classic" "$d/classic_base" "$d/secured.sent.json"
+}
+
+ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed interrupt
+  secured_hosted secured_attacks)
 [ $# -gt 0 ] && ALL=("$@")
 for c in "${ALL[@]}"; do
   rm -rf "${OUT:?}/$c" "$OUT/verdicts/$c" "$OUT/$c.log"

@@ -10,6 +10,8 @@ start (process start-up is slow inside user-mode Linux).
     verify.py mirror_inject RUN_DIR FRAME
     verify.py mirror_echo RUN_DIR
     verify.py interrupted RUN_DIR mirror|hosted
+    verify.py secured_hosted RUN_DIR
+    verify.py secured_attacks KEYED_RUN KEYED_BASELINE CLASSIC_RUN CLASSIC_BASELINE SENT_JSON
 
 Prints what it found; exits 1 with the reason on the first failed expectation.
 """
@@ -239,6 +241,101 @@ def interrupted(run, mode):
           % (mode, r["ticks"], r["planned_ticks"], ", every node told to stop" if mode == "hosted" else ""))
 
 
+def secured_hosted(run):
+    h = load(run, "hosted.json")
+    expect(h["completed"], "run not completed: %s" % h["error"])
+    ns = nodes(run, 5)
+    for i, d in ns.items():
+        expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
+        sec = d.get("security")
+        expect(sec is not None, "node %d wrote no security counters (not keyed?)" % i)
+        expect(sec["opened"]["authentic"] > 1000, "node %d opened only %d authentic frames"
+               % (i, sec["opened"]["authentic"]))
+        expect(sec["rejected"] == 0, "node %d rejected %d frames of a clean run" % (i, sec["rejected"]))
+        expect(sec["sealed"]["secured"] > 0, "node %d sealed nothing" % i)
+    print("every node keyed: " + ", ".join(
+        "node %d sealed %d, opened %d authentic" % (i, d["security"]["sealed"]["secured"],
+                                                     d["security"]["opened"]["authentic"])
+        for i, d in ns.items()))
+
+
+# trace.csv rows keyed by (tick, agent) without the rx_rejected column (it counts the attack's
+# frames: the column that must move) -- everything the swarm did.
+def trajectory(path):
+    rows = {}
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+        skip = header.index("rx_rejected")
+        for line in f:
+            c = line.strip().split(",")
+            rows[(int(c[0]), int(c[2]))] = [v for k, v in enumerate(c) if k != skip]
+    return header, rows
+
+
+def divergence_m(a_path, b_path):
+    header, a = trajectory(a_path)
+    _, b = trajectory(b_path)
+    x, y = header.index("x_m"), header.index("y_m")
+    worst = 0.0
+    for key, ra in a.items():
+        rb = b.get(key)
+        if rb is None:
+            continue
+        worst = max(worst, ((float(ra[x]) - float(rb[x])) ** 2 + (float(ra[y]) - float(rb[y])) ** 2) ** 0.5)
+    return worst, a == b
+
+
+def secured_attacks(keyed, keyed_base, classic, classic_base, sent_path):
+    with open(sent_path) as f:
+        sent = json.load(f)
+    h = load(keyed, "hosted.json")
+    expect(h["completed"], "keyed run not completed: %s" % h["error"])
+    taken = h["swarm_bus"]["external_frames"]
+    total = sum(sent.values())
+    expect(taken == total, "the simulator took in %d of the %d attack frames (kernel drops %d)"
+           % (taken, total, h["swarm_bus"]["kernel_drops"]))
+    forged = sent["reshape"] + sent["slots"] + sent["claim"] + sent["preempt"]
+    ns = nodes(keyed, 5)
+    for i, d in ns.items():
+        expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
+        o = d["security"]["opened"]
+        if i == 1:
+            # Every forgery and the replay claim node 1: its own ID from someone else (a replay
+            # outside the freshness window does not verify either, so it counts as forged).
+            conflicts = d["security"]["id_conflict_forged"] + d["security"]["id_conflict_keyed"]
+            expect(conflicts >= forged + sent["replay"],
+                   "node 1 counted %d frames in its name, %d sent" % (conflicts, forged + sent["replay"]))
+            expect(d["security"]["id_conflict"], "node 1 raised no ID conflict")
+        else:
+            # The forgeries with a freshness value the receiver has not seen fail their MAC;
+            # a pre-emption that arrives after the genuine frame it tried to beat is stale, and
+            # so is (or out of the window) the replay.
+            blind = sent["reshape"] + sent["slots"] + sent["claim"]
+            expect(o["bad_mac"] >= blind, "node %d counted %d bad MACs, %d blind forgeries sent"
+                   % (i, o["bad_mac"], blind))
+            late = o["bad_mac"] + o["stale"] + o["out_of_window"]
+            expect(late >= forged + sent["replay"],
+                   "node %d rejected %d frames as bad MAC/stale/out of window, %d sent"
+                   % (i, late, forged + sent["replay"]))
+        expect(o["authentic"] > 500, "node %d opened only %d authentic frames" % (i, o["authentic"]))
+    d_keyed, same = divergence_m(os.path.join(keyed, "trace.csv"), os.path.join(keyed_base, "trace.csv"))
+    expect(same, "the keyed swarm moved under the attack: %.3f m from the unattacked run" % d_keyed)
+    hc = load(classic, "hosted.json")
+    expect(hc["completed"], "classic run not completed: %s" % hc["error"])
+    d_classic, _ = divergence_m(os.path.join(classic, "trace.csv"), os.path.join(classic_base, "trace.csv"))
+    expect(d_classic > 1.0, "the same attack on classic frames moved the unkeyed swarm only %.3f m: "
+           "the check could not fail" % d_classic)
+    print("attack frames sent with cansend: %s, %d in all; the simulator took in %d" % (sent, total, taken))
+    for i, d in ns.items():
+        sec = d["security"]
+        rejected = {k: v for k, v in sec["opened"].items() if v and k not in ("authentic", "unsecured")}
+        print("node %d: rejected %s; id_conflict forged %d keyed %d" % (
+            i, rejected, sec["id_conflict_forged"], sec["id_conflict_keyed"]))
+    print("keyed: trace.csv (every column but rx_rejected) identical to the unattacked keyed run")
+    print("classic (v_flight_5, the same forgeries as classic frames): the swarm moved %.2f m "
+          "from the unattacked run" % d_classic)
+
+
 def main():
     what, run = sys.argv[1], sys.argv[2]
     if what == "hosted_equal":
@@ -257,6 +354,10 @@ def main():
         mirror_echo(run)
     elif what == "interrupted":
         interrupted(run, sys.argv[3])
+    elif what == "secured_hosted":
+        secured_hosted(run)
+    elif what == "secured_attacks":
+        secured_attacks(run, *sys.argv[3:7])
     else:
         print("verify.py: unknown check " + what)
         sys.exit(2)
