@@ -41,43 +41,46 @@ static_assert(kSbox[0x00] == 0x63 && kSbox[0x01] == 0x7C && kSbox[0x53] == 0xED 
                   kSbox[0xFF] == 0x16,
               "S-box entries of FIPS-197 Figure 7");
 
-constexpr std::size_t kBlock = kAesBlockBytes;
-
-void add_round_key(AesBlock& s, const std::uint8_t* key) {
-  for (std::size_t i = 0; i < kBlock; ++i) s[i] = static_cast<std::uint8_t>(s[i] ^ key[i]);
+// SubBytes and MixColumns of one state byte in row 0, as the column word it adds to the
+// output column (little-endian: row 0 in the low byte): (2 S[x], S[x], S[x], 3 S[x]). A byte
+// in row r adds the same word rotated left by 8 r bits (MixColumns is circulant).
+constexpr std::array<std::uint32_t, 256> make_t0() {
+  std::array<std::uint32_t, 256> t{};
+  for (std::size_t x = 0; x < 256; ++x) {
+    const std::uint32_t s1 = kSbox[x];
+    const std::uint32_t s2 = xtime(kSbox[x]);
+    t[x] = s2 | s1 << 8u | s1 << 16u | (s2 ^ s1) << 24u;
+  }
+  return t;
 }
 
-void sub_bytes_shift_rows(AesBlock& s) {
-  // State byte (row r, column c) is s[r + 4 c]; row r rotates left by r columns.
-  AesBlock t{};
-  for (std::size_t c = 0; c < 4; ++c) {
-    for (std::size_t r = 0; r < 4; ++r) t[r + 4 * c] = kSbox[s[r + 4 * ((c + r) % 4)]];
-  }
-  s = t;
+constexpr std::array<std::uint32_t, 256> kT0 = make_t0();
+static_assert(kT0[0x00] == 0xA56363C6u && kT0[0x01] == 0x847C7CF8u,
+              "T-table: 2 S[x] | S[x] << 8 | S[x] << 16 | 3 S[x] << 24");
+
+constexpr std::uint32_t rotl32(std::uint32_t x, unsigned s) {
+  return (x << s) | (x >> (32u - s));
 }
 
-void mix_columns(AesBlock& s) {
-  for (std::size_t c = 0; c < 4; ++c) {
-    std::uint8_t* col = &s[4 * c];
-    const std::uint8_t a0 = col[0], a1 = col[1], a2 = col[2], a3 = col[3];
-    const std::uint8_t all = static_cast<std::uint8_t>(a0 ^ a1 ^ a2 ^ a3);
-    // b_i = 2 a_i + 3 a_(i+1) + a_(i+2) + a_(i+3) = a_i + all + 2 (a_i + a_(i+1))
-    col[0] = static_cast<std::uint8_t>(a0 ^ all ^ xtime(static_cast<std::uint8_t>(a0 ^ a1)));
-    col[1] = static_cast<std::uint8_t>(a1 ^ all ^ xtime(static_cast<std::uint8_t>(a1 ^ a2)));
-    col[2] = static_cast<std::uint8_t>(a2 ^ all ^ xtime(static_cast<std::uint8_t>(a2 ^ a3)));
-    col[3] = static_cast<std::uint8_t>(a3 ^ all ^ xtime(static_cast<std::uint8_t>(a3 ^ a0)));
-  }
+constexpr std::uint32_t byte_of(std::uint32_t w, unsigned row) {
+  return (w >> (8u * row)) & 0xFFu;
+}
+
+std::uint32_t load_le(const std::uint8_t* b) {
+  return static_cast<std::uint32_t>(b[0]) | static_cast<std::uint32_t>(b[1]) << 8u |
+         static_cast<std::uint32_t>(b[2]) << 16u | static_cast<std::uint32_t>(b[3]) << 24u;
 }
 
 }  // namespace
 
 Aes128::Aes128(const AesKey& key) {
-  // Key expansion (FIPS-197 5.2) on 4-byte words w[i] = round_keys_[4 i .. 4 i + 3].
-  for (std::size_t i = 0; i < key.size(); ++i) round_keys_[i] = key[i];
+  // Key expansion (FIPS-197 5.2) on 4-byte words w[i], bytes in column order.
+  std::array<std::uint8_t, kAesBlockBytes*(kAes128Rounds + 1)> bytes{};
+  for (std::size_t i = 0; i < key.size(); ++i) bytes[i] = key[i];
   std::uint8_t rcon = 0x01;
   for (std::size_t i = 4; i < 4 * (kAes128Rounds + 1); ++i) {
     std::uint8_t w[4];
-    for (std::size_t b = 0; b < 4; ++b) w[b] = round_keys_[4 * (i - 1) + b];
+    for (std::size_t b = 0; b < 4; ++b) w[b] = bytes[4 * (i - 1) + b];
     if (i % 4 == 0) {
       const std::uint8_t first = w[0];
       w[0] = static_cast<std::uint8_t>(kSbox[w[1]] ^ rcon);
@@ -87,21 +90,52 @@ Aes128::Aes128(const AesKey& key) {
       rcon = xtime(rcon);
     }
     for (std::size_t b = 0; b < 4; ++b) {
-      round_keys_[4 * i + b] = static_cast<std::uint8_t>(round_keys_[4 * (i - 4) + b] ^ w[b]);
+      bytes[4 * i + b] = static_cast<std::uint8_t>(bytes[4 * (i - 4) + b] ^ w[b]);
     }
   }
+  for (std::size_t i = 0; i < round_keys_.size(); ++i) round_keys_[i] = load_le(&bytes[4 * i]);
+  bytes.fill(0);
 }
 
 AesBlock Aes128::encrypt(const AesBlock& plain) const {
-  AesBlock s = plain;
-  add_round_key(s, &round_keys_[0]);
+  // The state as four column words; ShiftRows picks row r of column c + r.
+  const std::uint32_t* rk = round_keys_.data();
+  std::uint32_t c0 = load_le(&plain[0]) ^ rk[0];
+  std::uint32_t c1 = load_le(&plain[4]) ^ rk[1];
+  std::uint32_t c2 = load_le(&plain[8]) ^ rk[2];
+  std::uint32_t c3 = load_le(&plain[12]) ^ rk[3];
+  const auto column = [](std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d,
+                         std::uint32_t k) {
+    return kT0[byte_of(a, 0)] ^ rotl32(kT0[byte_of(b, 1)], 8u) ^
+           rotl32(kT0[byte_of(c, 2)], 16u) ^ rotl32(kT0[byte_of(d, 3)], 24u) ^ k;
+  };
   for (std::size_t round = 1; round < kAes128Rounds; ++round) {
-    sub_bytes_shift_rows(s);
-    mix_columns(s);
-    add_round_key(s, &round_keys_[kBlock * round]);
+    rk += 4;
+    const std::uint32_t n0 = column(c0, c1, c2, c3, rk[0]);
+    const std::uint32_t n1 = column(c1, c2, c3, c0, rk[1]);
+    const std::uint32_t n2 = column(c2, c3, c0, c1, rk[2]);
+    const std::uint32_t n3 = column(c3, c0, c1, c2, rk[3]);
+    c0 = n0;
+    c1 = n1;
+    c2 = n2;
+    c3 = n3;
   }
-  sub_bytes_shift_rows(s);
-  add_round_key(s, &round_keys_[kBlock * kAes128Rounds]);
+  rk += 4;
+  // Last round: SubBytes, ShiftRows, AddRoundKey (no MixColumns).
+  const auto last = [](std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d,
+                       std::uint32_t k) {
+    return (static_cast<std::uint32_t>(kSbox[byte_of(a, 0)]) |
+            static_cast<std::uint32_t>(kSbox[byte_of(b, 1)]) << 8u |
+            static_cast<std::uint32_t>(kSbox[byte_of(c, 2)]) << 16u |
+            static_cast<std::uint32_t>(kSbox[byte_of(d, 3)]) << 24u) ^
+           k;
+  };
+  const std::uint32_t out[4] = {last(c0, c1, c2, c3, rk[0]), last(c1, c2, c3, c0, rk[1]),
+                                last(c2, c3, c0, c1, rk[2]), last(c3, c0, c1, c2, rk[3])};
+  AesBlock s{};
+  for (std::size_t i = 0; i < kAesBlockBytes; ++i) {
+    s[i] = static_cast<std::uint8_t>(out[i / 4] >> (8u * (i % 4)));
+  }
   return s;
 }
 

@@ -48,10 +48,23 @@ CmacTag Cmac::tag(const std::uint8_t* bytes, std::size_t n) const {
   return cipher_.encrypt(x);
 }
 
+CmacTag Cmac::tag_block(const AesBlock& block) const {
+  AesBlock x;
+  for (std::size_t i = 0; i < kAesBlockBytes; ++i) x[i] = static_cast<std::uint8_t>(block[i] ^ k1_[i]);
+  return cipher_.encrypt(x);
+}
+
 bool Cmac::verify(const std::uint8_t* bytes, std::size_t n, const std::uint8_t* truncated,
                   std::size_t tag_bytes) const {
   if (tag_bytes == 0 || tag_bytes > kAesBlockBytes) return false;
-  const CmacTag full = tag(bytes, n);
+  CmacTag full;
+  if (n == kAesBlockBytes) {
+    AesBlock block;
+    for (std::size_t i = 0; i < kAesBlockBytes; ++i) block[i] = bytes[i];
+    full = tag_block(block);
+  } else {
+    full = tag(bytes, n);
+  }
   unsigned diff = 0;
   for (std::size_t i = 0; i < tag_bytes; ++i) diff |= static_cast<unsigned>(full[i] ^ truncated[i]);
   return diff == 0;

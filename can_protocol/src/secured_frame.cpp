@@ -22,7 +22,7 @@ SecuredFrame secure(const Cmac& mac, const Frame& classic, std::uint32_t full_fr
   out.data[kSecuredFreshnessByte] =
       static_cast<std::uint8_t>(full_freshness & kTruncatedFreshnessMask);
   const AesBlock block = authenticated_block(classic, full_freshness);
-  const CmacTag tag = mac.tag(block.data(), block.size());
+  const CmacTag tag = mac.tag_block(block);
   for (std::size_t i = 0; i < kSecuredMacBytes; ++i) out.data[kSecuredMacByte + i] = tag[i];
   return out;
 }

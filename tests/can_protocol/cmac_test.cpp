@@ -102,6 +102,52 @@ TEST(Cmac, MatchesOpenSslOnRandomInputs) {
   }
 }
 
+// The one-block path the secured frames use (tag_block, and verify of 16 bytes): RFC 4493
+// example 2 and OpenSSL on random keys and blocks; AES-128 itself against OpenSSL's ECB on
+// random keys and blocks (the T-table rounds, every byte value through every table row).
+TEST(Cmac, OneBlockPathMatchesRfcAndOpenSsl) {
+  const Cmac rfc(kRfcKey);
+  AesBlock first{};
+  std::copy(kRfcMessage.begin(), kRfcMessage.begin() + 16, first.begin());
+  EXPECT_EQ(rfc.tag_block(first), arr<16>("070a16b4 6b4d4144 f79bdd9d d04a287c"));
+  std::mt19937 rng(20261217u);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int trial = 0; trial < 2000; ++trial) {
+    AesKey key{};
+    AesBlock block{};
+    for (auto& b : key) b = static_cast<std::uint8_t>(byte(rng));
+    for (auto& b : block) b = static_cast<std::uint8_t>(byte(rng));
+    const CmacTag want = openssl_cmac(key, block.data(), block.size());
+    const Cmac mac(key);
+    ASSERT_EQ(mac.tag_block(block), want) << "trial " << trial;
+    ASSERT_TRUE(mac.verify(block.data(), block.size(), want.data(), 3)) << "trial " << trial;
+    CmacTag wrong = want;
+    wrong[trial % 3] = static_cast<std::uint8_t>(wrong[trial % 3] ^ (1u << (trial % 8)));
+    ASSERT_FALSE(mac.verify(block.data(), block.size(), wrong.data(), 3)) << "trial " << trial;
+  }
+}
+
+TEST(Aes128, MatchesOpenSslEcbOnRandomKeysAndBlocks) {
+  std::mt19937 rng(12122026u);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int trial = 0; trial < 2000; ++trial) {
+    AesKey key{};
+    AesBlock block{};
+    for (auto& b : key) b = static_cast<std::uint8_t>(byte(rng));
+    for (auto& b : block) b = static_cast<std::uint8_t>(byte(rng));
+    AesBlock want{};
+    EVP_CIPHER_CTX* ctx = EVP_CIPHER_CTX_new();
+    int len = 0;
+    const bool ok = ctx != nullptr &&
+                    EVP_EncryptInit_ex(ctx, EVP_aes_128_ecb(), nullptr, key.data(), nullptr) == 1 &&
+                    EVP_CIPHER_CTX_set_padding(ctx, 0) == 1 &&
+                    EVP_EncryptUpdate(ctx, want.data(), &len, block.data(), 16) == 1 && len == 16;
+    EVP_CIPHER_CTX_free(ctx);
+    ASSERT_TRUE(ok) << "OpenSSL AES-128-ECB failed";
+    ASSERT_EQ(Aes128(key).encrypt(block), want) << "trial " << trial;
+  }
+}
+
 TEST(Cmac, TruncatedVerify) {
   const Cmac mac(kRfcKey);
   const CmacTag full = mac.tag(kRfcMessage.data(), 40);

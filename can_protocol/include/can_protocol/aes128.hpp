@@ -1,7 +1,13 @@
 #pragma once
 // AES-128 block encryption (FIPS-197), the block cipher under the frames' CMAC. Encryption only:
-// CMAC never decrypts. Byte-oriented and table-light (one 256-byte S-box, built at compile
-// time) so it runs unchanged on a Cortex-M4F; no heap, 176 bytes of round keys per key.
+// CMAC never decrypts. 32-bit "T-table" rounds (one 1 KiB table of SubBytes + MixColumns per
+// byte, rotated for the other rows, and the 256-byte S-box for the last round and the key
+// schedule, all built at compile time into flash): a round is 16 lookups and XORs on whole
+// columns. On the Cortex-M4F this is about a tenth of the byte-oriented rounds' instructions,
+// which a keyed swarm of 64 needs (every received frame costs one block: docs/MCU.md "Keyed
+// frames"). Not constant-time where a data cache sits in front of the table (the STM32F4's
+// flash accelerator caches data lines): see docs/PROTOCOL.md "Threat model" for why a bus
+// attacker cannot time it. No heap; 176 bytes of round keys per key.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -21,8 +27,9 @@ class Aes128 {
   AesBlock encrypt(const AesBlock& plain) const;
 
  private:
-  // Round key r is round_keys_[16 r .. 16 r + 15], in the state's column-major byte order.
-  std::array<std::uint8_t, kAesBlockBytes*(kAes128Rounds + 1)> round_keys_{};
+  // Round key r, column c is round_keys_[4 r + c]: the column's 4 bytes (rows 0..3) as a
+  // little-endian word, as the rounds hold the state.
+  std::array<std::uint32_t, 4 * (kAes128Rounds + 1)> round_keys_{};
 };
 
 }  // namespace swarm::can

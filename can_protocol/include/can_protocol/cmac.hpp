@@ -19,6 +19,9 @@ class Cmac {
 
   // The full 16-byte tag of `bytes[0 .. n)`.
   CmacTag tag(const std::uint8_t* bytes, std::size_t n) const;
+  // The tag of a message of exactly one block (a secured frame's authenticated data): the
+  // same value as tag(block, 16), one XOR with K1 and one encryption.
+  CmacTag tag_block(const AesBlock& block) const;
 
   // True when `truncated[0 .. tag_bytes)` equals the first tag_bytes of the tag of the
   // message. Compares every byte whatever the first difference (no early exit on a mismatch).
