@@ -18,7 +18,7 @@ function(swarm_mcu_image target)
 endfunction()
 
 add_executable(swarm_fw_pil swarm_fw_pil.cpp)
-target_link_libraries(swarm_fw_pil PRIVATE pil)
+target_link_libraries(swarm_fw_pil PRIVATE pil swarm_key_slot)
 swarm_mcu_image(swarm_fw_pil)
 
 add_executable(swarm_registration_meter swarm_registration_meter.cpp)

@@ -7,6 +7,12 @@
 //       -semihosting-config enable=on,target=native -kernel swarm_fw_pil.elf
 //       -append "TRACE RESULT"
 //
+// The swarm key comes from the image's key slot (key_slot.hpp, docs/MCU.md "Key slot"): a
+// provisioned image seals and opens frames as a keyed agent (the trace must be of a keyed
+// run); an unprovisioned slot (all zeros) is refused as a key and the image flies classic
+// frames, which a keyed trace then shows as differing ticks (exit 1). The console line says
+// which.
+//
 // File names must not contain spaces. Exit status: 0 outputs identical to the trace's,
 // 1 replayed but some tick differs (swarm_pil_check compare says where), 2 usage or a file
 // that cannot be opened, 3 bad trace, 4 trace beyond this build's capacities, 5 result not
@@ -19,6 +25,7 @@
 #include "hal/cortex_m/startup.hpp"
 #include "hal/cortex_m/static_slot.hpp"
 #include "hal/cortex_m/systick_clock.hpp"
+#include "key_slot.hpp"
 #include "pil/pil_runner.hpp"
 
 #ifndef SWARM_MCU_CORE_HZ
@@ -113,7 +120,11 @@ extern "C" int swarm_image_main() {
   HostFile trace(in);
   HostFile result(out);
   swarm::pil::PilRunner& runner = runner_slot.make();
-  const RunStatus status = runner.run(trace, result, platform, controller_storage);
+  swarm::can::AesKey key{};
+  const bool keyed = swarm::image::swarm_key_from_slot(key);
+  const RunStatus status =
+      runner.run(trace, result, platform, controller_storage, keyed ? &key : nullptr);
+  key.fill(0);  // the runner keeps only the schedule
   meter.stop();
   sh::close(in);
   sh::close(out);
@@ -123,7 +134,8 @@ extern "C" int swarm_image_main() {
   line << "swarm_fw_pil: agent " << static_cast<std::uint32_t>(runner.config().id) << ", "
        << t.ticks << " ticks, max step " << t.max_step_counts << " SysTick counts, stack "
        << t.stack_used_bytes << " of " << swarm::hal::cortex_m::stack_size_bytes() << " bytes, "
-       << t.mismatched_ticks << " ticks differ from the trace";
+       << t.mismatched_ticks << " ticks differ from the trace, "
+       << (keyed ? "frames secured (key slot provisioned)" : "classic frames (key slot empty)");
   if (t.mismatched_ticks > 0) line << " (first: tick " << t.first_mismatch_tick << ")";
   line << ", status " << static_cast<std::uint32_t>(status) << "\n";
   line.print();

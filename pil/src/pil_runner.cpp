@@ -11,7 +11,7 @@ RunStatus PilRunner::finish(Writer& w, const Platform& platform, RunStatus statu
 }
 
 RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform,
-                         ControllerStorage& storage) {
+                         ControllerStorage& storage, const can::AesKey* key) {
   Reader r(trace, in_buf_, sizeof in_buf_);
   Writer w(result, out_buf_, sizeof out_buf_);
   trailer_ = ResultTrailer{};
@@ -27,7 +27,8 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
   if (!header_ok) return finish(w, platform, RunStatus::BadTrace);
   if (!supported(header_, config_)) return finish(w, platform, RunStatus::UnsupportedTrace);
 
-  runner_.emplace(config_, header_.tick_period_us, storage);
+  if (key != nullptr) security_.emplace(*key, config_.id, config_.agent_count);
+  runner_.emplace(config_, header_.tick_period_us, storage, security_ ? &*security_ : nullptr);
 
   RunStatus status = RunStatus::Ok;
   for (std::uint32_t t = 0; t < header_.tick_count; ++t) {
@@ -50,6 +51,7 @@ RunStatus PilRunner::run(ByteSource& trace, ByteSink& result, Platform& platform
     }
   }
   runner_.reset();
+  security_.reset();
   return finish(w, platform, status);
 }
 

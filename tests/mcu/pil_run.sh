@@ -6,7 +6,12 @@
 #   pil_run.sh --record swarm_pil_record --check swarm_pil_check --qemu qemu-system-arm \
 #              --machine mps2-an386 --elf swarm_fw_pil.elf --scenario S.toml --agents "1 4" \
 #              --work DIR [--name PREFIX] [--swarm-size N] [--require-modes a,b,c]
-#              [--require-modes-of "1 4"] [--timeout S]
+#              [--require-modes-of "1 4"] [--timeout S] [--key-file KEY --provision P]
+#
+# With --key-file the run is keyed (issue 12): the scenario is flown with that swarm key
+# (WORK/keyed_<scenario>.toml: the scenario with [security] key_file added, so the traces hold
+# the secured CAN FD frames), and the image replaying them is a copy of --elf whose key slot
+# P (tools/provision_key.py) provisioned with the key, so it seals and opens them.
 #
 # Writes DIR/PREFIX_agentN.{trace,result,log}. Exit status 0 when every agent's outputs are
 # identical (and, with --require-modes, its trace went through those modes: every agent's, or
@@ -14,7 +19,7 @@
 set -uo pipefail
 
 record="" check="" qemu="" machine="" elf="" scenario="" agents="" work="" name="pil"
-swarm_size="" modes="" modes_of="" timeout_s=300
+swarm_size="" modes="" modes_of="" timeout_s=300 key_file="" provision=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --record) record=$2 ;;
@@ -30,6 +35,8 @@ while [ $# -gt 0 ]; do
     --require-modes) modes=$2 ;;
     --require-modes-of) modes_of=$2 ;;
     --timeout) timeout_s=$2 ;;
+    --key-file) key_file=$2 ;;
+    --provision) provision=$2 ;;
     *)
       echo "pil_run: unknown argument $1" >&2
       exit 2
@@ -55,6 +62,19 @@ case "$work" in *" "*)
   ;;
 esac
 
+if [ -n "$key_file" ]; then
+  [ -n "$provision" ] || { echo "pil_run: --key-file needs --provision" >&2; exit 2; }
+  keyed="$work/keyed_$(basename "$scenario")"
+  grep -q '^\[security\]' "$scenario" && { echo "pil_run: $scenario already has [security]" >&2; exit 2; }
+  { cat "$scenario"; printf '\n[security]\nkey_file = "%s"\n' "$(cd "$(dirname "$key_file")" && pwd)/$(basename "$key_file")"; } >"$keyed"
+  scenario=$keyed
+  /usr/bin/python3 "$provision" --key "$key_file" --output "$work/keyed_$(basename "$elf")" "$elf" || {
+    echo "pil_run: provisioning the key slot failed" >&2
+    exit 1
+  }
+  elf="$work/keyed_$(basename "$elf")"
+  echo "== keyed: $scenario, image $elf (key slot provisioned)"
+fi
 rec_args=(--scenario "$scenario" --out "$work/${name}_agent{agent}.trace")
 for a in $agents; do rec_args+=(--agent "$a"); done
 [ -n "$swarm_size" ] && rec_args+=(--agents "$swarm_size")

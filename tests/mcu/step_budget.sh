@@ -8,7 +8,8 @@
 #   step_budget.sh --record R --check C --qemu Q --machine M --elf E --scenario S.toml \
 #       --agents "1 2 3 4 5" [--swarm-size N] --work DIR --report FILE \
 #       --core-hz 168e6 --cpi 1.5 --fraction 0.2 --title TEXT [--timeout S] \
-#       [--target 0.1] [--max-instructions N]
+#       [--target 0.1] [--max-instructions N] [--key-file KEY --provision P]
+# (--key-file: the keyed run, pil_run.sh)
 set -uo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "firmware/frame_security.hpp"
 #include "pil/byte_stream.hpp"
 #include "pil/tick_runner.hpp"
 #include "pil/trace_format.hpp"
@@ -33,9 +34,11 @@ class PilRunner {
 
   // Replays the whole trace; the result stream always ends with a trailer carrying the status
   // (unless the result itself cannot be written).
-  // The controller is built in `storage`.
+  // The controller is built in `storage`. With `key` (the swarm key: the image's key slot)
+  // it seals and opens its frames as in a keyed run (the trace must be of one: its frames
+  // are then CAN FD); without, it flies classic frames. Only the key's schedule is kept.
   RunStatus run(ByteSource& trace, ByteSink& result, Platform& platform,
-                ControllerStorage& storage);
+                ControllerStorage& storage, const can::AesKey* key = nullptr);
 
   const ResultTrailer& trailer() const { return trailer_; }
   const TraceHeader& header() const { return header_; }
@@ -51,6 +54,7 @@ class PilRunner {
   TickInputs inputs_{};
   TickOutputs expected_{};
   TickOutputs actual_{};
+  std::optional<fw::FrameSecurity> security_;  // before the runner's controller, which uses it
   std::optional<TickRunner> runner_;
   ResultTrailer trailer_{};
 };
