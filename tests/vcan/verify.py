@@ -325,7 +325,7 @@ def secured_attacks(keyed, keyed_base, classic, classic_base, sent_path):
     d_classic, _ = divergence_m(os.path.join(classic, "trace.csv"), os.path.join(classic_base, "trace.csv"))
     expect(d_classic > 1.0, "the same attack on classic frames moved the unkeyed swarm only %.3f m: "
            "the check could not fail" % d_classic)
-    print("attack frames sent with cansend: %s, %d in all; the simulator took in %d" % (sent, total, taken))
+    print("attack frames sent by live_attacker: %s, %d in all; the simulator took in %d" % (sent, total, taken))
     for i, d in ns.items():
         sec = d["security"]
         rejected = {k: v for k, v in sec["opened"].items() if v and k not in ("authentic", "unsecured")}
