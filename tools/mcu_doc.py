@@ -4,9 +4,10 @@
     tools/mcu_doc.py [--build build/default] [--doc docs/MCU.md] [--check]
 
 The mcu tests write BUILD/tests/mcu/step_budget.md (N = 5, every agent),
-step_budget_max.md (N = the firmware maximum) and registration_work_meter.md. This script turns
-them into the tables between `<!-- mcu_doc:NAME begin -->` and `<!-- mcu_doc:NAME end -->` in
-docs/MCU.md (NAME: steps, registration), each after a line naming the commit the counts were
+step_budget_max.md (N = the firmware maximum), the same with the swarm key
+(step_budget_keyed.md, step_budget_keyed_max.md) and registration_work_meter.md. This script
+turns them into the tables between `<!-- mcu_doc:NAME begin -->` and `<!-- mcu_doc:NAME end -->`
+in docs/MCU.md (NAME: steps, steps_keyed, registration), each after a line naming the commit the counts were
 measured on. The counts are deterministic (instructions under QEMU -icount), so the doc is
 either current or stale, never noisy.
 
@@ -64,11 +65,11 @@ def read(build: Path, name: str) -> str:
     return path.read_text()
 
 
-def steps_block(build: Path) -> str:
+def steps_block(build: Path, reports=("step_budget.md", "step_budget_max.md")) -> str:
     out = ["| N | agent | median | p99 | max instructions | worst tick | max cycles at CPI 1.5 "
            "| of the 20 % budget | CPI limit | 10 % target |",
            "|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
-    for name in ("step_budget.md", "step_budget_max.md"):
+    for name in reports:
         text = read(build, name)
         for r in table_rows(text, "run", "ticks"):
             m = re.fullmatch(r"n(\d+)_agent(\d+)", r.get("run", ""))
@@ -131,7 +132,9 @@ def main() -> int:
         p.error(f"{doc_path} not found")
     doc = doc_path.read_text()
     try:
-        blocks = {"steps": steps_block(build), "registration": registration_block(build)}
+        blocks = {"steps": steps_block(build),
+                  "steps_keyed": steps_block(build, ("step_budget_keyed.md", "step_budget_keyed_max.md")),
+                  "registration": registration_block(build)}
         stale = []
         for name, body in blocks.items():
             pattern = block_pattern(name)

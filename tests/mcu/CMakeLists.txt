@@ -46,6 +46,14 @@ set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 177000
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
 set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 218000
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
+# The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
+# reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
+# provisioned with it): measured at h/wire2 183 680 (N = 5) and 270 680 (N = 64), both the
+# leader, plus 3 %. At 64 the leader is above the 10 % target (docs/MCU.md "Keyed frames").
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 189200
+    CACHE STRING "Largest instructions of any step, reference scenario keyed (N = 5)")
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 278800
+    CACHE STRING "Largest instructions of any step, reference scenario keyed at the maximum N")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
 # instructions (measured at h/fast: at most 135 920 for 63 points, in 11 000-unit shares; the
@@ -210,6 +218,36 @@ add_test(NAME mcu.step_budget_max
                  --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_max.md
                  --title "Step budget, reference scenario at ${SWARM_MCU_BUDGET_MAX_AGENTS} agents")
 
+# Keyed (issue 12): the scenario flown with the test key and replayed on a copy of the image
+# whose key slot tools/provision_key.py provisioned; outputs identical bit for bit, as above.
+set(keyed_args --key-file ${PROJECT_SOURCE_DIR}/scenarios/keys/test_swarm.key
+    --provision ${PROJECT_SOURCE_DIR}/tools/provision_key.py)
+add_test(NAME mcu.step_budget_keyed
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common} ${modes_arg}
+                 ${keyed_args} --agents "${SWARM_MCU_BUDGET_AGENTS}" --name n5
+                 --max-instructions ${SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget_keyed
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_keyed.md
+                 --title "Step budget, reference scenario, frames secured")
+add_test(NAME mcu.step_budget_keyed_max
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/step_budget.sh ${budget_common} ${keyed_args}
+                 --agents "${max_agents}" --require-modes formation,reshape,turn_back
+                 --require-modes-of 1
+                 --swarm-size ${SWARM_MCU_BUDGET_MAX_AGENTS} --name n${SWARM_MCU_BUDGET_MAX_AGENTS}
+                 --max-instructions ${SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/step_budget_keyed_max
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/step_budget_keyed_max.md
+                 --title "Step budget, reference scenario at ${SWARM_MCU_BUDGET_MAX_AGENTS} agents, frames secured")
+# The keyed trace on the image as built (empty key slot: classic frames) must differ: the
+# keyed runs above prove the key slot is what makes them identical.
+add_test(NAME mcu.pil_keyed_unprovisioned_differs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pil_run.sh ${pil_common}
+                 --key-file ${PROJECT_SOURCE_DIR}/scenarios/keys/test_swarm.key --provision none
+                 --agents ${SWARM_MCU_FOLLOWER} --name unprovisioned
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/pil_keyed_unprovisioned)
+set_tests_properties(mcu.pil_keyed_unprovisioned_differs PROPERTIES LABELS mcu TIMEOUT 900
+                     WILL_FAIL TRUE)
+
 add_test(NAME mcu.registration_work_meter
          COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/registration_meter.py
                  --qemu ${SWARM_QEMU_ARM} --machine mps2-an386 --elf ${SWARM_MCU_M4F_METER}
@@ -224,9 +262,10 @@ add_test(NAME mcu.docs_current
          COMMAND ${SWARM_MCU_PYTHON} ${PROJECT_SOURCE_DIR}/tools/mcu_doc.py
                  --build ${CMAKE_BINARY_DIR} --doc ${PROJECT_SOURCE_DIR}/docs/MCU.md --check)
 set_tests_properties(mcu.docs_current PROPERTIES
-                     DEPENDS "mcu.step_budget;mcu.step_budget_max;mcu.registration_work_meter")
+                     DEPENDS "mcu.step_budget;mcu.step_budget_max;mcu.step_budget_keyed;mcu.step_budget_keyed_max;mcu.registration_work_meter")
 
 set_tests_properties(mcu.pil_leader mcu.pil_follower mcu.no_heap_elf mcu.no_heap_elf_catches
                      mcu.image_fits mcu.step_budget mcu.step_budget_max
+                     mcu.step_budget_keyed mcu.step_budget_keyed_max
                      mcu.registration_work_meter mcu.docs_current
                      PROPERTIES LABELS mcu TIMEOUT 900)

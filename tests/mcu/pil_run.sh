@@ -11,7 +11,8 @@
 # With --key-file the run is keyed (issue 12): the scenario is flown with that swarm key
 # (WORK/keyed_<scenario>.toml: the scenario with [security] key_file added, so the traces hold
 # the secured CAN FD frames), and the image replaying them is a copy of --elf whose key slot
-# P (tools/provision_key.py) provisioned with the key, so it seals and opens them.
+# P (tools/provision_key.py) provisioned with the key, so it seals and opens them
+# (--provision none: the image as built, its slot empty: it flies classic frames and differs).
 #
 # Writes DIR/PREFIX_agentN.{trace,result,log}. Exit status 0 when every agent's outputs are
 # identical (and, with --require-modes, its trace went through those modes: every agent's, or
@@ -68,12 +69,16 @@ if [ -n "$key_file" ]; then
   grep -q '^\[security\]' "$scenario" && { echo "pil_run: $scenario already has [security]" >&2; exit 2; }
   { cat "$scenario"; printf '\n[security]\nkey_file = "%s"\n' "$(cd "$(dirname "$key_file")" && pwd)/$(basename "$key_file")"; } >"$keyed"
   scenario=$keyed
-  /usr/bin/python3 "$provision" --key "$key_file" --output "$work/keyed_$(basename "$elf")" "$elf" || {
-    echo "pil_run: provisioning the key slot failed" >&2
-    exit 1
-  }
-  elf="$work/keyed_$(basename "$elf")"
-  echo "== keyed: $scenario, image $elf (key slot provisioned)"
+  if [ "$provision" = none ]; then  # the keyed traces on the image as built: an empty slot
+    echo "== keyed: $scenario, image $elf (key slot NOT provisioned)"
+  else
+    /usr/bin/python3 "$provision" --key "$key_file" --output "$work/keyed_$(basename "$elf")" "$elf" || {
+      echo "pil_run: provisioning the key slot failed" >&2
+      exit 1
+    }
+    elf="$work/keyed_$(basename "$elf")"
+    echo "== keyed: $scenario, image $elf (key slot provisioned)"
+  fi
 fi
 rec_args=(--scenario "$scenario" --out "$work/${name}_agent{agent}.trace")
 for a in $agents; do rec_args+=(--agent "$a"); done
