@@ -106,8 +106,8 @@ AesBlock Aes128::encrypt(const AesBlock& plain) const {
   std::uint32_t c3 = load_le(&plain[12]) ^ rk[3];
   const auto column = [](std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d,
                          std::uint32_t k) {
-    return kT0[byte_of(a, 0)] ^ rotl32(kT0[byte_of(b, 1)], 8u) ^
-           rotl32(kT0[byte_of(c, 2)], 16u) ^ rotl32(kT0[byte_of(d, 3)], 24u) ^ k;
+    return kT0[byte_of(a, 0)] ^ rotl32(kT0[byte_of(b, 1)], 8u) ^ rotl32(kT0[byte_of(c, 2)], 16u) ^
+           rotl32(kT0[byte_of(d, 3)], 24u) ^ k;
   };
   for (std::size_t round = 1; round < kAes128Rounds; ++round) {
     rk += 4;

@@ -50,7 +50,8 @@ CmacTag Cmac::tag(const std::uint8_t* bytes, std::size_t n) const {
 
 CmacTag Cmac::tag_block(const AesBlock& block) const {
   AesBlock x;
-  for (std::size_t i = 0; i < kAesBlockBytes; ++i) x[i] = static_cast<std::uint8_t>(block[i] ^ k1_[i]);
+  for (std::size_t i = 0; i < kAesBlockBytes; ++i)
+    x[i] = static_cast<std::uint8_t>(block[i] ^ k1_[i]);
   return cipher_.encrypt(x);
 }
 

@@ -21,10 +21,10 @@
 
 #include "can_protocol/message_set.hpp"
 #include "cli_flags.hpp"
-#include "key_file.hpp"
 #include "firmware/capacities.hpp"
 #include "hal/linux/clocks.hpp"
 #include "hal/linux/linux_can_port.hpp"
+#include "key_file.hpp"
 #include "sim_flags.hpp"
 #include "sim_host/agent_setup.hpp"
 #include "sim_host/diagnostics_json.hpp"
@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
       "file not written, 5 interface error, 6 lockstep broken (simulator silent, protocol "
       "error, or the simulator gave this node up), 130 interrupted.");
   std::string scenario_path, can_iface = "vcan0", plant_iface = "vcan1", diagnostics, algorithm,
-      key_path;
+                             key_path;
   unsigned id = 0;
   int timeout_ms = 10000, start_timeout_ms = 60000;
   bool quiet = false;
@@ -230,9 +230,9 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
 
   NodeRuntime rt(config, static_cast<std::uint8_t>(scenario.step_ms), keyed ? &key : nullptr);
-  const plant::Hello hello = swarm::sim::hosted::hello_of(
-      config, static_cast<std::uint16_t>(scenario.step_ms), static_cast<std::uint32_t>(getpid()),
-      keyed ? &key : nullptr);
+  const plant::Hello hello =
+      swarm::sim::hosted::hello_of(config, static_cast<std::uint16_t>(scenario.step_ms),
+                                   static_cast<std::uint32_t>(getpid()), keyed ? &key : nullptr);
   key.fill(0);
   std::vector<plant::PlantFrame> hello_frames, out_frames;
   std::vector<sc::FdFrame> fd_out;

@@ -10,12 +10,12 @@ namespace swarm::sim::hosted {
 NodeRuntime::NodeRuntime(const fw::AgentConfig& config, std::uint8_t step_ms,
                          const can::AesKey* key)
     : clock_(step_ms),
-      security_(key == nullptr ? nullptr
-                               : std::make_unique<fw::FrameSecurity>(*key, config.id,
-                                                                     config.agent_count)),
+      security_(key == nullptr
+                    ? nullptr
+                    : std::make_unique<fw::FrameSecurity>(*key, config.id, config.agent_count)),
       storage_(std::make_unique<::swarm::pil::ControllerStorage>()),
-      runner_(std::make_unique<::swarm::pil::TickRunner>(config, clock_.tick_period_us(),
-                                                         *storage_, security_.get())) {}
+      runner_(std::make_unique<::swarm::pil::TickRunner>(config, clock_.tick_period_us(), *storage_,
+                                                         security_.get())) {}
 
 bool NodeRuntime::step(const ::swarm::pil::TickInputs& in, plant::Done& out, std::string& error) {
   if (!synced_to(in.tick)) {

@@ -326,8 +326,7 @@ void LockstepMaster::take(const plant::PlantFrame& f, std::uint64_t tick) {
   if ((m.done.unchanged & plant::kSameDiagnostics) != 0)
     n.answer.report.diagnostics = previous.diagnostics;
   if ((m.done.unchanged & plant::kSameSlots) != 0) n.answer.report.slots = previous.slots;
-  if ((m.done.unchanged & plant::kSameSecurity) != 0)
-    n.answer.report.security = previous.security;
+  if ((m.done.unchanged & plant::kSameSecurity) != 0) n.answer.report.security = previous.security;
 }
 
 bool LockstepMaster::collect(std::uint64_t tick) {

@@ -241,10 +241,9 @@ bool decode_body(Kind kind, hal::Tick tick, std::span<const std::uint8_t> body, 
         error = "done: report blocks do not match this build (sizes differ)";
         return false;
       }
-      d.unchanged = static_cast<std::uint8_t>((same_status ? kSameStatus : 0) |
-                                              (same_diag ? kSameDiagnostics : 0) |
-                                              (same_slots ? kSameSlots : 0) |
-                                              (same_security ? kSameSecurity : 0));
+      d.unchanged = static_cast<std::uint8_t>(
+          (same_status ? kSameStatus : 0) | (same_diag ? kSameDiagnostics : 0) |
+          (same_slots ? kSameSlots : 0) | (same_security ? kSameSecurity : 0));
       break;
     }
     default:

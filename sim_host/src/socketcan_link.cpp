@@ -49,8 +49,8 @@ bool SocketCanGateway::open(const std::string& iface, sc::Filter filter, bool ke
   o.count_own_echoes = true;  // did every frame written reach the interface's readers?
   if (!port_.open(iface, o, error)) {
     if (keyed && error.find("CAN FD needed") != std::string::npos) {
-      error = "the scenario has a swarm key ([security] key_file), so its frames are CAN FD: " +
-              error;
+      error =
+          "the scenario has a swarm key ([security] key_file), so its frames are CAN FD: " + error;
     }
     return false;
   }

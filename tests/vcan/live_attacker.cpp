@@ -140,7 +140,9 @@ int main(int argc, char** argv) {
     first = false;
   }
   out << "}\n";
-  std::fprintf(stderr, "live_attacker: last tick %u, sent %d reshape, %d slots, %d claim, %d preempt, %d replay\n",
-               tick, sent["reshape"], sent["slots"], sent["claim"], sent["preempt"], sent["replay"]);
+  std::fprintf(
+      stderr,
+      "live_attacker: last tick %u, sent %d reshape, %d slots, %d claim, %d preempt, %d replay\n",
+      tick, sent["reshape"], sent["slots"], sent["claim"], sent["preempt"], sent["replay"]);
   return out ? 0 : 1;
 }

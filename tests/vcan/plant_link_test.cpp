@@ -276,20 +276,26 @@ TEST(PlantLink, DoneAndHelloAndEndRoundTrip) {
 // The bytes of one message exactly as plant_link.hpp documents them, written out by hand: the
 // little-endian codec (pil/byte_stream.hpp) must produce this layout and no other.
 TEST(PlantLink, HelloBytesAreTheDocumentedLayout) {
-  Hello h{5,      7,    20, 0x01020304u, 0x0201, 0x1122334455667788u,
-          Layout{0x0A0B, 0x0C0D, 0x0E0F, 0x1A1B}, true, 0xC1C2C3C4u};
+  Hello h{5,
+          7,
+          20,
+          0x01020304u,
+          0x0201,
+          0x1122334455667788u,
+          Layout{0x0A0B, 0x0C0D, 0x0E0F, 0x1A1B},
+          true,
+          0xC1C2C3C4u};
   std::vector<PlantFrame> frames;
   encode(h, frames);
   ASSERT_EQ(frames.size(), 1u);
-  const std::vector<std::uint8_t> body = {5,    7,    20,   0,     // node, agents, step_ms
-                                          0x04, 0x03, 0x02, 0x01,  // pid
-                                          0x01, 0x02,              // AgentConfig block version
-                                          0x88, 0x77, 0x66, 0x55, 0x44, 0x33,
-                                          0x22, 0x11,                           // its digest
-                                          0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E,
-                                          0x1B, 0x1A,                           // layout
-                                          1,                                    // keyed
-                                          0xC4, 0xC3, 0xC2, 0xC1};  // key check value
+  const std::vector<std::uint8_t> body = {
+      5,    7,    20,   0,                             // node, agents, step_ms
+      0x04, 0x03, 0x02, 0x01,                          // pid
+      0x01, 0x02,                                      // AgentConfig block version
+      0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,  // its digest
+      0x0B, 0x0A, 0x0D, 0x0C, 0x0F, 0x0E, 0x1B, 0x1A,  // layout
+      1,                                               // keyed
+      0xC4, 0xC3, 0xC2, 0xC1};                         // key check value
   const std::uint32_t crc = crc32(body);
   std::vector<std::uint8_t> want = {0,  0,
                                     0,  0,  // tick 0

@@ -37,8 +37,8 @@ class PilRunner {
   // The controller is built in `storage`. With `key` (the swarm key: the image's key slot)
   // it seals and opens its frames as in a keyed run (the trace must be of one: its frames
   // are then CAN FD); without, it flies classic frames. Only the key's schedule is kept.
-  RunStatus run(ByteSource& trace, ByteSink& result, Platform& platform,
-                ControllerStorage& storage, const can::AesKey* key = nullptr);
+  RunStatus run(ByteSource& trace, ByteSink& result, Platform& platform, ControllerStorage& storage,
+                const can::AesKey* key = nullptr);
 
   const ResultTrailer& trailer() const { return trailer_; }
   const TraceHeader& header() const { return header_; }

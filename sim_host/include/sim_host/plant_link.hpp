@@ -122,8 +122,8 @@ struct Hello {
   std::uint16_t config_version = 0;  // pil::kAgentConfigVersion of the node's build
   std::uint64_t config_digest = 0;   // pil::agent_config_digest() of the node's AgentConfig
   Layout layout;
-  bool keyed = false;              // the node secures its frames with a swarm key
-  std::uint32_t key_check = 0;     // hosted::key_check_value() of that key (0 without)
+  bool keyed = false;           // the node secures its frames with a swarm key
+  std::uint32_t key_check = 0;  // hosted::key_check_value() of that key (0 without)
 };
 
 struct End {
