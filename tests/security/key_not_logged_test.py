@@ -95,7 +95,9 @@ def main():
                                 "--key-file", key_file, "--start-timeout-ms", "100"],
                                capture_output=True, text=True, timeout=60)
             node_checks += 1
-            if r.returncode != 2 or not r.stderr.startswith("swarm_node: --key-file: ") or f"'{key_file}'" not in r.stderr:
+            # The file is named (quoted, long paths cut) and what is wrong said.
+            reason = {"missing": "cannot open", "zero": "all-zero"}.get(name, "must hold exactly 32")
+            if r.returncode != 2 or not r.stderr.startswith("swarm_node: --key-file: ") or "keys/" not in r.stderr or reason not in r.stderr:
                 errors.append(f"swarm_node {name}: exit {r.returncode}, stderr {r.stderr!r}")
             if KEY[:12] in r.stderr.lower() or KEY[-12:] in r.stderr.lower():
                 errors.append(f"swarm_node {name}: the message quotes the key file: {r.stderr!r}")
