@@ -320,7 +320,11 @@ check_secured_hosted() {
   fd_frames=$(grep -c '##' "$d/capture.frames")
   [ "$fd_frames" -eq "$n" ] || fail "$fd_frames of the $n frames on vcan2 are CAN FD" || return 1
   awk '$3 !~ /^7FF#/' "$d/capture.log" >"$d/capture.swarm.log"
-  timeout 120 "$DECODE" --key "$KEY" --summary "$d/capture.swarm.log" >"$d/decoded.txt" 2>"$d/decode_summary.txt" ||
+  # swarm_decode takes the tick from the latest Sync and moves it on by the wall-clock time
+  # since (--step-ms). In a lockstep capture every frame after SYNC(k) was sent in tick k, but
+  # under load a step took longer than 4 ticks of 20 ms (2 of 4200 frames out of the window
+  # once): its longest step, 255 ms, keeps the tick at the Sync's for 1.1 s of wall-clock time.
+  timeout 120 "$DECODE" --key "$KEY" --step-ms 255 --summary "$d/capture.swarm.log" >"$d/decoded.txt" 2>"$d/decode_summary.txt" ||
     fail "swarm_decode --key: exit $?" || return 1
   grep -q "auth authentic: $n\$" "$d/decode_summary.txt" ||
     fail "swarm_decode --key did not mark all $n frames authentic: $(grep auth "$d/decode_summary.txt" | tr '\n' ' ')" || return 1
