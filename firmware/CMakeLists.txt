@@ -16,6 +16,7 @@ add_library(firmware STATIC
   src/registration.cpp
   src/safe_velocity.cpp
   src/safety_filter.cpp
+  src/held_vehicles.cpp
   src/frame_security.cpp
 )
 target_include_directories(firmware PUBLIC include)

@@ -1,5 +1,7 @@
 #include "firmware/agent_controller.hpp"
 
+#include "firmware/held_vehicles.hpp"
+
 namespace swarm::fw {
 
 AgentController::AgentController(const AgentConfig& config, hal::Hal hal, FrameSecurity* security)
@@ -38,6 +40,9 @@ void AgentController::step() {
   if (!silent) elect();
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
+  // Agents unheard past the membership timeout are vehicles in the obstacle picture.
+  draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_);
+  safety_.take_whole_correction(swarm_.unheard());
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
 
   // Detect, plan, safety. Failsafe reasons in their order (can::FailsafeReason); the ID

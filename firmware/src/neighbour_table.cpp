@@ -58,6 +58,10 @@ void NeighbourTable::on_frame(can::NodeId id, hal::Tick now) {
   has_any_frame_ = true;
 }
 
+float NeighbourTable::hold_speed(float vx, float vy) {
+  return fm::hypot(vx, vy);
+}
+
 bool NeighbourTable::heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const {
   if (!valid_id(id)) return false;
   const Entry& e = entries_[id];

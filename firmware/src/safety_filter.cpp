@@ -3,6 +3,7 @@
 #include <array>
 
 #include "firmware/fmath.hpp"
+#include "firmware/held_vehicles.hpp"
 #include "firmware/safe_velocity.hpp"
 
 namespace swarm::fw {
@@ -44,15 +45,21 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       const Point off{s.position.x - fix.x_m, s.position.y - fix.y_m};
       const float d = fm::hypot(off.x, off.y);
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
-      const bool reciprocal = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
+      const bool reciprocal =
+          !whole_correction_ && s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
       near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
-    } else if (neighbours.lost(id, 0xFFFFFFFFu, last)) {
-      // An agent gone silent is held where it was last seen, for good, at rest and not
-      // reacting (what a vehicle's link-loss failsafe does: brake and hold): a crashed agent
-      // is an obstacle no frame of it would ever place. The price: one whose transmitter alone
-      // failed flies on, and its last position still closes that spot (a gap, if it was in
-      // one). Forgetting it after 24 s let the survivors fly into the crashed leader hovering
-      // at the gap's mouth (0.06 m, fault_leader_crash): safety first (docs/ALGORITHM.md).
+    } else if (neighbours.held(id, Point{fix.x_m, fix.y_m}, kLinkLossHoldS, cfg.max_accel_mps2,
+                               last)) {
+      // An agent gone silent is held where it may have come to a stop, for good, at rest and
+      // not reacting (what a vehicle's link-loss failsafe does: fly the last setpoint for its
+      // hold time, brake and hover): on the segment from its last pose along its last
+      // velocity (held_vehicles.hpp), the point of it nearest to us. A crashed agent is an
+      // obstacle no frame of it would ever place; held at its last pose alone, the survivors
+      // met it 1 to 4 m further on (the fault campaign's separation violations). One whose
+      // transmitter alone failed flies on and hears us: it keeps clear of us itself, whole
+      // (SwarmState::unheard). Forgetting it after 24 s let the survivors fly into the
+      // crashed leader hovering at the gap's mouth (0.06 m, fault_leader_crash): safety
+      // first (docs/ALGORITHM.md "Leader loss").
       const Point off{last.x - fix.x_m, last.y - fix.y_m};
       const float d = fm::hypot(off.x, off.y);
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;

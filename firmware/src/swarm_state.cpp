@@ -4,7 +4,10 @@
 
 namespace swarm::fw {
 
-SwarmState::SwarmState(const AgentConfig& cfg) : leader_(kFirstLeader) {
+SwarmState::SwarmState(const AgentConfig& cfg)
+    : leader_(kFirstLeader),
+      unheard_after_(cfg.offline_after_ticks),
+      claim_after_(cfg.state_stale_after_ticks) {
   slots_.reset(cfg.agent_count);
   queue_slots_ = slots_;
   followed_slots_ = slots_;
@@ -75,6 +78,7 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   can::NodeId next = leader_;
   LeaderChange change = LeaderChange::None;
   bool rival = false;
+  can::NodeId lowest_rival = 0;
   for (std::uint8_t id = 1; id <= top; ++id) {
     if (id == self || !members[id] || !claimants[id]) continue;
     if (id < next) {
@@ -82,7 +86,32 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
       change = LeaderChange::Yielded;
     } else if (leader_ == self && id > self) {
       rival = true;  // a claim this leader beats: its followers must be taken over
+      if (lowest_rival == 0) lowest_rival = id;
     }
+  }
+  // Rule 1 holds once the same claim stood for claim_after_ ticks: a transmit queue that a
+  // silence filled goes out when it ends, with the claims of a leader that has yielded since;
+  // its fresh AgentMotion (a state period later) says what it does now.
+  if (change == LeaderChange::Yielded) {
+    lower_ticks_ = next == lower_claimant_ && lower_ticks_ < 0xFFFFu
+                       ? static_cast<std::uint16_t>(lower_ticks_ + 1u)
+                       : (next == lower_claimant_ ? lower_ticks_ : std::uint16_t{1});
+    lower_claimant_ = next;
+    if (lower_ticks_ < claim_after_) {
+      next = leader_;
+      change = LeaderChange::None;
+    }
+  } else {
+    lower_claimant_ = 0;
+    lower_ticks_ = 0;
+  }
+  rival_ticks_ = rival && rival_ticks_ < 0xFFFFu ? static_cast<std::uint16_t>(rival_ticks_ + 1u)
+                                                 : (rival ? rival_ticks_ : std::uint16_t{0});
+  bool yield_unheard = false;
+  if (change == LeaderChange::None && rival && rival_ticks_ >= unheard_after_) {
+    next = lowest_rival;  // rule 3: nobody hears this leader
+    change = LeaderChange::Yielded;
+    yield_unheard = true;
   }
   if (change == LeaderChange::None && (leader_ > top || !members[leader_])) {
     for (std::uint8_t id = 1; id <= top; ++id) {
@@ -96,7 +125,21 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   if (change != LeaderChange::None && next != leader_) {
     if (change == LeaderChange::Yielded && leader_ == self) {
       slots_ = followed_slots_;  // back to the table it followed (take_over())
+      if (slots_.slot_of(next) != 1) {
+        // The table it followed had this agent in slot 1: the successor takes slot 1 and
+        // this agent the successor's slot, until the successor's table comes.
+        std::array<std::uint8_t, kMaxAgents + 1> slot_of{};
+        for (std::uint8_t id = 1; id <= top; ++id) slot_of[id] = slots_.slot_of(id);
+        const std::uint8_t theirs = slot_of[next];
+        const can::NodeId first = slots_.agent_of(1);
+        if (first <= kMaxAgents) slot_of[first] = theirs;
+        slot_of[next] = 1;
+        slots_.assign(slot_of, top, next);
+      }
       queue_slots_ = slots_;
+      if (yield_unheard) unheard_ = true;
+      rival_ticks_ = 0;
+      rival = false;
     }
     leader_ = next;
     ++term_;

@@ -167,6 +167,13 @@ TEST(LeaderElection, ALowerClaimantIsFollowedAndALeaderYieldsToIt) {
   s.elect(set_of({3, 4, 5}), set_of({}), 5, 3);
   ASSERT_TRUE(s.leads(3));
   s.take_over();
+  // Followed once the claim stood for state_stale_after_ticks (25): a claim replayed from a
+  // transmit queue flushed after a silence is gone before that.
+  const AgentConfig cfg = follower(3, 5);
+  for (int k = 1; k < cfg.state_stale_after_ticks; ++k) {
+    ASSERT_EQ(s.elect(set_of({2, 3, 4, 5}), set_of({2}), 5, 3), SwarmState::LeaderChange::None)
+        << k;
+  }
   EXPECT_EQ(s.elect(set_of({2, 3, 4, 5}), set_of({2}), 5, 3), SwarmState::LeaderChange::Yielded);
   EXPECT_EQ(s.leader(), 2);
   EXPECT_FALSE(s.take_over_due());
@@ -193,6 +200,49 @@ TEST(LeaderElection, AHigherClaimantIsIgnoredButALeaderTakesItsFollowersOverOnce
   l.elect(set_of({1, 2, 3, 4, 5}), set_of({}), 5, 1);
   l.elect(set_of({1, 2, 3, 4, 5}), set_of({3}), 5, 1);  // another rival later: another one
   EXPECT_TRUE(l.take_over_due());
+}
+
+TEST(LeaderElection, AClaimGoneBeforeItStoodIsNotFollowed) {
+  // The old leader's queue flushed after a silence: two claims of it, then its fresh word
+  // (follower). Nobody yields: the successor keeps the swarm.
+  SwarmState s(follower(2, 5));
+  s.elect(set_of({2, 3, 4, 5}), set_of({}), 5, 2);
+  ASSERT_TRUE(s.leads(2));
+  s.take_over();
+  EXPECT_EQ(s.elect(set_of({1, 2, 3, 4, 5}), set_of({1}), 5, 2), SwarmState::LeaderChange::None);
+  EXPECT_EQ(s.elect(set_of({1, 2, 3, 4, 5}), set_of({1}), 5, 2), SwarmState::LeaderChange::None);
+  for (int k = 0; k < 100; ++k) s.elect(set_of({1, 2, 3, 4, 5}), set_of({}), 5, 2);
+  EXPECT_EQ(s.leader(), 2);
+}
+
+TEST(LeaderElection, ALeaderThatHearsItsSuccessorClaimForTheTimeoutIsUnheardAndYields) {
+  // Leader 1's transmitter is silent: 2 succeeded it and claims the lead. 1 hears the claim
+  // for offline_after_ticks without a break: it yields to 2, follows it from 2's old slot,
+  // and takes every separation correction whole (unheard()).
+  const AgentConfig cfg = follower(1, 5);
+  SwarmState l(cfg);
+  ASSERT_TRUE(l.leads(1));
+  for (int k = 1; k < cfg.offline_after_ticks; ++k) {
+    ASSERT_EQ(l.elect(set_of({1, 2, 3, 4, 5}), set_of({2, 3}), 5, 1),
+              SwarmState::LeaderChange::None)
+        << k;
+    if (k == 1) l.take_over();  // the rival's edge
+  }
+  EXPECT_FALSE(l.unheard());
+  EXPECT_EQ(l.elect(set_of({1, 2, 3, 4, 5}), set_of({2, 3}), 5, 1),
+            SwarmState::LeaderChange::Yielded);
+  EXPECT_EQ(l.leader(), 2);  // the lowest claimant
+  EXPECT_TRUE(l.unheard());
+  EXPECT_EQ(l.slots().slot_of(2), 1);
+  EXPECT_EQ(l.slots().slot_of(1), 2);
+  EXPECT_EQ(l.slots().slot_of(3), 3);
+  // A break in the claim restarts the count.
+  SwarmState m(cfg);
+  for (int k = 0; k < 2 * cfg.offline_after_ticks; ++k) {
+    m.elect(set_of({1, 2, 3, 4, 5}), k % 100 == 99 ? set_of({}) : set_of({2}), 5, 1);
+  }
+  EXPECT_TRUE(m.leads(1));
+  EXPECT_FALSE(m.unheard());
 }
 
 TEST(LeaderElection, ATakeOverStartsAnEpochBeyondItsOwnAndTheRivals) {
@@ -249,6 +299,7 @@ TEST(LeaderElection, AYieldingSuccessorGoesBackToTheTableItFollowed) {
   table[3] = 2;
   ASSERT_TRUE(s.apply_assignment(table, 3));
   EXPECT_EQ(s.slots().slot_of(2), 1);
+  for (int k = 1; k < c.state_stale_after_ticks; ++k) s.elect(set_of({1, 2, 3}), set_of({1}), 3, 2);
   EXPECT_EQ(s.elect(set_of({1, 2, 3}), set_of({1}), 3, 2), SwarmState::LeaderChange::Yielded);
   EXPECT_EQ(s.leader(), 1);
   EXPECT_EQ(s.slots().slot_of(1), 1);

@@ -36,7 +36,9 @@ struct Flown {
   double two_leaders_silent_s = 0.0;  // time with two leaders, one of them silent (partition)
   int final_leaders = 0;              // transmitting leaders at the end
   int final_leader = 0;
-  bool followers_agree = true;  // at the end every survivor follows leader()'s agent
+  bool followers_agree = true;        // at the end every survivor follows leader()'s agent
+  double longest_phase_s = 0.0;       // the acting leader's longest stay out of Formation
+  bool old_leader_led_again = false;  // agent 1 led after a successor did
 };
 
 Flown fly(const std::string& name, const Lost& lost) {
@@ -45,8 +47,25 @@ Flown fly(const std::string& name, const Lost& lost) {
   out.out_dir = swarm::test::out_dir("leader_" + name);
   out.trace = false;
   Flown f;
+  double phase_since = 0.0;
+  swarm::can::Phase phase = swarm::can::Phase::Formation;
   f.metrics = swarm::sim::run_scenario(s, {}, out, [&](const Simulation& sim) {
     const double t = sim.time_s();
+    // The acting leader: the lowest transmitting, uncrashed agent that leads (rule 1's order).
+    for (std::size_t i = 0; i < sim.agents(); ++i) {
+      const bool silent = i == 0 && t >= lost.fault_from_s && t < lost.fault_until_s;
+      if (sim.crashed(i) || silent || sim.controller(i).status().role != Role::Leader) continue;
+      if (i == 0 && f.elected_s > 0.0) f.old_leader_led_again = true;
+      const swarm::can::Phase p = sim.controller(i).status().phase;
+      if (p != phase) {
+        phase = p;
+        phase_since = t;
+      }
+      if (p != swarm::can::Phase::Formation && t - phase_since > f.longest_phase_s) {
+        f.longest_phase_s = t - phase_since;
+      }
+      break;
+    }
     int leaders = 0;
     int transmitting = 0;
     int leader = 0;
@@ -72,13 +91,14 @@ Flown fly(const std::string& name, const Lost& lost) {
   std::printf(
       "%s: leader lost at %.2f s, new leader at %.2f s (+%.2f s), two transmitting leaders "
       "%.2f s, two leaders with one silent %.2f s, survivors in the V from %s s, at the "
-      "destination %s s, min separation %.3f m, min clearance %.3f m\n",
+      "destination %s s, min separation %.3f m, min clearance %.3f m, longest phase out of "
+      "formation %.2f s\n",
       name.c_str(), lost.fault_from_s, f.elected_s, f.elected_s - lost.fault_from_s,
       f.two_leaders_s, f.two_leaders_silent_s,
       f.metrics["mission"]["reformation_t_s"].dump().c_str(),
       f.metrics["mission"]["destination_t_s"].dump().c_str(),
       f.metrics["safety"]["min_separation_m"].get<double>(),
-      f.metrics["safety"]["min_clearance_m"].get<double>());
+      f.metrics["safety"]["min_clearance_m"].get<double>(), f.longest_phase_s);
   return f;
 }
 
@@ -99,11 +119,12 @@ void expect_safe_and_elected(const Flown& f, const Lost& lost, const std::string
 // leader): re-formed (every survivor within tolerance of its slot around the new leader for
 // formation_hold_s) within 60 s of the loss and in the V at the end, and the new leader at
 // the destination within 20 s of the reference's arrival (paper.toml: 146.54 s).
-void expect_survived(const Flown& f, const Lost& lost, const std::string& name) {
+void expect_survived(const Flown& f, const Lost& lost, const std::string& name,
+                     double reform_within_s = 60.0) {
   expect_safe_and_elected(f, lost, name);
   const auto& mission = f.metrics["mission"];
   ASSERT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
-  EXPECT_LT(mission["reformation_t_s"].get<double>() - lost.fault_from_s, 60.0);
+  EXPECT_LT(mission["reformation_t_s"].get<double>() - lost.fault_from_s, reform_within_s);
   const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
   EXPECT_LT(f.metrics["formation"]["final_slot_error_max_m"].get<double>(), s.slot_tolerance_m);
   ASSERT_FALSE(mission["destination_t_s"].is_null()) << "the new leader never arrived";
@@ -111,38 +132,58 @@ void expect_survived(const Flown& f, const Lost& lost, const std::string& name) 
   EXPECT_TRUE(f.followers_agree);
 }
 
-// A partition: agent 1 keeps flying and leading nobody (nobody hears it) while 2 leads the
-// others; heard again at 40 s, 2 yields to the lower ID and 1 takes the swarm over.
-TEST(LeaderLoss, LeaderSilentInVFlightIsReplacedAndTakesOverWhenHeardAgain) {
-  const Lost lost{10.0, 40.0, false};
-  const Flown f = fly("fault_leader_silent", lost);
-  const auto& safety = f.metrics["safety"];
-  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
-  EXPECT_NEAR(f.elected_s, 13.0, 0.1);
-  EXPECT_LE(f.two_leaders_s, 0.12);
-  EXPECT_EQ(f.final_leader, 1);
-  EXPECT_FALSE(f.metrics["mission"]["destination_t_s"].is_null());
-  EXPECT_TRUE(f.metrics["mission"]["formation_regained"].get<bool>());
+// The bounds where the lost leader closes the gap (docs/ALGORITHM.md "Leader loss"): the
+// survivors take it as part of the obstacle picture (held_vehicles.hpp): the 8 m gap less its
+// disc is narrower than Safe_dist, so the successor goes round the blocks (case 2), a detour
+// of about 2 x 36 m at cruise speed (about 48 s). Re-formed within 120 s of the loss and in
+// the V at the end, at the destination within 45 s of the reference's arrival (146.54 s), no
+// phase out of Formation longer than 90 s, every bound kept, the old leader never leading
+// again once succeeded.
+void expect_went_round(const Flown& f, const Lost& lost, const std::string& name) {
+  expect_safe_and_elected(f, lost, name);
+  const auto& mission = f.metrics["mission"];
+  ASSERT_TRUE(mission["formation_regained"].get<bool>()) << mission.dump();
+  EXPECT_LT(mission["reformation_t_s"].get<double>() - lost.fault_from_s, 120.0);
+  const auto s = swarm::test::scenario("scenarios/" + name + ".toml");
+  EXPECT_LT(f.metrics["formation"]["final_slot_error_max_m"].get<double>(), s.slot_tolerance_m);
+  ASSERT_FALSE(mission["destination_t_s"].is_null()) << "the new leader never arrived";
+  EXPECT_LT(mission["destination_t_s"].get<double>(), 146.54 + 45.0);
+  EXPECT_LT(f.longest_phase_s, 90.0);
+  EXPECT_FALSE(f.old_leader_led_again);
+  EXPECT_TRUE(f.followers_agree);
 }
 
-// The crashed leader hovers at the gap's mouth (104.98, -4.79): the survivors keep clear of
-// its last position (safety_filter.cpp) and hold in front of the gap it closes; 2 leads them.
-// (Without the hold they flew into it: 0.007 m. Carrying on needs a decision that treats it
-// as an obstacle: not done, docs/ALGORITHM.md "Leader loss".)
-TEST(LeaderLoss, LeaderCrashedAtTheGapIsSucceededByTwoAndTheSwarmKeepsClearOfIt) {
+// A partition: agent 1 keeps flying and hears everyone while nobody hears it; 2 leads the
+// others from 13 s. Agent 1 hears 2 claim the lead for offline_after (3 s) without a break:
+// nobody hears it, so it yields and follows 2 (SwarmState rule 3). Heard again at 40 s it says
+// follower: 2 keeps the swarm (before: 2 yielded back to it, a second disruption).
+TEST(LeaderLoss, LeaderSilentInVFlightYieldsToItsSuccessorWhoKeepsTheSwarm) {
+  const Lost lost{10.0, 40.0, false};
+  const Flown f = fly("fault_leader_silent", lost);
+  expect_survived(f, lost, "fault_leader_silent", 70.0);
+  EXPECT_EQ(f.final_leader, 2);
+  EXPECT_FALSE(f.old_leader_led_again);
+  EXPECT_LT(f.longest_phase_s, 60.0);
+}
+
+// The crashed leader hovers at the gap's mouth (104.98, -4.79): a vehicle in the air where
+// it was last heard. The survivors keep clear of it (the soft separation constraint and its
+// disc in the scan); 2 leads them round the blocks, since the gap it leaves is too narrow.
+// (Before: they held in front of the gap for good, no V and no destination.)
+TEST(LeaderLoss, LeaderCrashedAtTheGapIsSucceededAndTheSwarmGoesRound) {
   const Lost lost{30.0, 1e9, true};
   const Flown f = fly("fault_leader_crash", lost);
-  expect_safe_and_elected(f, lost, "fault_leader_crash");
+  expect_went_round(f, lost, "fault_leader_crash");
   EXPECT_EQ(f.final_leader, 2);
 }
 
-// Silent inside the gap for good: 2 leads the queue; 1 flies on alone (a partition that
-// never heals: it leads nobody). Its last position in the gap stays closed to the others:
-// they hold, safe, before it (the same hold as above; a known limit).
-TEST(LeaderLoss, LeaderSilentInTheGapIsSucceededAndTheQueueHoldsSafe) {
-  const Lost lost{36.0, 1e9, false};
+// Silent inside the gap, 36..170 s: 2 leads from 39 s; 1 yields at about 42 s and follows
+// (it hears everyone, takes the whole of each separation correction). Its last position in
+// the gap is held by the others (they cannot tell it from a crash): they go round it.
+TEST(LeaderLoss, LeaderSilentInTheGapYieldsAndTheSurvivorsGoRound) {
+  const Lost lost{36.0, 170.0, false};
   const Flown f = fly("fault_leader_silent_gap", lost);
-  expect_safe_and_elected(f, lost, "fault_leader_silent_gap");
+  expect_went_round(f, lost, "fault_leader_silent_gap");
   EXPECT_EQ(f.final_leader, 2);
 }
 
@@ -151,6 +192,7 @@ TEST(LeaderLoss, LeaderCrashedInTurnBackIsSucceededAndTheVReformed) {
   const Flown f = fly("fault_leader_crash_turnback", lost);
   expect_survived(f, lost, "fault_leader_crash_turnback");
   EXPECT_EQ(f.final_leader, 2);
+  EXPECT_LT(f.longest_phase_s, 60.0);
 }
 
 }  // namespace

@@ -40,6 +40,24 @@ struct NeighbourView {
     return !table.state(id, now, stale_after, dt_s, s) &&
            table.last_position(id, now, within, where);
   }
+  // An agent heard once whose state is stale now: the point nearest `me` of where it may be
+  // (NeighbourTable::held_segment: its last pose, flown on for `hold_s`, braked at
+  // `brake_mps2`).
+  bool held(can::NodeId id, Point me, float hold_s, float brake_mps2, Point& nearest) const {
+    NeighbourState s;
+    Point a;
+    Point b;
+    if (table.state(id, now, stale_after, dt_s, s) ||
+        !table.held_segment(id, hold_s, brake_mps2, a, b)) {
+      return false;
+    }
+    const Point ab{b.x - a.x, b.y - a.y};
+    const float len2 = ab.x * ab.x + ab.y * ab.y;
+    float t = len2 > 0.0f ? ((me.x - a.x) * ab.x + (me.y - a.y) * ab.y) / len2 : 0.0f;
+    t = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
+    nearest = {a.x + t * ab.x, a.y + t * ab.y};
+    return true;
+  }
 };
 
 // CShape: this agent's own fix and the state of every neighbour known now.

@@ -70,6 +70,23 @@ class NeighbourTable {
     out = {entries_[id].pose.x_m, entries_[id].pose.y_m};
     return true;
   }
+  // Where `id` may be, held since it fell silent (it was heard once): on the segment from
+  // its last AgentPose along its last AgentMotion velocity v, flown for `hold_s` (the
+  // autopilot's link-loss hold) and then braked at `brake_mps2` to a stop, v |v| / (2 a)
+  // further: where a vehicle whose controller stopped comes to a hover. False if never heard.
+  bool held_segment(can::NodeId id, float hold_s, float brake_mps2, Point& from, Point& to) const {
+    if (!valid_id(id) || !entries_[id].has_pose) return false;
+    const Entry& e = entries_[id];
+    from = {e.pose.x_m, e.pose.y_m};
+    to = from;
+    if (!e.has_motion || brake_mps2 <= 0.0f) return true;
+    const float vx = e.motion.vx_mps;
+    const float vy = e.motion.vy_mps;
+    const float speed = vx * vx + vy * vy > 0.0f ? hold_speed(vx, vy) : 0.0f;
+    const float k = hold_s + 0.5f * speed / brake_mps2;
+    to = {from.x + vx * k, from.y + vy * k};
+    return true;
+  }
   // The last AgentMotion of `id` said it leads (its claim; leader election reads it).
   bool claims_lead(can::NodeId id) const {
     return valid_id(id) && entries_[id].has_motion && entries_[id].motion.role == can::Role::Leader;
@@ -90,6 +107,7 @@ class NeighbourTable {
     std::array<can::SequenceCheck, kStreamCount> sequence{};
   };
   static constexpr bool valid_id(can::NodeId id) { return id >= 1 && id <= kMaxAgents; }
+  static float hold_speed(float vx, float vy);
 
   std::array<Entry, kMaxAgents + 1> entries_{};  // index = node ID; 0 unused
   hal::Tick any_frame_tick_ = 0;                 // the latest on_frame of any sender

@@ -42,9 +42,13 @@ class SafetyFilter {
                      const NeighbourView& neighbours, can::NodeId self, const AgentConfig& cfg);
 
   const AvoidState& avoid_state() const { return avoid_state_; }
+  // An agent that knows nobody hears it (SwarmState::unheard) takes the whole of every
+  // separation correction: the others cannot take their half of one they do not see.
+  void take_whole_correction(bool on) { whole_correction_ = on; }
 
  private:
   AvoidState avoid_state_;
+  bool whole_correction_ = false;
 };
 
 }  // namespace swarm::fw

@@ -14,10 +14,17 @@
 // own from what it heard (docs/ALGORITHM.md, "Leader loss"):
 //
 //   1. a member that claims the lead (its last AgentMotion said Role::Leader) with a lower ID
-//      than leader() is followed: after a partition (a leader whose transmitter was silent)
-//      the two leaders' swarms join under the lower ID;
+//      than leader() is followed once the claim stood for state_stale_after_ticks: after a
+//      two-way partition the two leaders' swarms join under the lower ID (a claim only
+//      replayed from a transmit queue flushed after a silence is over before that);
 //   2. else, leader() not a member (unheard for offline_after_ticks): the lowest member ID
 //      succeeds it. This agent is always a member, so there is always a leader.
+//   3. a leader that hears a higher-ID member claim the lead without a break for
+//      offline_after_ticks is not heard (the claimant would have yielded to its first
+//      AgentMotion: rule 1): it yields to the lowest such claimant and follows it, and it
+//      takes the whole of every separation correction from then on (unheard(): nobody else
+//      knows where it is). Back on the bus it says Role::Follower, so nobody yields to it:
+//      the successor keeps the swarm (no second disruption).
 //
 // An agent that becomes the leader by it, or a leader that hears a rival claim it beats, owes
 // a take-over (take_over_due()): the leader planner starts another epoch and re-forms the V
@@ -51,6 +58,8 @@ class SwarmState {
   LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
                      can::NodeId self);
   bool take_over_due() const { return take_over_due_; }
+  // This agent yielded by rule 3: it has evidence that nobody hears it (kept for the mission).
+  bool unheard() const { return unheard_; }
   // The successor leader's start (leader planner): another epoch, beyond this agent's and any
   // rival's, in Formation with no decision, so that every follower drops the old leader's
   // episode on the first ReshapeCommand of it. The slot table in force until then is kept: a
@@ -128,7 +137,13 @@ class SwarmState {
   std::uint32_t passage_ = 0;
   std::uint32_t term_ = 0;
   bool take_over_due_ = false;
-  bool rival_heard_ = false;  // a higher-ID claimant was heard last step (edge: one take-over)
+  bool rival_heard_ = false;       // a higher-ID claimant was heard last step (edge: one take-over)
+  std::uint16_t rival_ticks_ = 0;  // steps in a row with a higher-ID claimant (rule 3)
+  std::uint16_t unheard_after_;    // offline_after_ticks
+  std::uint16_t claim_after_;      // state_stale_after_ticks: a lower claim followed (rule 1)
+  can::NodeId lower_claimant_ = 0;
+  std::uint16_t lower_ticks_ = 0;  // steps in a row lower_claimant_ claimed the lead
+  bool unheard_ = false;
   std::uint8_t rival_epoch_ = 0;
   bool has_rival_epoch_ = false;
 };
