@@ -111,7 +111,20 @@ bool AgentController::bus_silent(hal::Tick now) {
   // The link puts only other agents' frames (1..agent_count, not our own ID) in the table.
   const bool heard = link_.neighbours().heard_any(now, cfg_.state_stale_after_ticks);
   heard_swarm_ = heard_swarm_ || heard;
-  return heard_swarm_ && !heard;
+  // Trouble on the bus: a frame we could not use (a babbler's), or one of ours refused (our
+  // controller in bus-off; a lone node on a real bus, whose frames nobody acknowledges).
+  const std::uint32_t trouble = diag_.rejected_total() + diag_.tx_refused;
+  if (trouble != trouble_count_) {
+    trouble_count_ = trouble;
+    trouble_tick_ = now;
+  }
+  if (!heard_swarm_ || heard) return false;
+  // The last survivor: nobody heard for offline_after while the bus took every frame of ours
+  // and brought none we could not use: the others are gone, not the bus. It is not silent:
+  // membership has only itself, it elects itself and flies the mission alone.
+  const bool alone = !link_.neighbours().heard_any(now, cfg_.offline_after_ticks) &&
+                     now - trouble_tick_ >= cfg_.offline_after_ticks;
+  return !alone;
 }
 
 void AgentController::hold(const SensorFrame& in, const NeighbourView& others,

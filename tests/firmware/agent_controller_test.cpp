@@ -141,6 +141,9 @@ TEST(AgentController, AnAgentThatHearsNobodyHoldsTheBusSilentFailsafeAndLeavesIt
   EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
   bool said = false;
   for (hal::Tick t = 1; t <= 200; ++t) {  // 4 s unheard: past offline_after too
+    // Trouble on the bus all along: frames from an ID outside the swarm, rejected (a babbler's;
+    // without any, the agent would be the last survivor: the next test).
+    n.hal.can.deliver(frame_of(can::AgentPose{0.0f, 0.0f, 0.0f}, 9, static_cast<std::uint8_t>(t)));
     n.step_at(t);
     for (const can::Message& m : n.drain_tx()) {
       if (m.type == can::MessageType::Heartbeat && t > 30) {
@@ -168,6 +171,32 @@ TEST(AgentController, AnAgentThatHearsNobodyHoldsTheBusSilentFailsafeAndLeavesIt
   n.step_at(201);
   EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
   EXPECT_EQ(n.controller.status().mode, can::Mode::Formation);
+}
+
+TEST(AgentController, TheLastSurvivorOnAQuietBusElectsItselfAfterTheMembershipTimeout) {
+  // The leader heard once, then nothing: no frame rejected, none of ours refused. The agent
+  // holds the bus-silent hover until nobody was heard for offline_after, then it is alone:
+  // it elects itself and leads.
+  const AgentConfig cfg = follower_config(2, 2);
+  Node n(cfg);
+  n.hal.can.deliver(frame_of(can::AgentPose{20.0f, 0.0f, 0.0f}, 1, 0));
+  n.hal.can.deliver(
+      frame_of(can::AgentMotion{2.0f, 0.0f, can::Mode::Formation, can::Role::Leader, 0, 1}, 1, 0));
+  n.step_at(0);
+  hal::Tick led = 0;
+  for (hal::Tick t = 1; t <= 250 && led == 0; ++t) {
+    n.step_at(t);
+    n.drain_tx();
+    if (t > 26 && t < cfg.offline_after_ticks) {
+      EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::BusSilent) << t;
+    }
+    if (n.controller.status().role == can::Role::Leader) led = t;
+  }
+  EXPECT_EQ(led, cfg.offline_after_ticks);
+  EXPECT_EQ(n.controller.status().failsafe, can::FailsafeReason::None);
+  EXPECT_EQ(n.controller.diagnostics().leader_elections, 1u);
+  const auto silent = static_cast<std::size_t>(can::FailsafeReason::BusSilent);
+  EXPECT_EQ(n.controller.diagnostics().failsafe_entries[silent], 1u);
 }
 
 TEST(AgentController, FollowerFliesTowardsItsSlotBehindTheLeader) {

@@ -47,3 +47,28 @@ TEST(HeldVehicle, ALeaderCrashedBeforeTheGapIsKeptClearOf) {
 }
 
 }  // namespace
+
+namespace {
+
+// The last survivor (docs/ALGORITHM.md "Failsafe"): a swarm of two, the leader crashed at
+// 12.5 s (fault campaign scene 18). Agent 2 hears nobody, but the bus takes its frames and
+// brings none it cannot use: the other is gone, not the bus. It holds the bus-silent hover
+// for offline_after (3 s) less state_stale_after (0.5 s), then elects itself and flies the
+// mission alone. Before (eb99d2e): it hovered in bus_silent to the end, no destination.
+TEST(HeldVehicle, TheLastSurvivorFliesTheMissionAlone) {
+  const auto s = swarm::test::scenario("tests/integration/data/faults_s00018.toml");
+  swarm::sim::RecorderOptions out;
+  out.out_dir = swarm::test::out_dir("held_s00018");
+  out.trace = false;
+  const auto m = swarm::sim::run_scenario(s, {}, out);
+  const auto& bus_silent = m["agent_diagnostics"][1]["failsafe"]["bus_silent"];
+  std::printf("s00018: destination %s s, agent 2 bus_silent %d steps (%d entries)\n",
+              m["mission"]["destination_t_s"].dump().c_str(), bus_silent["steps"].get<int>(),
+              bus_silent["entries"].get<int>());
+  EXPECT_TRUE(m["safety"]["bounds_kept"].get<bool>());
+  ASSERT_FALSE(m["mission"]["destination_t_s"].is_null());
+  EXPECT_LE(bus_silent["steps"].get<int>(), static_cast<int>(s.offline_after_ms / s.step_ms));
+  EXPECT_EQ(bus_silent["entries"].get<int>(), 1);
+}
+
+}  // namespace

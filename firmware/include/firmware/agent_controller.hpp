@@ -74,8 +74,8 @@ class AgentController {
   // The plan and safety stages of one step with a valid fix; returns what the broadcast
   // must announce.
   void elect();
-  // No other agent heard within state_stale_after_ticks, after one was (docs/ALGORITHM.md
-  // "Failsafe": the bus silent).
+  // No other agent heard within state_stale_after_ticks, after one was, unless this agent is
+  // the last survivor (docs/ALGORITHM.md "Failsafe": the bus silent).
   bool bus_silent(hal::Tick now);
   // The failsafe state every reason holds with a fix: brake to a hover where we are, through
   // the safety filter (neighbours where they were last heard, obstacles from our own scan).
@@ -92,8 +92,10 @@ class AgentController {
   FrameSecurity* security_;
   StepClock clock_;
   hal::Tick boot_tick_ = 0;
-  bool heard_swarm_ = false;  // some other agent was heard once (we are in a swarm)
-  bool had_fix_ = false;      // the localization was valid once (before: Standby, not Failsafe)
+  bool heard_swarm_ = false;         // some other agent was heard once (we are in a swarm)
+  std::uint32_t trouble_count_ = 0;  // frames rejected plus ours refused, at trouble_tick_
+  hal::Tick trouble_tick_ = 0;       // the last step that count grew (from boot: none yet)
+  bool had_fix_ = false;  // the localization was valid once (before: Standby, not Failsafe)
   Diagnostics diag_;
   ControllerStatus status_;  // written by step() only, from the stages' results
 
