@@ -1,5 +1,7 @@
 #include "firmware/agent_controller.hpp"
 
+#include "firmware/held_vehicles.hpp"
+
 namespace swarm::fw {
 
 AgentController::AgentController(const AgentConfig& config, hal::Hal hal, FrameSecurity* security)
@@ -38,6 +40,9 @@ void AgentController::step() {
   if (!silent) elect();
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
+  // Agents unheard past the membership timeout are vehicles in the obstacle picture.
+  draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_);
+  safety_.take_whole_correction(swarm_.unheard());
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
 
   // Detect, plan, safety. Failsafe reasons in their order (can::FailsafeReason); the ID
@@ -106,7 +111,20 @@ bool AgentController::bus_silent(hal::Tick now) {
   // The link puts only other agents' frames (1..agent_count, not our own ID) in the table.
   const bool heard = link_.neighbours().heard_any(now, cfg_.state_stale_after_ticks);
   heard_swarm_ = heard_swarm_ || heard;
-  return heard_swarm_ && !heard;
+  // Trouble on the bus: a frame we could not use (a babbler's), or one of ours refused (our
+  // controller in bus-off; a lone node on a real bus, whose frames nobody acknowledges).
+  const std::uint32_t trouble = diag_.rejected_total() + diag_.tx_refused;
+  if (trouble != trouble_count_) {
+    trouble_count_ = trouble;
+    trouble_tick_ = now;
+  }
+  if (!heard_swarm_ || heard) return false;
+  // The last survivor: nobody heard for offline_after while the bus took every frame of ours
+  // and brought none we could not use: the others are gone, not the bus. It is not silent:
+  // membership has only itself, it elects itself and flies the mission alone.
+  const bool alone = !link_.neighbours().heard_any(now, cfg_.offline_after_ticks) &&
+                     now - trouble_tick_ >= cfg_.offline_after_ticks;
+  return !alone;
 }
 
 void AgentController::hold(const SensorFrame& in, const NeighbourView& others,
