@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "no start and end lines");
   try {
-    app.parse(argc, argv);
+    swarm::cli::parse(app, argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;

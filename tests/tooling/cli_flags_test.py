@@ -133,6 +133,8 @@ def main():
             for v in ("0", "-1", "3600001", "nan", ""):
                 refused(node, nb + ["--id", "1", flag, v], [flag], cwd)
         refused(node, ["-s", "", "--id", "1"], ["--scenario", "must not be empty"], cwd)
+        refused(node, ["--bogus"], ["--bogus", "not expected"], cwd)
+        refused(node, nb + ["--bogus"], ["--bogus", "not expected"], cwd)
 
         # --- swarm_pil_record ---
         rb = ["-s", S, "-a", "1", "-o", "t.trace"]
