@@ -22,6 +22,8 @@ import subprocess
 import sys
 import tempfile
 
+from doc_provenance import measured_on
+
 BEGIN = "<!-- leader_loss_table: begin (tools/leader_loss_table.py --update) -->"
 END = "<!-- leader_loss_table: end -->"
 REASONS = ["leader_lost", "bus_silent", "localization_invalid"]
@@ -86,13 +88,6 @@ def table(sim, root):
     return lines
 
 
-def commit(root):
-    r = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True).stdout.strip()
-    return (r.stdout.strip() or "unknown") + ("+changes" if dirty else "")
-
-
 def split(doc_text):
     if BEGIN not in doc_text or END not in doc_text:
         return None
@@ -140,7 +135,7 @@ def main():
             return 1
         print("leader_loss_table: up to date")
         return 0
-    body = ("\nMeasured by `tools/leader_loss_table.py --update` on commit " + commit(root) +
+    body = ("\nMeasured by `tools/leader_loss_table.py --update` on commit " + measured_on(root, [a.doc]) +
             " (DFRPSR, each scenario's own seed):\n\n" + "\n".join(lines) + "\n")
     with open(a.doc, "w") as f:
         f.write(parts[0] + BEGIN + body + END + parts[2])

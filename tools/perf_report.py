@@ -43,6 +43,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from doc_provenance import measured_on
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -57,9 +59,8 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
     return proc
 
 
-def provenance(build: Path, quick: bool) -> str:
-    commit = run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"]).stdout.strip()
-    dirty = run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"]).stdout
+def provenance(build: Path, quick: bool, doc_path: Path) -> str:
+    commit = measured_on(ROOT, [doc_path, doc_path.parent / "perf_cost_curve.png"])
     model = "unknown CPU"
     for line in Path("/proc/cpuinfo").read_text().splitlines():
         if line.startswith("model name"):
@@ -73,7 +74,7 @@ def provenance(build: Path, quick: bool) -> str:
     load = os.getloadavg()[0]
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     return (f"_Measured by `tools/perf_report.py{' --quick' if quick else ''}` at commit "
-            f"{commit}{'+dirty' if dirty.strip() else ''}, {when}, on {model} x {os.cpu_count()} "
+            f"{commit}, {when}, on {model} x {os.cpu_count()} "
             f"(load average {load:.1f} at the start), {build_type} build._")
 
 
@@ -324,7 +325,7 @@ def main() -> int:
     if not doc_path.exists():
         p.error(f"{doc_path} not found")
     repeat = 1 if args.quick else args.repeat
-    header = provenance(build, args.quick)
+    header = provenance(build, args.quick, doc_path)
     doc = doc_path.read_text()
     try:
         with tempfile.TemporaryDirectory(prefix="perf_report_") as tmp:
