@@ -102,11 +102,27 @@ void await(std::atomic<std::uint32_t>& word, std::atomic<std::uint32_t>& sleeper
   }
 }
 
-// The index of a loop word while the loop's parameters are being written.
-constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
+// A loop word: the loop's number (24 bits) and the unclaimed indices [front, back) (20 bits
+// each). The caller claims from the front, the workers from the back, so an agent is served
+// by the same thread tick after tick except near where they meet: its state stays in that
+// core's cache (claiming from one end made every agent change cores at random, and two
+// threads ran the parallel loops slower than one).
+constexpr unsigned kIndexBits = 20;
+constexpr std::uint64_t kIndexMask = (std::uint64_t{1} << kIndexBits) - 1;
+constexpr std::uint32_t kLoopMask = (std::uint32_t{1} << 24) - 1;
 
-constexpr std::uint64_t pack(std::uint32_t loop, std::uint32_t index) {
-  return (static_cast<std::uint64_t>(loop) << 32) | index;
+constexpr std::uint64_t pack(std::uint32_t loop, std::uint32_t front, std::uint32_t back) {
+  return (static_cast<std::uint64_t>(loop & kLoopMask) << (2 * kIndexBits)) |
+         (static_cast<std::uint64_t>(front) << kIndexBits) | back;
+}
+constexpr std::uint32_t loop_of(std::uint64_t word) {
+  return static_cast<std::uint32_t>(word >> (2 * kIndexBits));
+}
+constexpr std::uint32_t front_of(std::uint64_t word) {
+  return static_cast<std::uint32_t>((word >> kIndexBits) & kIndexMask);
+}
+constexpr std::uint32_t back_of(std::uint64_t word) {
+  return static_cast<std::uint32_t>(word & kIndexMask);
 }
 
 }  // namespace
@@ -130,24 +146,24 @@ WorkerPool::~WorkerPool() {
 }
 
 void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
-  if (n >= kNoIndex) {
-    throw std::length_error("WorkerPool: more than 2^32 indices");
+  if (n > kIndexMask) {
+    throw std::length_error("WorkerPool: more than 2^20 indices");
   }
-  const auto loop = static_cast<std::uint32_t>((claim_.load(std::memory_order_relaxed) >> 32) + 1);
+  const std::uint32_t loop = (loop_of(claim_.load(std::memory_order_relaxed)) + 1) & kLoopMask;
   // First the word moves on (no index of it can be claimed), then the parameters change: a
   // thread that reads a new parameter is then bound to see the new word and fail its claim.
-  claim_.store(pack(loop, kNoIndex), std::memory_order_seq_cst);
+  claim_.store(pack(loop, 0, 0), std::memory_order_seq_cst);
   caller_cpu_.store(current_cpu(), std::memory_order_relaxed);
   n_.store(n, std::memory_order_release);
   grain_.store(grain, std::memory_order_release);
   call_.store(fn, std::memory_order_release);
   ctx_.store(ctx, std::memory_order_release);
   done_.store(0, std::memory_order_relaxed);
-  claim_.store(pack(loop, 0), std::memory_order_release);
+  claim_.store(pack(loop, 0, static_cast<std::uint32_t>(n)), std::memory_order_release);
   started_.fetch_add(1, std::memory_order_seq_cst);
   if (worker_sleepers_.load(std::memory_order_seq_cst) != 0) futex_wake_all(started_);
 
-  work(loop);
+  work(loop, true);
 
   const auto total = static_cast<std::uint32_t>(n);
   await(
@@ -165,7 +181,7 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   }
 }
 
-void WorkerPool::work(std::uint32_t loop) {
+void WorkerPool::work(std::uint32_t loop, bool from_front) {
   std::uint64_t word = claim_.load(std::memory_order_acquire);
   // The loop's parameters, read after its word was seen: a claim that succeeds below proves
   // the loop is still unfinished, so they cannot belong to a later loop.
@@ -174,11 +190,15 @@ void WorkerPool::work(std::uint32_t loop) {
   const Call fn = call_.load(std::memory_order_acquire);
   void* const ctx = ctx_.load(std::memory_order_acquire);
   for (;;) {
-    if ((word >> 32) != loop) return;
-    const auto first = static_cast<std::uint32_t>(word);
-    if (first >= n) return;
-    const auto last = static_cast<std::uint32_t>(std::min<std::size_t>(n, first + grain));
-    if (!claim_.compare_exchange_weak(word, pack(loop, last), std::memory_order_acq_rel,
+    if (loop_of(word) != loop) return;
+    const std::uint32_t front = front_of(word);
+    const std::uint32_t back = back_of(word);
+    if (front >= back) return;
+    const auto g = static_cast<std::uint32_t>(std::min<std::size_t>(grain, back - front));
+    const std::uint32_t first = from_front ? front : back - g;
+    const std::uint32_t last = first + g;
+    const std::uint64_t claimed = from_front ? pack(loop, last, back) : pack(loop, front, first);
+    if (!claim_.compare_exchange_weak(word, claimed, std::memory_order_acq_rel,
                                       std::memory_order_acquire)) {
       continue;  // `word` now holds the current value
     }
@@ -207,7 +227,7 @@ void WorkerPool::worker_main(std::size_t index) {
         [seen](std::uint32_t s) { return s != seen; });
     seen = started_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_acquire)) return;
-    work(static_cast<std::uint32_t>(claim_.load(std::memory_order_acquire) >> 32));
+    work(loop_of(claim_.load(std::memory_order_acquire)), false);
   }
 }
 

@@ -38,3 +38,7 @@ target_compile_definitions(run_outputs_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_
 swarm_gtest(fault_test unit fault_test.cpp)
 target_link_libraries(fault_test PRIVATE sim_host)
 target_compile_definitions(fault_test PRIVATE SWARM_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out")
+
+# The simulator's worker pool: exactly-once ranges for any thread count and grain, exceptions
+swarm_gtest(worker_pool_test unit worker_pool_test.cpp)
+target_link_libraries(worker_pool_test PRIVATE sim_host)

@@ -2,7 +2,8 @@
 // A fixed set of threads, created once, that run the simulator's per-tick loops over the
 // agents. for_each(n, grain, f) calls f(first, last) on consecutive index ranges covering
 // [0, n) exactly once, on the caller's thread and the workers, and returns when every range
-// is done. Ranges are claimed dynamically (a busy or preempted core takes fewer), so f must
+// is done. Ranges are claimed dynamically (a busy or preempted core takes fewer; the caller
+// from the front, the workers from the back, so an index keeps its thread), so f must
 // not depend on which thread runs which range: in the simulator each index touches only its
 // own agent, and whatever depends on the order is merged afterwards in index order.
 //
@@ -51,8 +52,9 @@ class WorkerPool {
   }
 
   void run(std::size_t n, std::size_t grain, Call fn, void* ctx);
-  // Claims and runs ranges of the current loop until none is left.
-  void work(std::uint32_t loop);
+  // Claims and runs ranges of the current loop until none is left: the caller from the
+  // front, the workers from the back.
+  void work(std::uint32_t loop, bool from_front);
   void worker_main(std::size_t index);
 
   // The current loop: its number in the high half of `claim_`, the next unclaimed index in
