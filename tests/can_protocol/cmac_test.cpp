@@ -37,6 +37,15 @@ std::array<std::uint8_t, N> arr(const std::string& text) {
   return a;
 }
 
+// A key or block of uniformly random bytes, drawn in index order.
+template <typename Bytes>
+Bytes random_bytes(std::mt19937& rng) {
+  std::uniform_int_distribution<int> byte(0, 255);
+  Bytes out{};
+  for (auto& b : out) b = static_cast<std::uint8_t>(byte(rng));
+  return out;
+}
+
 const AesKey kRfcKey = arr<16>("2b7e1516 28aed2a6 abf71588 09cf4f3c");
 const std::vector<std::uint8_t> kRfcMessage =
     hex("6bc1bee2 2e409f96 e93d7e11 7393172a ae2d8a57 1e03ac9c 9eb76fac 45af8e51"
@@ -111,12 +120,9 @@ TEST(Cmac, OneBlockPathMatchesRfcAndOpenSsl) {
   std::copy(kRfcMessage.begin(), kRfcMessage.begin() + 16, first.begin());
   EXPECT_EQ(rfc.tag_block(first), arr<16>("070a16b4 6b4d4144 f79bdd9d d04a287c"));
   std::mt19937 rng(20261217u);
-  std::uniform_int_distribution<int> byte(0, 255);
   for (int trial = 0; trial < 2000; ++trial) {
-    AesKey key{};
-    AesBlock block{};
-    for (auto& b : key) b = static_cast<std::uint8_t>(byte(rng));
-    for (auto& b : block) b = static_cast<std::uint8_t>(byte(rng));
+    const AesKey key = random_bytes<AesKey>(rng);
+    const AesBlock block = random_bytes<AesBlock>(rng);
     const CmacTag want = openssl_cmac(key, block.data(), block.size());
     const Cmac mac(key);
     ASSERT_EQ(mac.tag_block(block), want) << "trial " << trial;
@@ -129,12 +135,9 @@ TEST(Cmac, OneBlockPathMatchesRfcAndOpenSsl) {
 
 TEST(Aes128, MatchesOpenSslEcbOnRandomKeysAndBlocks) {
   std::mt19937 rng(12122026u);
-  std::uniform_int_distribution<int> byte(0, 255);
   for (int trial = 0; trial < 2000; ++trial) {
-    AesKey key{};
-    AesBlock block{};
-    for (auto& b : key) b = static_cast<std::uint8_t>(byte(rng));
-    for (auto& b : block) b = static_cast<std::uint8_t>(byte(rng));
+    const AesKey key = random_bytes<AesKey>(rng);
+    const AesBlock block = random_bytes<AesBlock>(rng);
     AesBlock want{};
     EVP_CIPHER_CTX* ctx = EVP_CIPHER_CTX_new();
     int len = 0;

@@ -52,6 +52,8 @@ target_link_libraries(fd_bits_test PRIVATE sim_host)
 # SwarmAttack.* (ctest -R SwarmAttack).
 swarm_gtest(swarm_attack_test integration swarm_attack_test.cpp)
 target_link_libraries(swarm_attack_test PRIVATE sim_host firmware can_protocol)
+# attack_set.hpp: the forgeries' CAN FD dress, shared with the vcan attacker
+target_include_directories(swarm_attack_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/vcan)
 target_compile_definitions(swarm_attack_test
                            PRIVATE SWARM_SECURED_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/secured_v_flight_5.toml")
 

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "attack_set.hpp"
 #include "can_protocol/identifier.hpp"
 #include "can_protocol/messages.hpp"
 #include "can_protocol/secured_frame.hpp"
@@ -50,21 +51,15 @@ struct Bus {
 
 using Attack = std::function<void(Bus&)>;
 
-// A classic swarm frame dressed as the attacker must send it: as is on a classic swarm, as a
-// 12-byte CAN FD frame with a guessed freshness byte and a tag it cannot compute on a keyed
-// one (here the tag of the frame it copied, or zeros).
+// A classic swarm frame dressed as the attacker must send it (tests/vcan/attack_set.hpp, the
+// same forgeries' dress on vcan): as is on a classic swarm, as a 12-byte CAN FD frame with a
+// guessed freshness byte and a tag it cannot compute on a keyed one (the copied frame's tag,
+// or zeros).
 can::WireFrame dress(const can::Frame& classic, bool keyed, std::uint8_t freshness,
                      const can::WireFrame* copied_tag = nullptr) {
-  can::WireFrame w = classic;
-  if (!keyed) return w;
-  w.fd = true;
-  w.len = can::kSecuredDataBytes;
-  w.data[can::kSecuredFreshnessByte] = freshness;
-  for (std::size_t i = 0; i < can::kSecuredMacBytes; ++i) {
-    w.data[can::kSecuredMacByte + i] =
-        copied_tag != nullptr ? copied_tag->data[can::kSecuredMacByte + i] : std::uint8_t{0};
-  }
-  return w;
+  return attack::dress(
+      classic, keyed, freshness,
+      copied_tag != nullptr ? copied_tag->data.data() + can::kSecuredMacByte : nullptr);
 }
 
 // The 8-byte block of a frame heard on the bus (a secured frame's first 8 bytes).
