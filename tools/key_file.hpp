@@ -22,7 +22,7 @@ using SwarmKey = std::array<std::uint8_t, 16>;
 // False, with the reason in `problem` (naming the file, quoted and escaped), when the file
 // cannot be read or is not a key file; the all-zero key is refused as a placeholder.
 inline bool read_key_file(const std::string& path, SwarmKey& key, std::string& problem) {
-  const std::string name = text::quoted(path);
+  const std::string name = text::quoted_path(path);
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     problem = name + " is a directory, not a key file";
@@ -50,6 +50,8 @@ inline bool read_key_file(const std::string& path, SwarmKey& key, std::string& p
     std::string found;
     if (n == 0) {
       found = "the file is empty";
+    } else if (digits < n && digits < 32 && buf[digits] == '\n') {
+      found = "only " + std::to_string(digits) + " digits before the newline";
     } else if (digits < n && digits < 32) {
       found = "character " + std::to_string(digits + 1) + " is not a hexadecimal digit";
     } else if (n < 32) {

@@ -30,9 +30,23 @@ inline std::string escaped(std::string_view s, std::size_t max_bytes = 64) {
   return out;
 }
 
+// A file path for a message: escaped as above, but a long one keeps its end, where the file's
+// name is, and drops the start ("...tail", with the full length said). PATH_MAX is 4096, so
+// the cut is for terminals, not for correctness; 160 bytes hold any path this project writes.
+inline std::string escaped_path(std::string_view s, std::size_t max_bytes = 160) {
+  if (s.size() <= max_bytes) return escaped(s, max_bytes);
+  return "(" + std::to_string(s.size()) + " bytes) ..." +
+         escaped(s.substr(s.size() - max_bytes), max_bytes);
+}
+
 // escaped() in single quotes, for "(got '...')".
 inline std::string quoted(std::string_view s, std::size_t max_bytes = 64) {
   return "'" + escaped(s, max_bytes) + "'";
+}
+
+// escaped_path() in single quotes.
+inline std::string quoted_path(std::string_view s, std::size_t max_bytes = 160) {
+  return "'" + escaped_path(s, max_bytes) + "'";
 }
 
 }  // namespace swarm::text

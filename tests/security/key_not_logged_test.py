@@ -89,15 +89,23 @@ def main():
         r = subprocess.run([args.node, "--help"], capture_output=True, text=True)
         if r.returncode != 0 or "--key-file" not in r.stdout:
             errors.append(f"swarm_node --help: exit {r.returncode}, no --key-file")
+        # The node's key files sit deep (past the 160 bytes a message keeps of a path), so
+        # the check does not depend on where the checkout is: the message must keep the end.
+        deep = os.path.join(args.work, *(["a_rather_long_directory_name"] * 8), "keys")
+        os.makedirs(deep)
         for name, text in bad.items():
-            key_file = os.path.join(args.work, "keys", f"{name}.key")
+            if text is not None:
+                with open(os.path.join(deep, f"{name}.key"), "w") as f:
+                    f.write(text)
+        for name, text in bad.items():
+            key_file = os.path.join(deep, f"{name}.key")
             r = subprocess.run([args.node, "--scenario", args.scenario, "--id", "2", "--can", "nosuch9",
                                 "--key-file", key_file, "--start-timeout-ms", "100"],
                                capture_output=True, text=True, timeout=60)
             node_checks += 1
             # The file is named (quoted, long paths cut) and what is wrong said.
             reason = {"missing": "cannot open", "zero": "all-zero"}.get(name, "must hold exactly 32")
-            if r.returncode != 2 or not r.stderr.startswith("swarm_node: --key-file: ") or "keys/" not in r.stderr or reason not in r.stderr:
+            if r.returncode != 2 or not r.stderr.startswith("swarm_node: --key-file: ") or f"/keys/{name}.key'" not in r.stderr or reason not in r.stderr:
                 errors.append(f"swarm_node {name}: exit {r.returncode}, stderr {r.stderr!r}")
             if KEY[:12] in r.stderr.lower() or KEY[-12:] in r.stderr.lower():
                 errors.append(f"swarm_node {name}: the message quotes the key file: {r.stderr!r}")

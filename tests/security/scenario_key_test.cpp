@@ -83,7 +83,7 @@ TEST_F(ScenarioKey, EveryBadKeyFileIsAnErrorAtItsLine) {
   const std::string line = "[security]\nkey_file = \"keys/k.key\"\n";
   expect_error(line, at, "cannot open");
   write("keys/k.key", std::string(kKeyHex).substr(0, 31) + "\n");
-  expect_error(line, at, "character 32 is not a hexadecimal digit");
+  expect_error(line, at, "only 31 digits before the newline");
   write("keys/k.key", std::string(kKeyHex).substr(0, 30));
   expect_error(line, at, "only 30 characters");
   write("keys/k.key", "");

@@ -146,6 +146,14 @@ TEST(TextEscape, PrintableAsciiBounded) {
   EXPECT_EQ(text::escaped("a\\b\n\x80"), "a\\\\b\\x0A\\x80");
   EXPECT_EQ(text::escaped(std::string(10, 'a'), 4), "aaaa... (10 bytes)");
   EXPECT_EQ(text::quoted(""), "''");
+  // A long path keeps its end, where the file name is (the CI checkout is deeper than ours).
+  const std::string deep = "/" + std::string(300, 'd') + "/keys/swarm.key";
+  EXPECT_EQ(text::escaped_path("/a/b.key"), "/a/b.key");
+  EXPECT_EQ(text::escaped_path(deep, 20),
+            "(" + std::to_string(deep.size()) + " bytes) ...ddddd/keys/swarm.key");
+  const std::string prefix = "'(" + std::to_string(deep.size()) + " bytes) ...";
+  EXPECT_EQ(text::quoted_path(deep).substr(0, prefix.size()), prefix);
+  EXPECT_EQ(text::quoted_path(deep).size(), prefix.size() + 160u + 1);
 }
 
 }  // namespace

@@ -24,9 +24,10 @@ void LogDecoder::line(std::string_view text, std::uint64_t full_length, std::str
   if (!problem.empty()) {
     ++malformed_;
     if (malformed_ <= kMaxReported) {
-      err += text::escaped(source_, 256) + ":" + std::to_string(lines_) + ": " + problem + "\n";
+      err +=
+          text::escaped_path(source_, 256) + ":" + std::to_string(lines_) + ": " + problem + "\n";
       if (malformed_ == kMaxReported) {
-        err += text::escaped(source_, 256) +
+        err += text::escaped_path(source_, 256) +
                ": further malformed lines are counted, not shown (--summary)\n";
       }
     }

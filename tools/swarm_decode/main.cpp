@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
 
-  const std::string name = path == "-" ? "<stdin>" : swarm::text::escaped(path, 256);
+  const std::string name = path == "-" ? "<stdin>" : swarm::text::escaped_path(path, 256);
   int fd = 0;
   if (path != "-") {
     fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
