@@ -36,24 +36,26 @@ fail() {
   return 1
 }
 
-# Waits until FILE has at least N lines (candump writes as it can), up to S seconds.
+# Waits until FILE has at least N lines (candump writes as it can), up to S seconds of the
+# clock: not S*10 polls, since under user-mode Linux on a loaded machine starting a process
+# (wc, grep) can take longer than the poll period, and the wait would stretch many times.
 wait_lines() {
-  local file=$1 n=$2 s=$3 i
-  for ((i = 0; i < s * 10; ++i)); do
+  local file=$1 n=$2 deadline=$((SECONDS + $3))
+  while [ "$SECONDS" -lt "$deadline" ]; do
     [ "$(wc -l <"$file" 2>/dev/null || echo 0)" -ge "$n" ] && return 0
     sleep 0.1
   done
-  return 1
+  [ "$(wc -l <"$file" 2>/dev/null || echo 0)" -ge "$n" ]
 }
 
-# Waits until FILE contains PATTERN, up to S seconds.
+# Waits until FILE contains PATTERN, up to S seconds of the clock.
 wait_for() {
-  local file=$1 pattern=$2 s=$3 i
-  for ((i = 0; i < s * 10; ++i)); do
+  local file=$1 pattern=$2 deadline=$((SECONDS + $3))
+  while [ "$SECONDS" -lt "$deadline" ]; do
     grep -q -- "$pattern" "$file" 2>/dev/null && return 0
     sleep 0.1
   done
-  return 1
+  grep -q -- "$pattern" "$file" 2>/dev/null
 }
 
 # Starts `candump -L IFACE` into FILE and waits until it hears (a marker frame shows it is
@@ -185,23 +187,34 @@ check_hosted_equal() {
 # Bad input on the bus from outside, during a hosted run: each kind is rejected and counted in
 # the nodes' diagnostics, and the run completes.
 check_bad_input() {
-  local d=$OUT/bad_input sim_pid rc name frame
+  local d=$OUT/bad_input sim_pid rc name frame duration late
   mkdir -p "$d"
   "$ATTACK" >"$d/frames.txt" || fail "attack_frames failed" || return 1
-  timeout 600 "$SIM" -s "$V5" --duration 16 --realtime 1 -o "$d/run" --can vcan0 --hosted \
-    --spawn "$NODE" 2>"$d/sim.err" &
-  sim_pid=$!
-  wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
-  while read -r name frame; do
-    cansend vcan0 "$frame" || { kill "$sim_pid"; fail "cansend $name failed"; return 1; }
-    sleep 0.05
-  done <"$d/frames.txt"
-  # A flood: 3000 frames of random extended identifiers and lengths, as fast as cangen goes.
-  timeout 60 cangen vcan0 -e -g 0 -n 3000 -I r -L r -D r
-  wait "$sim_pid"
-  rc=$?
+  # The frames must all reach a running simulator. In user-mode Linux on a loaded machine one
+  # cansend can take a second, so when the run ended before the last frame went out the check
+  # proves nothing: it is run again, three times longer (not counted as a pass or a failure).
+  for duration in 16 48 144; do
+    rm -rf "$d/run"
+    timeout 600 "$SIM" -s "$V5" --duration "$duration" --realtime 1 -o "$d/run" --can vcan0 --hosted \
+      --spawn "$NODE" 2>"$d/sim.err" &
+    sim_pid=$!
+    wait_for "$d/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "the run did not get going"; return 1; }
+    while read -r name frame; do
+      cansend vcan0 "$frame" || { kill "$sim_pid"; fail "cansend $name failed"; return 1; }
+      sleep 0.05
+    done <"$d/frames.txt"
+    # A flood: 3000 frames of random extended identifiers and lengths, as fast as cangen goes.
+    timeout 60 cangen vcan0 -e -g 0 -n 3000 -I r -L r -D r
+    late=0
+    kill -0 "$sim_pid" 2>/dev/null || late=1
+    wait "$sim_pid"
+    rc=$?
+    [ "$late" -eq 0 ] && break
+    echo "the ${duration} s run ended before the last frame was sent: again, longer"
+  done
+  [ "$late" -eq 0 ] || fail "even the ${duration} s run ended before the frames were sent" || return 1
   [ "$rc" -eq 0 ] || fail "swarm_sim exit $rc: $(tail -3 "$d/sim.err")" || return 1
-  echo "sent with cansend: $(cut -d' ' -f1 "$d/frames.txt" | tr '\n' ' ')and 3000 random frames (cangen)"
+  echo "sent with cansend to a ${duration} s run: $(cut -d' ' -f1 "$d/frames.txt" | tr '\n' ' ')and 3000 random frames (cangen)"
   verify bad_input "$d/run" $(($(wc -l <"$d/frames.txt") + 3000))
 }
 
