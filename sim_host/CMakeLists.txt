@@ -16,6 +16,7 @@ add_library(sim_host STATIC
   src/run_outputs.cpp
   src/interrupt.cpp
   src/sha256.cpp
+  src/hashed_file.cpp
   src/mission_metrics.cpp
   src/streaming_stats.cpp
   src/diagnostics_json.cpp

@@ -38,6 +38,7 @@ std::size_t acting_leader(const Simulation& sim, std::size_t previous) {
 }
 
 void MissionMetrics::follow_leader(const Simulation& sim) {
+  if (!initialised_) init(sim);
   leader_ = acting_leader(sim, leader_);
 }
 
@@ -65,6 +66,7 @@ void MissionMetrics::init(const Simulation& sim) {
   }
   max_slot_error_.assign(sim.agents(), 0.0);
   path_.assign(sim.agents(), 0.0);
+  follow_.assign(sim.agents(), {});
   for (std::size_t i = 0; i < sim.agents(); ++i) {
     last_x_.push_back(sim.world().vehicle(i).position.x);
     last_y_.push_back(sim.world().vehicle(i).position.y);
@@ -80,6 +82,32 @@ void MissionMetrics::sample(const Simulation& sim) {
 
 void MissionMetrics::sample(const Simulation& sim, std::span<const double> slot_errors_m) {
   if (!initialised_) init(sim);
+  for (std::size_t i = 0; i < sim.agents(); ++i) sample_agent(sim, i, slot_errors_m[i]);
+  sample_swarm(sim, slot_errors_m);
+}
+
+void MissionMetrics::sample_agent(const Simulation& sim, std::size_t i, double slot_error_m) {
+  const World& w = sim.world();
+  const Vec2 p = w.vehicle(i).position;
+  path_[i] += std::hypot(p.x - last_x_[i], p.y - last_y_[i]);
+  last_x_[i] = p.x;
+  last_y_[i] = p.y;
+  // A crashed agent (a fault) is out of the mission: the survivors' figures are measured
+  // (a wreck left before or inside the obstacles must not keep the swarm from leaving them).
+  if (sim.crashed(i)) return;
+  max_slot_error_[i] = std::max(max_slot_error_[i], slot_error_m);
+  const fw::ControllerStatus& st = sim.agent(i).status();
+  if (st.leader != 0 && st.leader <= sim.agents()) {
+    const int followed = static_cast<int>(st.leader);
+    std::vector<std::pair<int, StreamingStats>>& series = follow_[i];
+    auto it = std::lower_bound(series.begin(), series.end(), followed,
+                               [](const auto& e, int id) { return e.first < id; });
+    if (it == series.end() || it->first != followed) it = series.insert(it, {followed, {}});
+    it->second.add(distance(p, w.vehicle(st.leader - 1u).position));
+  }
+}
+
+void MissionMetrics::sample_swarm(const Simulation& sim, std::span<const double> slot_errors_m) {
   const double t = sim.time_s();
   last_t_ = t;
   const World& w = sim.world();
@@ -87,25 +115,14 @@ void MissionMetrics::sample(const Simulation& sim, std::span<const double> slot_
   bool all_past = true, any_in = false, all_in_slot = true;
   double worst = 0.0;
   for (std::size_t i = 0; i < sim.agents(); ++i) {
-    const Vec2 p = w.vehicle(i).position;
-    path_[i] += std::hypot(p.x - last_x_[i], p.y - last_y_[i]);
-    last_x_[i] = p.x;
-    last_y_[i] = p.y;
-    // A crashed agent (a fault) is out of the mission: the survivors' figures are measured
-    // (a wreck left before or inside the obstacles must not keep the swarm from leaving them).
     if (sim.crashed(i)) continue;
+    const Vec2 p = w.vehicle(i).position;
     const double along = (p.x - start_x_) * route_ux_ + (p.y - start_y_) * route_uy_;
     if (along < zone_end_) all_past = false;
     if (along >= zone_begin_) any_in = true;
     const double err = slot_errors_m[i];
-    max_slot_error_[i] = std::max(max_slot_error_[i], err);
     worst = std::max(worst, err);
     if (err > tolerance) all_in_slot = false;
-    const fw::ControllerStatus& st = sim.agent(i).status();
-    if (st.leader != 0 && st.leader <= sim.agents()) {
-      follow_[{static_cast<int>(i + 1), static_cast<int>(st.leader)}].add(
-          distance(p, w.vehicle(st.leader - 1u).position));
-    }
   }
   if (has_obstacles_) {
     if (entry_t_ < 0 && any_in) entry_t_ = t;
@@ -159,16 +176,18 @@ nlohmann::json MissionMetrics::json(const Simulation& sim) const {
       regained ? nlohmann::json(round6(after_reform_max_error_)) : nlohmann::json(nullptr);
   m["destination_t_s"] = time_or_null(destination_t_);
   nlohmann::json pairs = nlohmann::json::array();
-  for (const auto& [key, d] : follow_) {
-    pairs.push_back({{"agent", key.first},
-                     {"followed", key.second},
-                     {"samples", d.count()},
-                     {"min", round6(d.min())},
-                     {"max", round6(d.max())},
-                     {"mean", round6(d.mean())},
-                     {"median", round6(d.quantile(0.5))},
-                     {"p25", round6(d.quantile(0.25))},
-                     {"p75", round6(d.quantile(0.75))}});
+  for (std::size_t i = 0; i < follow_.size(); ++i) {
+    for (const auto& [followed, d] : follow_[i]) {
+      pairs.push_back({{"agent", static_cast<int>(i + 1)},
+                       {"followed", followed},
+                       {"samples", d.count()},
+                       {"min", round6(d.min())},
+                       {"max", round6(d.max())},
+                       {"mean", round6(d.mean())},
+                       {"median", round6(d.quantile(0.5))},
+                       {"p25", round6(d.quantile(0.25))},
+                       {"p75", round6(d.quantile(0.75))}});
+    }
   }
   m["follow_distance"] = pairs;
   // Streaming statistics (memory independent of the run's length): samples, min, max and

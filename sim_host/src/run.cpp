@@ -41,7 +41,7 @@ nlohmann::json run_scenario(const Scenario& scenario, const SimulationOptions& o
                      : interrupt_requested() ? RunEnd::Interrupted
                                              : RunEnd::Stopped;
   nlohmann::json m = recorder.finish(sim, end, error);
-  write_manifest(outputs.out_dir, m["run"], recorder.outputs());
+  write_manifest(outputs.out_dir, m["run"], recorder.outputs(), recorder.digests());
   return m;
 }
 

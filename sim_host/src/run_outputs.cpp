@@ -130,12 +130,17 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
 }
 
 void write_manifest(const std::string& dir, const nlohmann::json& run,
-                    const std::vector<std::string>& files) {
+                    const std::vector<std::string>& files,
+                    const std::map<std::string, FileDigest>& written) {
   nlohmann::ordered_json m;
   m["format"] = kManifestFormat;
   m["run"] = run;
   nlohmann::ordered_json listed = nlohmann::ordered_json::object();
   for (const std::string& name : files) {
+    if (const auto w = written.find(name); w != written.end()) {
+      listed[name] = {{"bytes", w->second.bytes}, {"sha256", w->second.sha256}};
+      continue;
+    }
     const fs::path p = fs::path(dir) / name;
     std::ifstream in(p, std::ios::binary);
     if (!in) continue;

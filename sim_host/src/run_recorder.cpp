@@ -107,18 +107,19 @@ RunRecorder::RunRecorder(const Simulation& sim, RecorderOptions options)
   log_path_ = join(options_.out_dir, "frames.log");
   trace_path_ = join(options_.out_dir, "trace.csv");
   metrics_path_ = join(options_.out_dir, "metrics.json");
-  log_ = std::make_unique<CandumpLogWriter>(log_path_ + kPartialSuffix, sim.scenario().interface);
+  if (!log_file_.open(log_path_ + kPartialSuffix))
+    throw std::runtime_error("candump log: cannot create '" + log_path_ + kPartialSuffix + "'");
+  log_ = std::make_unique<CandumpLogWriter>(log_stream_, sim.scenario().interface);
   if (options_.trace) {
-    trace_buffer_.resize(1 << 16);
-    trace_.rdbuf()->pubsetbuf(trace_buffer_.data(),
-                              static_cast<std::streamsize>(trace_buffer_.size()));
-    trace_.open(trace_path_ + kPartialSuffix, std::ios::out | std::ios::trunc);
-    if (!trace_) throw std::runtime_error(trace_path_ + kPartialSuffix + ": cannot create");
+    if (!trace_file_.open(trace_path_ + kPartialSuffix))
+      throw std::runtime_error(trace_path_ + kPartialSuffix + ": cannot create");
     trace_ << "tick,t_s,agent,x_m,y_m,vx_mps,vy_mps,heading_deg,mode,role,leader,slot,"
               "setpoint_vx_mps,setpoint_vy_mps,slot_error_m,rx_rejected,tx_refused\n";
   }
   slot_error_by_agent_.resize(sim.agents());
   agent_samples_.resize(sim.agents());
+  if (options_.trace)
+    for (std::vector<std::string>& rows : trace_rows_) rows.resize(sim.agents());
   path_length_.assign(sim.agents(), 0.0);
   for (std::size_t i = 0; i < sim.agents(); ++i)
     last_position_.push_back(sim.world().vehicle(i).position);
@@ -132,64 +133,83 @@ void RunRecorder::sample(const Simulation& sim) {
   const std::size_t n = sim.agents();
   mission_.follow_leader(sim);
   const SlotFrame slots(sim, mission_.leader());
+  const bool steady = t >= options_.settle_s;
+  std::vector<std::string>& rows = trace_rows_[filling_];
   // Per agent on the simulation's threads: what depends on agent i alone, and its closest
   // partner j > i (the first one, as a scan in (i, j) order finds it). Then merged in index
   // order below, so every sum, minimum and trace row comes out as a serial loop makes it.
-  sim.parallel_for(n, 4, [&](std::size_t first, std::size_t last) {
-    for (std::size_t i = first; i < last; ++i) {
-      AgentSample& a = agent_samples_[i];
-      const VehicleState& v = w.vehicle(i);
-      const bool crashed = sim.crashed(i);
-      a.slot_error_m = slots.error_m(sim, i);
-      a.clearance_m = w.clearance(v.position);
-      a.min_separation_m = 1e300;
-      a.min_separation_with = 0;
-      a.separation_violations = 0;
-      for (std::size_t j = i + 1; j < n; ++j) {
-        if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
-        const double d = distance(v.position, w.vehicle(j).position);
-        if (d < a.min_separation_m) {
-          a.min_separation_m = d;
-          a.min_separation_with = j;
-        }
-        if (d < sim.scenario().separation_m) ++a.separation_violations;
+  const auto agent = [&](std::size_t i) {
+    AgentSample& a = agent_samples_[i];
+    const VehicleState& v = w.vehicle(i);
+    const bool crashed = sim.crashed(i);
+    a.slot_error_m = slots.error_m(sim, i);
+    a.clearance_m = w.clearance(v.position);
+    a.min_separation_m = 1e300;
+    a.min_separation_with = 0;
+    a.separation_violations = 0;
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
+      const double d = distance(v.position, w.vehicle(j).position);
+      if (d < a.min_separation_m) {
+        a.min_separation_m = d;
+        a.min_separation_with = j;
       }
-      if (options_.trace) {
-        const AgentView& c = sim.agent(i);
-        const fw::ControllerStatus& st = c.status();
-        CsvLine(a.trace_row)
-            .integer(sim.tick())
-            .fixed(t, 3)
-            .integer(i + 1)
-            .fixed(v.position.x, 4)
-            .fixed(v.position.y, 4)
-            .fixed(v.velocity.x, 4)
-            .fixed(v.velocity.y, 4)
-            .fixed(v.heading_rad * 180.0 / M_PI, 3)
-            .integer(static_cast<unsigned>(st.mode))
-            .integer(static_cast<unsigned>(st.role))
-            .integer(static_cast<unsigned>(st.leader))
-            .integer(static_cast<unsigned>(st.slot))
-            .fixed(static_cast<double>(st.setpoint.vx_mps), 4)
-            .fixed(static_cast<double>(st.setpoint.vy_mps), 4)
-            .fixed(a.slot_error_m, 4)
-            .integer(c.diagnostics().rejected_total())
-            .integer(c.diagnostics().tx_refused)
-            .finish();
+      if (d < sim.scenario().separation_m) ++a.separation_violations;
+    }
+    // Agent i's own series: its path, its slot error statistics, its mission figures.
+    path_length_[i] += distance(v.position, last_position_[i]);
+    last_position_[i] = v.position;
+    if (i > 0 && i != mission_.leader() && steady && !crashed)
+      slot_error_by_agent_[i].add(a.slot_error_m);
+    mission_.sample_agent(sim, i, a.slot_error_m);
+    if (options_.trace) {
+      const AgentView& c = sim.agent(i);
+      const fw::ControllerStatus& st = c.status();
+      CsvLine(rows[i])
+          .integer(sim.tick())
+          .fixed(t, 3)
+          .integer(i + 1)
+          .fixed(v.position.x, 4)
+          .fixed(v.position.y, 4)
+          .fixed(v.velocity.x, 4)
+          .fixed(v.velocity.y, 4)
+          .fixed(v.heading_rad * 180.0 / M_PI, 3)
+          .integer(static_cast<unsigned>(st.mode))
+          .integer(static_cast<unsigned>(st.role))
+          .integer(static_cast<unsigned>(st.leader))
+          .integer(static_cast<unsigned>(st.slot))
+          .fixed(static_cast<double>(st.setpoint.vx_mps), 4)
+          .fixed(static_cast<double>(st.setpoint.vy_mps), 4)
+          .fixed(a.slot_error_m, 4)
+          .integer(c.diagnostics().rejected_total())
+          .integer(c.diagnostics().tx_refused)
+          .finish();
+    }
+  };
+  // Ranges 0 .. blocks - 1 are agents, kAgentsPerRange each; the two last ranges write the
+  // tick before's candump lines and trace rows (one file each, so one thread each). The
+  // workers claim from the back: they take the files first and the agents fill in around them.
+  constexpr std::size_t kAgentsPerRange = 4;
+  const std::size_t blocks = (n + kAgentsPerRange - 1) / kAgentsPerRange;
+  sim.parallel_for(blocks + 2, 1, [&](std::size_t first, std::size_t last) {
+    for (std::size_t r = first; r < last; ++r) {
+      if (r == blocks) {
+        write_pending_frames();
+      } else if (r == blocks + 1) {
+        write_pending_rows();
+      } else {
+        for (std::size_t i = r * kAgentsPerRange; i < std::min(n, (r + 1) * kAgentsPerRange); ++i)
+          agent(i);
       }
     }
   });
+  rows_pending_ = options_.trace;
+  filling_ ^= 1u;
   for (std::size_t i = 0; i < n; ++i) {
     const AgentSample& a = agent_samples_[i];
-    const VehicleState& v = w.vehicle(i);
-    path_length_[i] += distance(v.position, last_position_[i]);
-    last_position_[i] = v.position;
     const double err = a.slot_error_m;
     const bool crashed = sim.crashed(i);
-    if (i > 0 && i != mission_.leader() && t >= options_.settle_s && !crashed) {
-      slot_error_.add(err);
-      slot_error_by_agent_[i].add(err);
-    }
+    if (i > 0 && i != mission_.leader() && steady && !crashed) slot_error_.add(err);
     const double clear = a.clearance_m;
     if (crashed) {
       // Nobody controls a crashed agent's vehicle: its clearance is recorded, not held to
@@ -208,16 +228,28 @@ void RunRecorder::sample(const Simulation& sim) {
       min_sep_t_ = t;
     }
     separation_violation_ticks_ += a.separation_violations;
-    if (options_.trace) trace_ << a.trace_row;
   }
   slot_errors_.resize(n);
   for (std::size_t i = 0; i < n; ++i) slot_errors_[i] = agent_samples_[i].slot_error_m;
-  mission_.sample(sim, slot_errors_);
+  mission_.sample_swarm(sim, slot_errors_);
   ++samples_;
 }
 
 void RunRecorder::frames(const std::vector<DeliveredFrame>& delivered) {
-  log_->write(delivered);
+  // Written during the next sample() (or by finish()); kept in order until then.
+  pending_frames_.insert(pending_frames_.end(), delivered.begin(), delivered.end());
+}
+
+void RunRecorder::write_pending_frames() {
+  log_->write(pending_frames_);
+  pending_frames_.clear();
+}
+
+void RunRecorder::write_pending_rows() {
+  if (!rows_pending_) return;
+  for (const std::string& row : trace_rows_[filling_ ^ 1u]) trace_ << row;
+  if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
+  rows_pending_ = false;
 }
 
 std::vector<std::string> recorder_outputs(const RecorderOptions& options) {
@@ -239,15 +271,18 @@ void rename_partial(const std::string& path) {
 }  // namespace
 
 nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std::string& error) {
+  write_pending_frames();
   log_->flush();
   log_.reset();
+  if (!log_file_.close()) throw std::runtime_error("candump log: write failed");
   rename_partial(log_path_);
+  digests_["frames.log"] = log_file_.digest();
   if (options_.trace) {
+    write_pending_rows();
     trace_.flush();
-    if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
-    trace_.close();
-    if (!trace_) throw std::runtime_error(trace_path_ + ": write failed");
+    if (!trace_ || !trace_file_.close()) throw std::runtime_error(trace_path_ + ": write failed");
     rename_partial(trace_path_);
+    digests_["trace.csv"] = trace_file_.digest();
   }
   const Scenario& s = sim.scenario();
   nlohmann::json m;

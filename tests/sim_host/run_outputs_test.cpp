@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "sim_host/hashed_file.hpp"
 #include "sim_host/interrupt.hpp"
 #include "sim_host/run.hpp"
 #include "sim_host/run_outputs.hpp"
@@ -114,6 +115,35 @@ TEST(RunOutputs, ManifestCoversEveryOutput) {
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  }
+}
+
+// The recorder's files digest what they write (the manifest takes those digests): writes
+// smaller and larger than the buffer and across its end give the file the same bytes, and the
+// digest is the file's as read back.
+TEST(RunOutputs, HashedFileDigestsWhatItWrote) {
+  for (const std::size_t buffer : {std::size_t{1}, std::size_t{7}, std::size_t{1} << 16}) {
+    const fs::path p = fs::path(fresh_dir("outputs_hashed")) / "out.txt";
+    HashedFileBuf file(buffer);
+    ASSERT_TRUE(file.open(p.string()));
+    std::ostream out(&file);
+    std::string expected;
+    for (int i = 0; i < 300; ++i) {
+      const std::string piece = std::string(static_cast<std::size_t>(i % 23), 'a' + i % 26) + "\n";
+      out << piece;
+      expected += piece;
+    }
+    const std::string big(100000, 'z');
+    out << big;
+    expected += big;
+    out.put('!');
+    expected += '!';
+    ASSERT_TRUE(out.good());
+    ASSERT_TRUE(file.close());
+    const FileDigest d = file.digest();
+    EXPECT_EQ(slurp(p), expected) << buffer;
+    EXPECT_EQ(d.bytes, expected.size()) << buffer;
+    EXPECT_EQ(d.sha256, sha256_hex(expected)) << buffer;
   }
 }
 

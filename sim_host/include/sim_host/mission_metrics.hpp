@@ -18,7 +18,6 @@
 // entry and exit of the obstacles are the survivors'.
 #include <cstddef>
 #include <cstdint>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <utility>
@@ -48,8 +47,14 @@ class MissionMetrics {
 
   void sample(const Simulation& sim);  // follow_leader(), the slot errors, and sample() below
   // The same with every agent's slot_error_m(sim, i, leader()) already worked out (the
-  // recorder has it).
+  // recorder has it): sample_agent() for every agent, then sample_swarm().
   void sample(const Simulation& sim, std::span<const double> slot_errors_m);
+  // The two halves of that, for a caller that spreads the agents over threads: what concerns
+  // agent i alone (its path, its largest slot error, the distance to the agent it follows),
+  // safe for distinct agents at once after follow_leader(); then, on one thread, what
+  // concerns the whole swarm at this step.
+  void sample_agent(const Simulation& sim, std::size_t i, double slot_error_m);
+  void sample_swarm(const Simulation& sim, std::span<const double> slot_errors_m);
   nlohmann::json json(const Simulation& sim) const;
 
  private:
@@ -70,7 +75,10 @@ class MissionMetrics {
   double after_reform_max_error_ = 0.0;
   double destination_t_ = -1.0;
   double last_t_ = 0.0, dt_ = 0.0;
-  std::map<std::pair<int, int>, StreamingStats> follow_;  // (agent, followed) -> distances
+  // follow_[i]: agent i + 1's distances to each agent it has followed, by that agent's id
+  // (ascending). A flat list per agent (mostly one entry), so agent i's sample touches agent
+  // i's memory only.
+  std::vector<std::vector<std::pair<int, StreamingStats>>> follow_;
   std::vector<double> max_slot_error_;
   std::vector<double> path_;
   std::vector<double> last_x_, last_y_;

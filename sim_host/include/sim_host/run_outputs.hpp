@@ -15,6 +15,7 @@
 // second Ctrl-C) leaves *.partial files and no manifest. tools/swarm_report.py checks the
 // manifest and refuses files that do not match it.
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -61,9 +62,18 @@ std::vector<std::string> remove_earlier_outputs(const std::string& dir, bool liv
 // Writes path.tmp and renames it to path (whole or absent); throws std::runtime_error.
 void write_file_atomically(const std::string& path, const std::string& bytes);
 
+// An output's size and SHA-256 (64 lower-case hex digits), as the manifest lists it.
+struct FileDigest {
+  std::uint64_t bytes = 0;
+  std::string sha256;
+};
+
 // manifest.json in dir: {"format", "run": run, "files": {name: {"bytes", "sha256"}}} for each
-// of `files` that exists (names relative to dir). Throws std::runtime_error.
+// of `files` that exists (names relative to dir). A file named in `written` takes the digest
+// its writer kept of the bytes it wrote (sim_host/hashed_file.hpp) instead of being read back.
+// Throws std::runtime_error.
 void write_manifest(const std::string& dir, const nlohmann::json& run,
-                    const std::vector<std::string>& files);
+                    const std::vector<std::string>& files,
+                    const std::map<std::string, FileDigest>& written = {});
 
 }  // namespace swarm::sim

@@ -3,14 +3,17 @@
 // trace of every agent's state per tick, written as the run goes under temporary names
 // (sim_host/run_outputs.hpp) and renamed when it ends, and at the end a JSON summary of the
 // metrics with the run's identity and how it ended.
+#include <array>
 #include <cstdint>
-#include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "sim_host/candump_log.hpp"
+#include "sim_host/hashed_file.hpp"
 #include "sim_host/mission_metrics.hpp"
 #include "sim_host/run_outputs.hpp"
 #include "sim_host/simulation.hpp"
@@ -43,6 +46,13 @@ class RunRecorder {
   void sample(const Simulation& sim);
   // After finish_tick(): the frames the bus completed in that tick.
   void frames(const std::vector<DeliveredFrame>& delivered);
+  // The files are written one tick behind: a tick's trace rows and candump lines go to their
+  // files (and their digests) during the next sample()'s parallel loop, as two more of its
+  // ranges, so that no thread waits for them; finish() writes the last tick's.
+
+  // After finish(): the size and SHA-256 of frames.log and trace.csv as written, for
+  // write_manifest().
+  const std::map<std::string, FileDigest>& digests() const { return digests_; }
   // Flushes the log and trace and gives them their names, writes metrics.json (its "run":
   // run_record() with `end` and `error`), returns the metrics.
   nlohmann::json finish(const Simulation& sim, RunEnd end = RunEnd::Complete,
@@ -69,15 +79,23 @@ class RunRecorder {
     double min_separation_m = 0.0;            // to the nearest agent j > i (1e300: none)
     std::size_t min_separation_with = 0;      // that j, the first one at that distance
     std::uint64_t separation_violations = 0;  // agents j > i closer than the bound
-    std::string trace_row;                    // its trace.csv line, reused tick after tick
   };
+  void write_pending_frames();  // the frames of the last frames() to frames.log
+  void write_pending_rows();    // the trace rows of the last sample() to trace.csv
   RecorderOptions options_;
   std::vector<AgentSample> agent_samples_;
   std::vector<double> slot_errors_;  // agent_samples_[i].slot_error_m, for the mission metrics
   std::string log_path_, trace_path_, metrics_path_;
+  HashedFileBuf log_file_, trace_file_;
+  std::ostream log_stream_{&log_file_}, trace_{&trace_file_};
   std::unique_ptr<CandumpLogWriter> log_;
-  std::ofstream trace_;
-  std::vector<char> trace_buffer_;
+  std::vector<DeliveredFrame> pending_frames_;  // frames() not yet in frames.log
+  // Two sets of trace rows, one per agent, each reused tick after tick: sample() fills one
+  // while its loop writes the other (the tick before) to trace.csv.
+  std::array<std::vector<std::string>, 2> trace_rows_;
+  std::size_t filling_ = 0;    // the set this sample() fills
+  bool rows_pending_ = false;  // the other set holds rows not yet written
+  std::map<std::string, FileDigest> digests_;
 
   Stat slot_error_;
   std::vector<Stat> slot_error_by_agent_;
