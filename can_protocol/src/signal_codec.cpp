@@ -19,17 +19,82 @@ void store_le(std::uint64_t v, std::array<std::uint8_t, kMaxDlc>& d) {
   for (std::size_t i = 0; i < kMaxDlc; ++i) d[i] = static_cast<std::uint8_t>(v >> (8u * i));
 }
 
-std::int64_t extract(std::uint64_t word, const SignalSpec& s) {
-  const std::uint64_t bits = (word >> s.start_bit) & mask_of(s.length);
-  if (s.is_signed && s.length < 64 && (bits >> (s.length - 1u)) != 0) {
-    return static_cast<std::int64_t>(bits | ~mask_of(s.length));  // sign-extend
-  }
-  return static_cast<std::int64_t>(bits);
-}
-
 bool raw_in_range(const SignalSpec& s, std::int64_t raw) {
   return raw >= s.raw_min() && raw <= s.raw_max();
 }
+
+// What unpack() needs of each message, laid out at compile time from the message set (the one
+// source of truth): per signal the shift, mask, sign fill and raw range of extract() and
+// raw_in_range(), in 32 bytes instead of the spec's hundred (the receive path unpacks every
+// frame of every neighbour); and the message by its type code, so that finding it is one load
+// instead of a walk over the set.
+struct FieldLayout {
+  std::uint64_t mask = 0;
+  std::uint64_t sign_fill = 0;  // ORed in when the sign bit (`sign_bit`) is set; 0 unsigned
+  std::uint64_t sign_bit = 0;
+  std::int64_t raw_min = 0, raw_max = 0;
+  std::uint8_t shift = 0;
+};
+
+struct MessageLayout {
+  std::uint32_t id_base = 0;  // the identifier with sender 0
+  std::uint8_t count = 0;
+  FieldLayout fields[kMaxSignals]{};
+};
+
+constexpr FieldLayout field_layout(const SignalSpec& s) {
+  FieldLayout f;
+  f.mask = mask_of(s.length);
+  f.shift = s.start_bit;
+  if (s.is_signed && s.length < 64) {
+    f.sign_bit = std::uint64_t{1} << (s.length - 1u);
+    f.sign_fill = ~f.mask;
+  }
+  f.raw_min = s.raw_min();
+  f.raw_max = s.raw_max();
+  return f;
+}
+
+struct Layouts {
+  MessageLayout message[kMessageCount]{};
+  std::uint8_t by_type[256]{};  // type code -> index into message + 1; 0 for none
+};
+
+constexpr Layouts make_layouts() {
+  Layouts l;
+  for (std::size_t k = 0; k < kMessageCount; ++k) {
+    const MessageSpec& m = kMessages[k];
+    MessageLayout& ml = l.message[k];
+    ml.id_base = m.id_for(0);
+    ml.count = m.signal_count;
+    for (std::uint8_t i = 0; i < m.signal_count && i < kMaxSignals; ++i)
+      ml.fields[i] = field_layout(m.signals[i]);
+    const std::uint8_t code = static_cast<std::uint8_t>(m.type);
+    if (l.by_type[code] == 0) l.by_type[code] = static_cast<std::uint8_t>(k + 1u);
+  }
+  return l;
+}
+
+constexpr Layouts kLayouts = make_layouts();
+
+// The lookup by type code finds what find_spec_by_id() finds: the first message whose
+// identifier with sender 0 matches, once the reserved bits are known clear.
+constexpr bool layouts_agree() {
+  for (std::uint32_t code = 0; code < 256; ++code) {
+    for (std::uint32_t priority = 0; priority < 8; ++priority) {
+      const std::uint32_t id = (priority << kPriorityShift) | (code << kTypeShift);
+      const MessageSpec* want = find_spec_by_id(id);
+      const std::uint8_t k = kLayouts.by_type[code];
+      const MessageSpec* got =
+          k != 0 && kLayouts.message[k - 1u].id_base == id ? &kMessages[k - 1u] : nullptr;
+      if (want != got) return false;
+    }
+  }
+  for (const MessageSpec& m : kMessages)
+    if (m.signal_count > kMaxSignals) return false;
+  return true;
+}
+static_assert(layouts_agree(), "unpack's layout table disagrees with the message set");
 
 // Round half away from zero: ours, so host and target agree bit for bit.
 std::int64_t round_to_int(float v) {
@@ -95,17 +160,22 @@ Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
   if (!f.extended) return Status::NotExtended;
   if ((f.id & ~kExtendedIdMask) != 0) return Status::UnknownId;
   if (!reserved_bits_clear(f.id)) return Status::ReservedBits;
-  const MessageSpec* m = find_spec_by_id(f.id);
-  if (m == nullptr) return Status::UnknownId;
+  const std::uint8_t k = kLayouts.by_type[type_code_of(f.id)];
+  if (k == 0 || kLayouts.message[k - 1u].id_base != (f.id & ~kNodeIdMask)) return Status::UnknownId;
+  const MessageLayout& m = kLayouts.message[k - 1u];
   if (f.dlc != kDlc) return Status::WrongDlc;
   if (f.data[0] != frame_crc(f.id, f.data)) return Status::BadCrc;
   const std::uint64_t word = load_le(f.data);
   RawSignals r{};
-  for (std::uint8_t i = 0; i < m->signal_count; ++i) {
-    r[i] = extract(word, m->signals[i]);
-    if (!raw_in_range(m->signals[i], r[i])) return Status::OutOfRange;
+  for (std::uint8_t i = 0; i < m.count; ++i) {
+    const FieldLayout& s = m.fields[i];
+    std::uint64_t bits = (word >> s.shift) & s.mask;
+    if ((bits & s.sign_bit) != 0) bits |= s.sign_fill;
+    const auto v = static_cast<std::int64_t>(bits);
+    if (v < s.raw_min || v > s.raw_max) return Status::OutOfRange;
+    r[i] = v;
   }
-  spec = m;
+  spec = &kMessages[k - 1u];
   raw = r;
   return Status::Ok;
 }
