@@ -10,6 +10,7 @@
 #include "can_protocol/status.hpp"
 #include "firmware/formation.hpp"
 #include "sim_host/diagnostics_json.hpp"
+#include "sim_host/fixed_format.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -23,9 +24,10 @@ double round_to(double v, double q) {
   return std::round(v / q) / std::round(1.0 / q);
 }
 
-// One trace.csv line assembled with std::to_chars, which formats a double with a fixed
-// precision exactly as printf("%.Nf") does (C locale) at a fraction of the cost: the trace was
-// the largest share of a whole run.
+// One trace.csv line assembled with std::to_chars and format_fixed (the same characters as
+// to_chars' fixed form, faster: sim_host/fixed_format.hpp), which format a double with a
+// fixed precision exactly as printf("%.Nf") does (C locale) at a fraction of its cost: the
+// trace was the largest share of a whole run.
 class CsvLine {
  public:
   // Appends to `text` (cleared first; its capacity stays, so a reused buffer allocates
@@ -34,9 +36,7 @@ class CsvLine {
   CsvLine& fixed(double v, int precision) {
     // 309 integer digits (DBL_MAX), sign, point and the precision: every double fits.
     char field[352];
-    const auto r =
-        std::to_chars(field, field + sizeof field, v, std::chars_format::fixed, precision);
-    return append(field, r.ptr);
+    return append(field, format_fixed(field, field + sizeof field, v, precision));
   }
   CsvLine& integer(unsigned long long v) {
     char field[24];

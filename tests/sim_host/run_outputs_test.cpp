@@ -3,14 +3,18 @@
 // and a run stopped by a signal ending at a tick boundary with whole files that say so.
 #include <gtest/gtest.h>
 
+#include <charconv>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 
+#include "sim_host/fixed_format.hpp"
 #include "sim_host/hashed_file.hpp"
 #include "sim_host/interrupt.hpp"
 #include "sim_host/run.hpp"
@@ -116,6 +120,46 @@ TEST(RunOutputs, ManifestCoversEveryOutput) {
     EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   }
+}
+
+// The trace's number format against std::to_chars, the oracle: random values of every size
+// the trace holds and far beyond, values a hair either side of every rounding tie, exact ties,
+// signed zeros, tiny and huge values, infinities and NaN, at precisions 0 to 9 (and one beyond,
+// which goes to to_chars).
+TEST(RunOutputs, FixedFormatIsToCharsFixed) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-30, 60);
+  std::vector<double> values = {
+      0.0,      -0.0,      0.5,         1.5,       2.5,    -0.5,
+      1e-300,   -1e-300,   4.9e-324,    1e300,     -1e300, 9.99995,
+      9.99996,  0.00005,   -0.00005,    123.45675, 1e15,   4503599627370496.0,
+      HUGE_VAL, -HUGE_VAL, std::nan("")};
+  for (int i = 0; i < 300000; ++i) values.push_back(unit(rng) * std::ldexp(1.0, exponent(rng)));
+  for (int i = 0; i < 100000; ++i) {
+    // k / 10^p + a few ulps: next to the ties and the carries of 4-digit trace fields.
+    const double tie = (std::floor(unit(rng) * 1e7) + 0.5) / 1e4;
+    double v = tie;
+    for (int k = 0; k < 3; ++k) v = std::nextafter(v, INFINITY);
+    values.push_back(v);
+    v = tie;
+    for (int k = 0; k < 3; ++k) v = std::nextafter(v, -INFINITY);
+    values.push_back(v);
+    values.push_back(tie);
+  }
+  char want[400];
+  char got[400];
+  std::size_t checked = 0;
+  for (const double v : values) {
+    for (int precision = 0; precision <= 10; ++precision) {
+      const auto w =
+          std::to_chars(want, want + sizeof want, v, std::chars_format::fixed, precision);
+      char* g = format_fixed(got, got + sizeof got, v, precision);
+      ASSERT_EQ(std::string(got, g), std::string(want, w.ptr)) << v << " at " << precision;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 5000000u);
 }
 
 // The recorder's files digest what they write (the manifest takes those digests): writes

@@ -1,0 +1,52 @@
+#pragma once
+// A double in fixed notation with `precision` digits after the point, the same characters as
+// std::to_chars(first, last, v, std::chars_format::fixed, precision) (and printf("%.*f") in
+// the C locale), in a fraction of its time for the values a trace holds. The trace's rows are
+// a tenth of a 64-agent run's instructions, most of them in to_chars.
+//
+// How it stays exact: for |v| 10^precision below 2^52 it rounds y = v 10^precision (one
+// rounding, at most half an ulp of y from the exact product) to an integer and prints its
+// digits; that integer is the correctly rounded exact product unless y lies within a few ulps
+// of a half, and those cases (and every other: large values, infinities, NaN, precision above
+// 9) go to std::to_chars.
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+
+namespace swarm::sim {
+
+// Writes into [first, last) and returns the end; the range must hold the result (352 bytes
+// hold any double at precision 9 and below, as for std::to_chars).
+inline char* format_fixed(char* first, char* last, double v, int precision) {
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+  const auto exact = [&] {
+    return std::to_chars(first, last, v, std::chars_format::fixed, precision).ptr;
+  };
+  if (precision < 0 || precision > 9 || !std::isfinite(v)) return exact();
+  const double y = std::fabs(v) * kPow10[precision];       // 10^p is exact: one rounding
+  if (!(y < 4503599627370496.0)) return exact();           // 2^52: y's ulp is below 1
+  const auto truncated = static_cast<std::uint64_t>(y);    // y >= 0: floor(y), exactly
+  const double frac = y - static_cast<double>(truncated);  // exact (Sterbenz)
+  // The exact product is within half an ulp of y (an ulp is at most y 2^-52); a frac more
+  // than four ulps from 0.5 rounds the same.
+  const double margin = y * 0x1p-50 + 0x1p-1074;
+  if (std::fabs(frac - 0.5) <= margin) return exact();
+  std::uint64_t n = truncated + (frac > 0.5 ? 1u : 0u);
+  // Digits from the right: `precision` of them after the point, at least one before it.
+  char digits[24];
+  int count = 0;
+  do {
+    digits[count++] = static_cast<char>('0' + n % 10u);
+    n /= 10u;
+  } while (n != 0);
+  while (count < precision + 1) digits[count++] = '0';
+  char* out = first;
+  if (std::signbit(v)) *out++ = '-';
+  for (int i = count - 1; i >= 0; --i) {
+    *out++ = digits[i];
+    if (i == precision && precision > 0) *out++ = '.';
+  }
+  return out;
+}
+
+}  // namespace swarm::sim
