@@ -36,3 +36,7 @@ add_library(swarm_key_slot STATIC key_slot.cpp)
 target_include_directories(swarm_key_slot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarm_key_slot PUBLIC can_protocol)
 swarm_freestanding(swarm_key_slot)
+
+add_executable(swarm_frame_meter swarm_frame_meter.cpp)
+target_link_libraries(swarm_frame_meter PRIVATE firmware)
+swarm_mcu_image(swarm_frame_meter)

@@ -58,17 +58,34 @@ constexpr std::array<std::uint32_t, 256> kT0 = make_t0();
 static_assert(kT0[0x00] == 0xA56363C6u && kT0[0x01] == 0x847C7CF8u,
               "T-table: 2 S[x] | S[x] << 8 | S[x] << 16 | 3 S[x] << 24");
 
-constexpr std::uint32_t rotl32(std::uint32_t x, unsigned s) {
+// The helpers of the rounds are forced inline: the images are built for size (-Os), where a
+// call per column would cost more than the column itself (docs/MCU.md "Keyed frames").
+[[gnu::always_inline]] constexpr std::uint32_t rotl32(std::uint32_t x, unsigned s) {
   return (x << s) | (x >> (32u - s));
 }
 
-constexpr std::uint32_t byte_of(std::uint32_t w, unsigned row) {
+[[gnu::always_inline]] constexpr std::uint32_t byte_of(std::uint32_t w, unsigned row) {
   return (w >> (8u * row)) & 0xFFu;
 }
 
-std::uint32_t load_le(const std::uint8_t* b) {
-  return static_cast<std::uint32_t>(b[0]) | static_cast<std::uint32_t>(b[1]) << 8u |
-         static_cast<std::uint32_t>(b[2]) << 16u | static_cast<std::uint32_t>(b[3]) << 24u;
+// One output column of a middle round: SubBytes, ShiftRows (row r from column c + r),
+// MixColumns and AddRoundKey.
+[[gnu::always_inline]] inline std::uint32_t column(std::uint32_t a, std::uint32_t b,
+                                                   std::uint32_t c, std::uint32_t d,
+                                                   std::uint32_t k) {
+  return kT0[byte_of(a, 0)] ^ rotl32(kT0[byte_of(b, 1)], 8u) ^ rotl32(kT0[byte_of(c, 2)], 16u) ^
+         rotl32(kT0[byte_of(d, 3)], 24u) ^ k;
+}
+
+// One output column of the last round: SubBytes, ShiftRows, AddRoundKey (no MixColumns).
+[[gnu::always_inline]] inline std::uint32_t last_column(std::uint32_t a, std::uint32_t b,
+                                                        std::uint32_t c, std::uint32_t d,
+                                                        std::uint32_t k) {
+  return (static_cast<std::uint32_t>(kSbox[byte_of(a, 0)]) |
+          static_cast<std::uint32_t>(kSbox[byte_of(b, 1)]) << 8u |
+          static_cast<std::uint32_t>(kSbox[byte_of(c, 2)]) << 16u |
+          static_cast<std::uint32_t>(kSbox[byte_of(d, 3)]) << 24u) ^
+         k;
 }
 
 }  // namespace
@@ -93,22 +110,20 @@ Aes128::Aes128(const AesKey& key) {
       bytes[4 * i + b] = static_cast<std::uint8_t>(bytes[4 * (i - 4) + b] ^ w[b]);
     }
   }
-  for (std::size_t i = 0; i < round_keys_.size(); ++i) round_keys_[i] = load_le(&bytes[4 * i]);
+  for (std::size_t i = 0; i < round_keys_.size(); ++i) round_keys_[i] = le_word(&bytes[4 * i]);
   bytes.fill(0);
 }
 
-AesBlock Aes128::encrypt(const AesBlock& plain) const {
+AesWords Aes128::encrypt_words(const AesWords& plain) const {
   // The state as four column words; ShiftRows picks row r of column c + r.
   const std::uint32_t* rk = round_keys_.data();
-  std::uint32_t c0 = load_le(&plain[0]) ^ rk[0];
-  std::uint32_t c1 = load_le(&plain[4]) ^ rk[1];
-  std::uint32_t c2 = load_le(&plain[8]) ^ rk[2];
-  std::uint32_t c3 = load_le(&plain[12]) ^ rk[3];
-  const auto column = [](std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d,
-                         std::uint32_t k) {
-    return kT0[byte_of(a, 0)] ^ rotl32(kT0[byte_of(b, 1)], 8u) ^ rotl32(kT0[byte_of(c, 2)], 16u) ^
-           rotl32(kT0[byte_of(d, 3)], 24u) ^ k;
-  };
+  std::uint32_t c0 = plain[0] ^ rk[0];
+  std::uint32_t c1 = plain[1] ^ rk[1];
+  std::uint32_t c2 = plain[2] ^ rk[2];
+  std::uint32_t c3 = plain[3] ^ rk[3];
+  // Unrolled even when built for size: no loop counter, no moves between rounds (about 1.7 KiB
+  // of flash).
+#pragma GCC unroll 9
   for (std::size_t round = 1; round < kAes128Rounds; ++round) {
     rk += 4;
     const std::uint32_t n0 = column(c0, c1, c2, c3, rk[0]);
@@ -121,22 +136,24 @@ AesBlock Aes128::encrypt(const AesBlock& plain) const {
     c3 = n3;
   }
   rk += 4;
-  // Last round: SubBytes, ShiftRows, AddRoundKey (no MixColumns).
-  const auto last = [](std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d,
-                       std::uint32_t k) {
-    return (static_cast<std::uint32_t>(kSbox[byte_of(a, 0)]) |
-            static_cast<std::uint32_t>(kSbox[byte_of(b, 1)]) << 8u |
-            static_cast<std::uint32_t>(kSbox[byte_of(c, 2)]) << 16u |
-            static_cast<std::uint32_t>(kSbox[byte_of(d, 3)]) << 24u) ^
-           k;
-  };
-  const std::uint32_t out[4] = {last(c0, c1, c2, c3, rk[0]), last(c1, c2, c3, c0, rk[1]),
-                                last(c2, c3, c0, c1, rk[2]), last(c3, c0, c1, c2, rk[3])};
-  AesBlock s{};
+  return AesWords{last_column(c0, c1, c2, c3, rk[0]), last_column(c1, c2, c3, c0, rk[1]),
+                  last_column(c2, c3, c0, c1, rk[2]), last_column(c3, c0, c1, c2, rk[3])};
+}
+
+AesWords aes_words_of(const AesBlock& block) {
+  return AesWords{le_word(&block[0]), le_word(&block[4]), le_word(&block[8]), le_word(&block[12])};
+}
+
+AesBlock aes_block_of(const AesWords& words) {
+  AesBlock b{};
   for (std::size_t i = 0; i < kAesBlockBytes; ++i) {
-    s[i] = static_cast<std::uint8_t>(out[i / 4] >> (8u * (i % 4)));
+    b[i] = static_cast<std::uint8_t>(words[i / 4] >> (8u * (i % 4)));
   }
-  return s;
+  return b;
+}
+
+AesBlock Aes128::encrypt(const AesBlock& plain) const {
+  return aes_block_of(encrypt_words(aes_words_of(plain)));
 }
 
 }  // namespace swarm::can

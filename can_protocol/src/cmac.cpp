@@ -19,6 +19,7 @@ AesBlock dbl(const AesBlock& in) {
 Cmac::Cmac(const AesKey& key) : cipher_(key) {
   k1_ = dbl(cipher_.encrypt(AesBlock{}));
   k2_ = dbl(k1_);
+  k1_words_ = aes_words_of(k1_);
 }
 
 CmacTag Cmac::tag(const std::uint8_t* bytes, std::size_t n) const {
@@ -49,10 +50,13 @@ CmacTag Cmac::tag(const std::uint8_t* bytes, std::size_t n) const {
 }
 
 CmacTag Cmac::tag_block(const AesBlock& block) const {
-  AesBlock x;
-  for (std::size_t i = 0; i < kAesBlockBytes; ++i)
-    x[i] = static_cast<std::uint8_t>(block[i] ^ k1_[i]);
-  return cipher_.encrypt(x);
+  return aes_block_of(tag_words(aes_words_of(block)));
+}
+
+AesWords Cmac::tag_words(const AesWords& block) const {
+  // The last (and only) block is complete: XOR with K1, one encryption (SP 800-38B 6.2).
+  return cipher_.encrypt_words(AesWords{block[0] ^ k1_words_[0], block[1] ^ k1_words_[1],
+                                        block[2] ^ k1_words_[2], block[3] ^ k1_words_[3]});
 }
 
 bool Cmac::verify(const std::uint8_t* bytes, std::size_t n, const std::uint8_t* truncated,

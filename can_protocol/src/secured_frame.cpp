@@ -3,16 +3,29 @@
 #include <cstddef>
 
 namespace swarm::can {
+namespace {
+
+// The authenticated block as the cipher's column words (aes128.hpp: AesWords): word 0 the
+// identifier (its little-endian bytes), words 1 and 2 the data bytes, word 3 the freshness
+// value's big-endian bytes read little-endian. The bytes are authenticated_block()'s; built
+// as words because a keyed agent does this for every frame it sends or receives.
+[[gnu::always_inline]] inline AesWords authenticated_words(std::uint32_t id,
+                                                           const std::uint8_t* data,
+                                                           std::uint32_t full_freshness) {
+  const std::uint32_t f = full_freshness;
+  return AesWords{id & kExtendedIdMask, le_word(&data[0]), le_word(&data[4]),
+                  (f >> 24u) | ((f >> 8u) & 0xFF00u) | ((f << 8u) & 0xFF0000u) | (f << 24u)};
+}
+
+// The truncated tag as it is sent: the first tag bytes, in the low bytes of the tag's word 0.
+static_assert(kSecuredMacBytes <= 4, "the truncated tag lies within the tag's first word");
+inline constexpr std::uint32_t kTagMask =
+    kSecuredMacBytes == 4 ? 0xFFFFFFFFu : (1u << (8u * kSecuredMacBytes)) - 1u;
+
+}  // namespace
 
 AesBlock authenticated_block(const Frame& classic, std::uint32_t full_freshness) {
-  AesBlock b{};
-  const std::uint32_t id = classic.id & kExtendedIdMask;
-  for (std::size_t i = 0; i < 4; ++i) b[i] = static_cast<std::uint8_t>(id >> (8u * i));
-  for (std::size_t i = 0; i < kMaxDlc; ++i) b[4 + i] = classic.data[i];
-  for (std::size_t i = 0; i < 4; ++i) {
-    b[12 + i] = static_cast<std::uint8_t>(full_freshness >> (8u * (3u - i)));
-  }
-  return b;
+  return aes_block_of(authenticated_words(classic.id, classic.data.data(), full_freshness));
 }
 
 SecuredFrame secure(const Cmac& mac, const Frame& classic, std::uint32_t full_freshness) {
@@ -21,9 +34,11 @@ SecuredFrame secure(const Cmac& mac, const Frame& classic, std::uint32_t full_fr
   for (std::size_t i = 0; i < kMaxDlc; ++i) out.data[i] = classic.data[i];
   out.data[kSecuredFreshnessByte] =
       static_cast<std::uint8_t>(full_freshness & kTruncatedFreshnessMask);
-  const AesBlock block = authenticated_block(classic, full_freshness);
-  const CmacTag tag = mac.tag_block(block);
-  for (std::size_t i = 0; i < kSecuredMacBytes; ++i) out.data[kSecuredMacByte + i] = tag[i];
+  const std::uint32_t tag =
+      mac.tag_words(authenticated_words(classic.id, classic.data.data(), full_freshness))[0];
+  for (std::size_t i = 0; i < kSecuredMacBytes; ++i) {
+    out.data[kSecuredMacByte + i] = static_cast<std::uint8_t>(tag >> (8u * i));
+  }
   return out;
 }
 
@@ -33,17 +48,18 @@ Authenticity authenticate(const Cmac& mac, const SecuredFrame& frame, std::uint3
   const Freshness f = fresh.check(frame.data[kSecuredFreshnessByte], own_tick, fv);
   if (f == Freshness::OutOfWindow) return Authenticity::OutOfWindow;
   if (f == Freshness::Stale) return Authenticity::Stale;
-  Frame c;
-  c.id = frame.id & kExtendedIdMask;
-  c.dlc = kMaxDlc;
-  c.extended = true;
-  for (std::size_t i = 0; i < kMaxDlc; ++i) c.data[i] = frame.data[i];
-  const AesBlock block = authenticated_block(c, fv);
-  if (!mac.verify(block.data(), block.size(), &frame.data[kSecuredMacByte], kSecuredMacBytes)) {
-    return Authenticity::BadMac;
+  const std::uint32_t tag = mac.tag_words(authenticated_words(frame.id, frame.data.data(), fv))[0];
+  std::uint32_t received = 0;
+  for (std::size_t i = 0; i < kSecuredMacBytes; ++i) {
+    received |= static_cast<std::uint32_t>(frame.data[kSecuredMacByte + i]) << (8u * i);
   }
+  // Every tag byte compared, whatever the first difference (as Cmac::verify).
+  if (((tag ^ received) & kTagMask) != 0) return Authenticity::BadMac;
   fresh.accept(fv);
-  classic = c;
+  classic.id = frame.id & kExtendedIdMask;
+  classic.dlc = kMaxDlc;
+  classic.extended = true;
+  for (std::size_t i = 0; i < kMaxDlc; ++i) classic.data[i] = frame.data[i];
   return Authenticity::Authentic;
 }
 

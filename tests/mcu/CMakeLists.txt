@@ -54,6 +54,11 @@ set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 189200
     CACHE STRING "Largest instructions of any step, reference scenario keyed (N = 5)")
 set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 278800
     CACHE STRING "Largest instructions of any step, reference scenario keyed at the maximum N")
+# A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
+# measured at h/wire3 961 (seal), 936 (open), 881 (a rejected open); the bound is the largest
+# plus 3 %.
+set(SWARM_MCU_FRAME_MAX_INSTRUCTIONS 990
+    CACHE STRING "Largest instructions of one keyed frame's seal or open on the Cortex-M4F")
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
 # instructions (measured at h/fast: at most 135 920 for 63 points, in 11 000-unit shares; the
@@ -111,6 +116,7 @@ set(SWARM_MCU_M4F_DIR ${CMAKE_BINARY_DIR}/mcu/cortex-m4f)
 set(SWARM_MCU_M4F_ELF ${SWARM_MCU_M4F_DIR}/images/swarm_fw_pil.elf)
 set(SWARM_MCU_M4F_CANARY ${SWARM_MCU_M4F_DIR}/images/swarm_heap_canary.elf)
 set(SWARM_MCU_M4F_METER ${SWARM_MCU_M4F_DIR}/images/swarm_registration_meter.elf)
+set(SWARM_MCU_M4F_FRAME_METER ${SWARM_MCU_M4F_DIR}/images/swarm_frame_meter.elf)
 ExternalProject_Add(swarm_mcu_cortex_m4f
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${SWARM_MCU_M4F_DIR}
@@ -120,10 +126,11 @@ ExternalProject_Add(swarm_mcu_cortex_m4f
     -DSWARM_MAX_AGENTS=${SWARM_MAX_AGENTS}
     -DSWARM_MCU_BOARD=mps2-an386
   BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR>
-                --target swarm_fw_pil swarm_heap_canary swarm_registration_meter
+                --target swarm_fw_pil swarm_heap_canary swarm_registration_meter swarm_frame_meter
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON
   BUILD_BYPRODUCTS ${SWARM_MCU_M4F_ELF} ${SWARM_MCU_M4F_CANARY} ${SWARM_MCU_M4F_METER}
+                   ${SWARM_MCU_M4F_FRAME_METER}
   USES_TERMINAL_CONFIGURE ON
   USES_TERMINAL_BUILD ON)
 
@@ -256,16 +263,22 @@ add_test(NAME mcu.registration_work_meter
                  --max-step-instructions ${SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS}
                  --report ${CMAKE_CURRENT_BINARY_DIR}/registration_work_meter.md)
 
+add_test(NAME mcu.frame_meter
+         COMMAND ${SWARM_MCU_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/frame_meter.py
+                 --qemu ${SWARM_QEMU_ARM} --machine mps2-an386 --elf ${SWARM_MCU_M4F_FRAME_METER}
+                 --max-frame-instructions ${SWARM_MCU_FRAME_MAX_INSTRUCTIONS}
+                 --report ${CMAKE_CURRENT_BINARY_DIR}/frame_meter.md)
+
 # docs/MCU.md's step-budget and registration tables are what these tests measured
 # (tools/mcu_doc.py writes them; this fails when they are stale).
 add_test(NAME mcu.docs_current
          COMMAND ${SWARM_MCU_PYTHON} ${PROJECT_SOURCE_DIR}/tools/mcu_doc.py
                  --build ${CMAKE_BINARY_DIR} --doc ${PROJECT_SOURCE_DIR}/docs/MCU.md --check)
 set_tests_properties(mcu.docs_current PROPERTIES
-                     DEPENDS "mcu.step_budget;mcu.step_budget_max;mcu.step_budget_keyed;mcu.step_budget_keyed_max;mcu.registration_work_meter")
+                     DEPENDS "mcu.step_budget;mcu.step_budget_max;mcu.step_budget_keyed;mcu.step_budget_keyed_max;mcu.registration_work_meter;mcu.frame_meter")
 
 set_tests_properties(mcu.pil_leader mcu.pil_follower mcu.no_heap_elf mcu.no_heap_elf_catches
                      mcu.image_fits mcu.step_budget mcu.step_budget_max
                      mcu.step_budget_keyed mcu.step_budget_keyed_max
-                     mcu.registration_work_meter mcu.docs_current
+                     mcu.registration_work_meter mcu.frame_meter mcu.docs_current
                      PROPERTIES LABELS mcu TIMEOUT 900)

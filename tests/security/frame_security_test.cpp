@@ -382,5 +382,45 @@ TEST(FrameSecurity, NamesOfEveryResult) {
   }
 }
 
+// The sealed frame's tag is the CMAC of the authenticated block as docs/PROTOCOL.md lays it
+// out, built here byte by byte and tagged by the general multi-block Cmac::tag: an oracle
+// independent of the word-wise path secure()/authenticate() take (can_protocol/secured_frame).
+TEST(FrameSecurity, SealedTagIsTheCmacOfTheDocumentedBlockOnRandomFrames) {
+  std::mt19937 rng(20261217u);
+  for (int trial = 0; trial < 500; ++trial) {
+    can::AesKey key;
+    for (auto& b : key) b = static_cast<std::uint8_t>(rng());
+    const can::Cmac mac(key);
+    can::Frame c;
+    c.id = static_cast<std::uint32_t>(rng()) & can::kExtendedIdMask;
+    c.dlc = can::kMaxDlc;
+    for (auto& b : c.data) b = static_cast<std::uint8_t>(rng());
+    const std::uint32_t fv = static_cast<std::uint32_t>(rng());
+    std::uint8_t block[16];
+    for (int i = 0; i < 4; ++i) block[i] = static_cast<std::uint8_t>(c.id >> (8 * i));
+    for (int i = 0; i < 8; ++i) block[4 + i] = c.data[static_cast<std::size_t>(i)];
+    for (int i = 0; i < 4; ++i) block[12 + i] = static_cast<std::uint8_t>(fv >> (8 * (3 - i)));
+    const can::CmacTag want = mac.tag(block, sizeof block);
+    const can::SecuredFrame s = can::secure(mac, c, fv);
+    for (std::size_t i = 0; i < can::kSecuredMacBytes; ++i) {
+      ASSERT_EQ(s.data[can::kSecuredMacByte + i], want[i]) << "trial " << trial << " byte " << i;
+    }
+    // And it opens at the sender's tick, to the same classic frame; one flipped tag bit fails.
+    can::FreshnessReceiver r;
+    can::Frame out;
+    ASSERT_EQ(can::authenticate(mac, s, can::freshness_tick(fv), r, out),
+              can::Authenticity::Authentic)
+        << "trial " << trial;
+    ASSERT_EQ(out, c);
+    can::SecuredFrame bad = s;
+    bad.data[can::kSecuredMacByte + static_cast<std::size_t>(trial) % can::kSecuredMacBytes] ^=
+        static_cast<std::uint8_t>(1u << (trial % 8));
+    can::FreshnessReceiver fresh;
+    ASSERT_EQ(can::authenticate(mac, bad, can::freshness_tick(fv), fresh, out),
+              can::Authenticity::BadMac)
+        << "trial " << trial;
+  }
+}
+
 }  // namespace
 }  // namespace swarm::fw

@@ -20,11 +20,25 @@ inline constexpr std::size_t kAes128Rounds = 10;
 
 using AesBlock = std::array<std::uint8_t, kAesBlockBytes>;
 using AesKey = std::array<std::uint8_t, kAesKeyBytes>;
+// A block as the rounds hold it: four column words, bytes 4 c .. 4 c + 3 of the block as the
+// little-endian word c (row 0 in the low byte).
+using AesWords = std::array<std::uint32_t, 4>;
+
+// Bytes b[0..3] as a little-endian word.
+[[gnu::always_inline]] constexpr std::uint32_t le_word(const std::uint8_t* b) {
+  return static_cast<std::uint32_t>(b[0]) | static_cast<std::uint32_t>(b[1]) << 8u |
+         static_cast<std::uint32_t>(b[2]) << 16u | static_cast<std::uint32_t>(b[3]) << 24u;
+}
+AesWords aes_words_of(const AesBlock& block);
+AesBlock aes_block_of(const AesWords& words);
 
 class Aes128 {
  public:
   explicit Aes128(const AesKey& key);
   AesBlock encrypt(const AesBlock& plain) const;
+  // The same encryption on the column words (aes_words_of / aes_block_of convert): what a
+  // frame's CMAC uses, without converting to bytes and back.
+  AesWords encrypt_words(const AesWords& plain) const;
 
  private:
   // Round key r, column c is round_keys_[4 r + c]: the column's 4 bytes (rows 0..3) as a

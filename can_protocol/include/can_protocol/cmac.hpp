@@ -22,6 +22,9 @@ class Cmac {
   // The tag of a message of exactly one block (a secured frame's authenticated data): the
   // same value as tag(block, 16), one XOR with K1 and one encryption.
   CmacTag tag_block(const AesBlock& block) const;
+  // The same on the block's column words (aes128.hpp: AesWords), the tag's words out: what a
+  // secured frame uses, with no byte conversion.
+  AesWords tag_words(const AesWords& block) const;
 
   // True when `truncated[0 .. tag_bytes)` equals the first tag_bytes of the tag of the
   // message. Compares every byte whatever the first difference (no early exit on a mismatch).
@@ -37,6 +40,7 @@ class Cmac {
   Aes128 cipher_;
   AesBlock k1_{};
   AesBlock k2_{};
+  AesWords k1_words_{};  // K1 as column words, for tag_words
 };
 
 }  // namespace swarm::can
