@@ -1,6 +1,7 @@
 #include "firmware/agent_controller.hpp"
 
 #include "firmware/held_vehicles.hpp"
+#include "firmware/registration_share.hpp"
 
 namespace swarm::fw {
 
@@ -32,7 +33,9 @@ void AgentController::step() {
   ++diag_.steps;
 
   // Link: the others and the leader's words.
+  const std::uint32_t authentic_before = authentic_frames();
   link_.receive(hal_.can, now, cfg_, swarm_, diag_);
+  step_authentic_frames_ = authentic_frames() - authentic_before;
   link_.update_membership(cfg_.id, now, boot_tick_, cfg_.offline_after_ticks);
   // An agent that hears nobody cannot tell a lost leader from a lost bus: it elects nobody
   // (electing itself would leave every agent leading itself when the bus comes back).
@@ -151,8 +154,15 @@ Announcements AgentController::lead(const SensorFrame& in, const NeighbourView& 
     leader_.take_over(in.fix, swarm_, cfg_);
     ++diag_.leader_take_overs;
   }
-  const LeaderPlan p =
-      leader_.plan(in.fix, in.scan, detection_, others, link_.membership(), swarm_, cfg_);
+  LeaderPlan p;
+  if (step_authentic_frames_ == 0) {
+    p = leader_.plan(in.fix, in.scan, detection_, others, link_.membership(), swarm_, cfg_);
+  } else {
+    // Keyed: the frames' tags were paid out of the registration's share of this step.
+    AgentConfig step_cfg = cfg_;
+    step_cfg.registration_work_per_step = registration_share(cfg_, step_authentic_frames_);
+    p = leader_.plan(in.fix, in.scan, detection_, others, link_.membership(), swarm_, step_cfg);
+  }
   if (p.freeze_registered) link_.freeze_registered();
   diag_.encode_errors += p.tables_rejected;
   if (p.target_valid) status_.target = p.target;

@@ -48,11 +48,13 @@ set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 218000
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
-# provisioned with it): measured at h/wire2 183 680 (N = 5) and 270 680 (N = 64), both the
-# leader, plus 3 %. At 64 the leader is above the 10 % target (docs/MCU.md "Keyed frames").
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 189200
+# provisioned with it): measured at h/wire3 176 600 (N = 5) and 222 000 (N = 64), both the
+# leader. N = 5: that plus 3 %. N = 64: the 10 % target itself (224 000 instructions at CPI
+# 1.5), since the measurement plus 3 % would be above it: the test fails when the keyed budget
+# is broken at the firmware's maximum (docs/MCU.md "Keyed frames").
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 181900
     CACHE STRING "Largest instructions of any step, reference scenario keyed (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 278800
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 224000
     CACHE STRING "Largest instructions of any step, reference scenario keyed at the maximum N")
 # A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
 # measured at h/wire3 961 (seal), 936 (open), 881 (a rejected open); the bound is the largest

@@ -11,6 +11,7 @@
 
 #include "can_protocol/messages.hpp"
 #include "can_protocol/sequence.hpp"
+#include "firmware/registration_share.hpp"
 
 namespace swarm::fw {
 namespace {
@@ -420,6 +421,18 @@ TEST(FrameSecurity, SealedTagIsTheCmacOfTheDocumentedBlockOnRandomFrames) {
               can::Authenticity::BadMac)
         << "trial " << trial;
   }
+}
+
+// The leader's registration share in a keyed step (registration_share.hpp): every authentic frame
+// opened costs kRegistrationWorkPerAuthenticFrame units; never less than one unit.
+TEST(RegistrationShare, AuthenticFramesComeOffTheShareDownToOneUnit) {
+  const AgentConfig c{};
+  EXPECT_EQ(registration_share(c, 0), c.registration_work_per_step) << "classic: the full share";
+  EXPECT_EQ(registration_share(c, 27),
+            c.registration_work_per_step - 27u * kRegistrationWorkPerAuthenticFrame);
+  const std::uint32_t all = c.registration_work_per_step / kRegistrationWorkPerAuthenticFrame;
+  EXPECT_EQ(registration_share(c, all + 1), 1u);
+  EXPECT_EQ(registration_share(c, 0xFFFFFFFFu), 1u) << "no wrap";
 }
 
 }  // namespace

@@ -86,6 +86,12 @@ class AgentController {
   void fly(const SensorFrame& in, const NeighbourView& others, const VelocityRequest& request,
            can::Mode planned);
   float dt_s() const { return static_cast<float>(hal_.clock.tick_period_us()) * 1.0e-6f; }
+  // Keyed frames opened as authentic so far (0 without a key).
+  std::uint32_t authentic_frames() const {
+    return security_ == nullptr
+               ? 0u
+               : security_->counters().opened[static_cast<std::size_t>(OpenResult::Authentic)];
+  }
 
   AgentConfig cfg_;
   hal::Hal hal_;
@@ -96,6 +102,7 @@ class AgentController {
   std::uint32_t trouble_count_ = 0;  // frames rejected plus ours refused, at trouble_tick_
   hal::Tick trouble_tick_ = 0;       // the last step that count grew (from boot: none yet)
   bool had_fix_ = false;  // the localization was valid once (before: Standby, not Failsafe)
+  std::uint32_t step_authentic_frames_ = 0;  // opened this step (registration_share)
   Diagnostics diag_;
   ControllerStatus status_;  // written by step() only, from the stages' results
 
