@@ -5,9 +5,10 @@
 
 The mcu tests write BUILD/tests/mcu/step_budget.md (N = 5, every agent),
 step_budget_max.md (N = the firmware maximum), the same with the swarm key
-(step_budget_keyed.md, step_budget_keyed_max.md) and registration_work_meter.md. This script
-turns them into the tables between `<!-- mcu_doc:NAME begin -->` and `<!-- mcu_doc:NAME end -->`
-in docs/MCU.md (NAME: steps, steps_keyed, registration), each after a line naming the commit the counts were
+(step_budget_keyed.md, step_budget_keyed_max.md), registration_work_meter.md and
+frame_meter.md. This script turns them into the tables between `<!-- mcu_doc:NAME begin -->`
+and `<!-- mcu_doc:NAME end -->` in docs/MCU.md (NAME: steps, steps_keyed, registration,
+frames), each after a line naming the commit the counts were
 measured on. The counts are deterministic (instructions under QEMU -icount), so the doc is
 either current or stale, never noisy.
 
@@ -100,6 +101,18 @@ def registration_block(build: Path) -> str:
     return "\n".join(out)
 
 
+def frames_block(build: Path) -> str:
+    text = read(build, "frame_meter.md")
+    out = ["A keyed frame's pieces (`mcu.frame_meter`, `images/swarm_frame_meter.cpp`, the mean "
+           "of n repetitions):", "",
+           "| piece | what | instructions each |", "|---|---|---:|"]
+    for r in table_rows(text, "piece", "what"):
+        out.append(f"| {r['piece']} | {r['what']} | {grouped(r['instructions each'])} |")
+    if len(out) == 4:
+        raise Failure("frame_meter.md: no table")
+    return "\n".join(out)
+
+
 def provenance(doc: Path) -> str:
     return (f"{PROVENANCE} from the mcu tests' reports, firmware of commit "
             f"{measured_on(ROOT, [doc])}._")
@@ -129,7 +142,8 @@ def main() -> int:
     try:
         blocks = {"steps": steps_block(build),
                   "steps_keyed": steps_block(build, ("step_budget_keyed.md", "step_budget_keyed_max.md")),
-                  "registration": registration_block(build)}
+                  "registration": registration_block(build),
+                  "frames": frames_block(build)}
         stale = []
         for name, body in blocks.items():
             pattern = block_pattern(name)
