@@ -93,9 +93,10 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   // velocity by up to a t, both taken off what is allowed. Inside the separation distance the
   // pair must open up. A neighbour that runs this layer too takes half of the correction
   // (reciprocal, as in ORCA): our velocity towards it may exceed the mean of the two current
-  // velocities by half the allowed closing. (Taking it all, each agent must also flee a
-  // neighbour closing in from behind: in a file of agents the constraints then contradict each
-  // other.) A hovering one (standby, failsafe) does nothing: we take all of it.
+  // velocities by half the allowed closing, but never the neighbour's velocity by more than
+  // the allowed closing (below). (Taking it all always, each agent must also flee a neighbour
+  // closing in from behind: in a file of agents the constraints then contradict each other.)
+  // A hovering one (standby, failsafe) does nothing: we take all of it.
   const float margin = 1.0f;
   const Point own{fix.vx_mps, fix.vy_mps};
   for (std::size_t i = 0; i < n_near; ++i) {
@@ -108,8 +109,14 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
                     : -cfg.separation_gain_per_s * fm::max(0.0f, cfg.separation_m - nb.distance);
     allowed -= cfg.max_accel_mps2 * t;
     const float theirs = nb.velocity.x * n.x + nb.velocity.y * n.y;
-    const float bound =
-        nb.reciprocal ? 0.5f * (own.x * n.x + own.y * n.y + theirs + allowed) : theirs + allowed;
+    // Shared is only the room left: a pair that already closes faster than allowed is not
+    // being corrected by the other half (the other pinned by a wall, hovering in avoidance,
+    // or slower to brake than we assumed), and halving the excess let us close on it to
+    // 2.27 m (the fault campaign's scenes 30, 87, 132). Then we take the whole excess.
+    const float whole = theirs + allowed;
+    const float bound = nb.reciprocal
+                            ? fm::min(0.5f * (own.x * n.x + own.y * n.y + theirs + allowed), whole)
+                            : whole;
     if (bound < cfg.max_speed_mps) safe.add_soft(n, bound);  // else no velocity breaks it
   }
   const VelocityConstraints::Result r = safe.solve(a.velocity, cfg.max_speed_mps);

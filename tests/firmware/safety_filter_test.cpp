@@ -4,6 +4,7 @@
 // bounded by state_stale_after (older states are not used: the neighbour is then held at its
 // last position, at rest).
 #include "firmware/safety_filter.hpp"
+#include "firmware/safe_velocity.hpp"
 
 #include <gtest/gtest.h>
 
@@ -73,4 +74,63 @@ TEST(SafetyFilterAge, TheMarginIsBoundedByTheStaleAge) {
   const float widest = allowed_speed(9.0f, 0.0f, cfg.state_stale_after_ticks - 1u);
   const float held = allowed_speed(9.0f, 0.0f, cfg.state_stale_after_ticks + 1u);
   EXPECT_GE(held, widest - 1e-4f) << "held " << held << " widest " << widest;
+}
+
+// The neighbours' share (firmware/safety_filter.cpp): a neighbour that runs the layer takes
+// half of a correction, but only of the room left. Agent 2 at rest `gap_m` ahead in
+// formation (so it runs the layer: reciprocal); we fly +x at `own_vx` and want 4 m/s.
+namespace {
+
+float commanded_speed(float gap_m, float own_vx) {
+  AgentConfig cfg;
+  cfg.id = 1;
+  cfg.agent_count = 2;
+  cfg.algorithm = Algorithm::SenseAvoid;
+  NeighbourTable table;
+  can::AgentMotion motion;
+  motion.mode = can::Mode::Formation;
+  table.on_pose(2, can::AgentPose{gap_m, 0.0f, 0.0f}, 100);
+  table.on_motion(2, motion, 100);
+  const NeighbourView view{table, 100, cfg.state_stale_after_ticks, kDt};
+  hal::LocalizationFix fix;
+  fix.vx_mps = own_vx;
+  fix.valid = true;
+  hal::RangeScan scan;
+  scan.max_range_m = 30.0f;
+  for (float& r : scan.range_m) r = 30.0f;
+  scan.valid = true;
+  const Detection detection{};
+  SafetyFilter f;
+  const SafeCommand c =
+      f.filter(VelocityRequest{Point{4.0f, 0.0f}, 0.0f, false}, fix, scan, detection, view, 1, cfg);
+  return c.setpoint.vx_mps;
+}
+
+float allowed_closing(float gap_m) {
+  const AgentConfig cfg;
+  return closing_speed_limit(gap_m - cfg.separation_m - 1.0f, 0.5f * cfg.max_accel_mps2, kDt);
+}
+
+}  // namespace
+
+TEST(SafetyFilterShare, AnExcessOfClosingIsTakenWhole) {
+  // 7 m ahead: 3 m of room, allowed about 2.4 m/s. Closing at 4 m/s, halving the excess
+  // commanded 0.5 (4 + allowed), 3.2 m/s, and left the rest to a neighbour that may be
+  // pinned against a wall (the fault campaign's scenes 30, 87, 132): now at most the allowed.
+  const float allowed = allowed_closing(7.0f);
+  ASSERT_GT(allowed, 1.0f);
+  ASSERT_LT(allowed, 3.5f);
+  EXPECT_LE(commanded_speed(7.0f, 4.0f), allowed + 1e-4f);
+  // Inside the separation band (no room) the excess is taken whole too: no creeping.
+  EXPECT_LE(commanded_speed(3.5f, 0.3f), 1e-4f);
+}
+
+TEST(SafetyFilterShare, RoomLeftIsStillShared) {
+  // Closing slower than allowed: half of the room left is ours, as before (to the age
+  // margin of a state heard this tick), well short of taking all of it.
+  const float allowed = allowed_closing(9.0f);
+  const float own = 1.0f;
+  const float v = commanded_speed(9.0f, own);
+  EXPECT_NEAR(v, 0.5f * (own + allowed), 0.05f);
+  EXPECT_LT(v, allowed - 0.5f);
 }
