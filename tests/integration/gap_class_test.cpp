@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -161,3 +162,29 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, GapsInSuccession, testing::ValuesIn(pass_cas
                          [](const testing::TestParamInfo<PassCase>& i) {
                            return std::string(i.param.scenario);
                          });
+
+namespace {
+
+// A look along one wall is no look at the passage (firmware/gap_passage.cpp, `across`): fault
+// campaign scene 170 (tests/integration/data/faults_s00170.toml, 3 agents, an 8.1 m gap, the
+// leader crashed at 25 s before it). Inside the gap, range noise split the left block's inner
+// face into two obstacles with a 1.35 m "gap" between them beside the successor; it matched
+// the latched passage (its centre 3.2 m off the axis, within half the width), so the passage
+// was "too narrow", remembered for the mission, and closed round the successor, which hovered
+// in the gap from 63.6 s to the end (main at 0163831: no destination, V never regained).
+// A look at the passage has one side on each side of its axis.
+TEST(GapPassage, ALookAlongOneWallDoesNotNarrowThePassage) {
+  const auto s = swarm::test::scenario("tests/integration/data/faults_s00170.toml");
+  const auto m = run(s, "gap_s00170", {});
+  const auto& mission = m["mission"];
+  std::printf("s00170: gap exit %s s, V re-formed %s s, destination %s s\n",
+              mission["gap_exit_t_s"].dump().c_str(), mission["reformation_t_s"].dump().c_str(),
+              mission["destination_t_s"].dump().c_str());
+  EXPECT_TRUE(m["safety"]["bounds_kept"].get<bool>());
+  ASSERT_FALSE(mission["gap_exit_t_s"].is_null());
+  ASSERT_FALSE(mission["destination_t_s"].is_null());
+  ASSERT_FALSE(mission["reformation_t_s"].is_null());
+  EXPECT_LT(mission["destination_t_s"].get<double>(), s.duration_s);
+}
+
+}  // namespace
