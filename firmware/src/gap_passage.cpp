@@ -20,20 +20,13 @@ Point unit(Point v) {
 struct WorldGap {
   Point centre;
   Point axis;
-  Point right;  // the sides' nearest points
-  Point left;
 };
 
 WorldGap to_world(const Gap& g, Point here, float heading) {
   const BodyToWorld rotate(heading);
   const Point c = rotate(g.centre);
   const Point edge = rotate(g.left_point.x - g.right_point.x, g.left_point.y - g.right_point.y);
-  const Point r = rotate(g.right_point);
-  const Point l = rotate(g.left_point);
-  return {{here.x + c.x, here.y + c.y},
-          unit({edge.y, -edge.x}),
-          {here.x + r.x, here.y + r.y},
-          {here.x + l.x, here.y + l.y}};
+  return {{here.x + c.x, here.y + c.y}, unit({edge.y, -edge.x})};
 }
 
 // The same passage as `t`: its centre beside t's axis by less than half its width (at least
@@ -49,19 +42,6 @@ bool same_passage(const GapTrack& t, const WorldGap& g, const AgentConfig& cfg) 
          dot(g.axis, t.axis) > 0.7071f;
 }
 
-// A look across the passage `t`: its right side right of t's axis and its left side left of
-// it. A passage lies between its two walls; a range jump along one wall splits that wall into
-// two obstacles with a "gap" between them, both of whose sides are on one side of the axis
-// (fault campaign scene 170: one such look beside the successor, 1.35 m, made the 8.1 m gap it
-// was flying through "too narrow", remembered for good, and closed it round the leader: it
-// hovered in the gap to the end of the run).
-bool across(const GapTrack& t, const WorldGap& g) {
-  auto side = [&](Point p) {
-    return t.axis.x * (p.y - t.centre.y) - t.axis.y * (p.x - t.centre.x);  // > 0: left
-  };
-  return side(g.right) < 0.0f && side(g.left) > 0.0f;
-}
-
 }  // namespace
 
 bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& fix,
@@ -74,7 +54,7 @@ bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& f
     float seen_d = 0.0f;
     for (std::uint8_t k = 0; k < detection.gap_count; ++k) {
       const WorldGap w = to_world(detection.gaps[k], here, fix.heading_rad);
-      if (!same_passage(gap_, w, cfg) || !across(gap_, w)) continue;
+      if (!same_passage(gap_, w, cfg)) continue;
       const float d = fm::hypot(w.centre.x - gap_.centre.x, w.centre.y - gap_.centre.y);
       if (seen == nullptr || d < seen_d) {
         seen = &detection.gaps[k];
@@ -85,7 +65,18 @@ bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& f
     if (seen != nullptr) {
       gap_.centre = seen_world.centre;
       gap_.axis = seen_world.axis;
-      if (seen->exact) gap_.width_m = fm::min(gap_.width_m, seen->width_m);
+      if (seen->exact) {
+        // A look narrower than Safe_dist counts once it is seen kNarrowLooksToRefuse times in
+        // a row (fault campaign scene 170: one scan's split of the left block's inner face
+        // into two obstacles, a 1.35 m "gap" beside the successor inside an 8.1 m gap, made
+        // the passage too narrow, remembered for the mission, and closed the gap round the
+        // leader: it hovered in it to the end of the run).
+        const bool narrow = seen->width_m < cfg.safe_dist_m;
+        gap_.narrow_looks = narrow ? static_cast<std::uint8_t>(gap_.narrow_looks + 1u) : 0u;
+        if (!narrow || gap_.narrow_looks >= kNarrowLooksToRefuse) {
+          gap_.width_m = fm::min(gap_.width_m, seen->width_m);
+        }
+      }
       if (gap_.width_m < cfg.safe_dist_m) {
         remember_narrow_gap(gap_);
         gap_ = GapTrack{};

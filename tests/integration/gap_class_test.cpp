@@ -165,14 +165,15 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, GapsInSuccession, testing::ValuesIn(pass_cas
 
 namespace {
 
-// A look along one wall is no look at the passage (firmware/gap_passage.cpp, `across`): fault
-// campaign scene 170 (tests/integration/data/faults_s00170.toml, 3 agents, an 8.1 m gap, the
-// leader crashed at 25 s before it). Inside the gap, range noise split the left block's inner
-// face into two obstacles with a 1.35 m "gap" between them beside the successor; it matched
-// the latched passage (its centre 3.2 m off the axis, within half the width), so the passage
-// was "too narrow", remembered for the mission, and closed round the successor, which hovered
-// in the gap from 63.6 s to the end (main at 0163831: no destination, V never regained).
-// A look at the passage has one side on each side of its axis.
+// One scan's look along one wall does not refuse the passage (firmware/gap_passage.cpp,
+// kNarrowLooksToRefuse): fault campaign scene 170 (tests/integration/data/faults_s00170.toml,
+// 3 agents, an 8.1 m gap, the leader crashed at 25 s before it). Inside the gap, range noise
+// split the left block's inner face into two obstacles for one scan, with a 1.35 m "gap"
+// between them beside the successor; it matched the latched passage (its centre 3.2 m off the
+// axis, within half the width), so the passage was "too narrow", remembered for the mission,
+// and closed round the successor, which hovered in the gap from 63.6 s to the end (main at
+// 0163831: no destination, V never regained). Now a narrow look refuses a passage only when
+// 3 in a row show it; pillar_behind_gap (NarrowGap.*) still refuses its 3 m ways.
 TEST(GapPassage, ALookAlongOneWallDoesNotNarrowThePassage) {
   const auto s = swarm::test::scenario("tests/integration/data/faults_s00170.toml");
   const auto m = run(s, "gap_s00170", {});

@@ -23,8 +23,14 @@ struct GapTrack {
   Point centre;
   Point axis{1.0f, 0.0f};  // unit, direction of passage
   float width_m = 0.0f;
-  bool passed = false;  // the leader is through
+  bool passed = false;            // the leader is through
+  std::uint8_t narrow_looks = 0;  // looks in a row narrower than Safe_dist (track())
 };
+
+// A look narrower than Safe_dist refuses the latched passage only when this many in a row
+// show it (3 steps, 60 ms at 50 Hz): range noise can split one wall into two obstacles with a
+// "gap" between them for one scan, and one such look refused a passage for good.
+inline constexpr std::uint8_t kNarrowLooksToRefuse = 3;
 
 // Gaps the leader has found narrower than Safe_dist (world frame): a later, coarser look at
 // one of them (from farther, or another angle) never makes it wide enough again. The world
