@@ -65,7 +65,18 @@ bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& f
     if (seen != nullptr) {
       gap_.centre = seen_world.centre;
       gap_.axis = seen_world.axis;
-      if (seen->exact) gap_.width_m = fm::min(gap_.width_m, seen->width_m);
+      if (seen->exact) {
+        // A look narrower than Safe_dist counts once it is seen kNarrowLooksToRefuse times in
+        // a row (fault campaign scene 170: one scan's split of the left block's inner face
+        // into two obstacles, a 1.35 m "gap" beside the successor inside an 8.1 m gap, made
+        // the passage too narrow, remembered for the mission, and closed the gap round the
+        // leader: it hovered in it to the end of the run).
+        const bool narrow = seen->width_m < cfg.safe_dist_m;
+        gap_.narrow_looks = narrow ? static_cast<std::uint8_t>(gap_.narrow_looks + 1u) : 0u;
+        if (!narrow || gap_.narrow_looks >= kNarrowLooksToRefuse) {
+          gap_.width_m = fm::min(gap_.width_m, seen->width_m);
+        }
+      }
       if (gap_.width_m < cfg.safe_dist_m) {
         remember_narrow_gap(gap_);
         gap_ = GapTrack{};
