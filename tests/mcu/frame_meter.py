@@ -9,8 +9,9 @@ takes more instructions than --max-frame-instructions (a regression bound, docs/
 frames"). Exit 0 pass, 1 fail, 2 usage or the image did not run."""
 import argparse
 import re
-import subprocess
 import sys
+
+import qemu_image
 
 LINE = re.compile(r"frame_meter: (.*)")
 WHAT = {
@@ -25,26 +26,12 @@ BOUNDED = ("seal", "open", "open_bad")
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--qemu", required=True)
-    ap.add_argument("--machine", default="mps2-an386")
-    ap.add_argument("--elf", required=True)
-    ap.add_argument("--report", required=True)
+    qemu_image.add_arguments(ap, timeout_s=120)
     ap.add_argument("--max-frame-instructions", type=float, required=True)
-    ap.add_argument("--timeout", type=float, default=120)
     a = ap.parse_args()
 
-    cmd = [a.qemu, "-M", a.machine, "-display", "none", "-monitor", "none", "-serial", "none",
-           "-semihosting-config", "enable=on,target=native", "-icount", "shift=0",
-           "-kernel", a.elf]
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=a.timeout)
-    except (OSError, subprocess.TimeoutExpired) as e:
-        print(f"frame_meter: QEMU did not run: {e}", file=sys.stderr)
-        return 2
-    out = p.stdout + p.stderr
-    print(out, end="")
-    if p.returncode != 0:
-        print(f"frame_meter: the image exited {p.returncode}", file=sys.stderr)
+    out = qemu_image.run(a, "frame_meter")
+    if out is None:
         return 2
 
     head, pieces = None, []

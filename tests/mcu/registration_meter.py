@@ -10,8 +10,9 @@ takes more instructions than stated (--max-step-instructions). Exit 0 pass, 1 fa
 the image did not run."""
 import argparse
 import re
-import subprocess
 import sys
+
+import qemu_image
 
 LINE = re.compile(r"registration_meter: (.*)")
 
@@ -22,28 +23,14 @@ def fields(text):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--qemu", required=True)
-    ap.add_argument("--machine", default="mps2-an386")
-    ap.add_argument("--elf", required=True)
-    ap.add_argument("--report", required=True)
+    qemu_image.add_arguments(ap, timeout_s=300)
     ap.add_argument("--max-instructions-per-unit", type=float, required=True)
     ap.add_argument("--max-step-instructions", type=float, required=True)
     ap.add_argument("--max-agents", type=int, required=True, help="SWARM_MAX_AGENTS of the image")
-    ap.add_argument("--timeout", type=float, default=300)
     a = ap.parse_args()
 
-    cmd = [a.qemu, "-M", a.machine, "-display", "none", "-monitor", "none", "-serial", "none",
-           "-semihosting-config", "enable=on,target=native", "-icount", "shift=0",
-           "-kernel", a.elf]
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=a.timeout)
-    except (OSError, subprocess.TimeoutExpired) as e:
-        print(f"registration_meter: QEMU did not run: {e}", file=sys.stderr)
-        return 2
-    out = p.stdout + p.stderr
-    print(out, end="")
-    if p.returncode != 0:
-        print(f"registration_meter: the image exited {p.returncode}", file=sys.stderr)
+    out = qemu_image.run(a, "registration_meter")
+    if out is None:
         return 2
 
     head, stages, steps = None, [], []
