@@ -16,6 +16,39 @@ Point limit(Point v, float max_speed) {
   return {v.x * k, v.y * k};
 }
 
+// Braking first. The vehicle moves its velocity towards the setpoint at its acceleration
+// limit, along the difference: a command that also turns the velocity a lot leaves little of
+// that acceleration for the braking the neighbours' constraints were planned with (half the
+// vehicle's). When the velocity flown now breaks a neighbour's constraint, the command's change
+// across that neighbour's direction is capped so that the braking towards it gets at least
+// `brake`: a tangential part at most sqrt((accel / brake)^2 - 1) times the braking part.
+// Agent 6 of the fault campaign's scene 791 was commanded 0.6 to 0.9 m/s slower towards agent
+// 4 for 1.4 s and its velocity towards it fell by 0.05 m/s: the change commanded was sideways.
+Point brake_first(Point own, Point command, const VelocityConstraints& safe, float accel,
+                  float brake, float dt) {
+  float worst = 0.0f;
+  Point n{0.0f, 0.0f};
+  for (std::size_t i = 0; i < safe.soft_count(); ++i) {
+    const HalfPlane& h = safe.soft(i);
+    const float over = own.x * h.normal.x + own.y * h.normal.y - h.bound;
+    if (over > worst) {
+      worst = over;
+      n = h.normal;
+    }
+  }
+  const Point d{command.x - own.x, command.y - own.y};
+  if (!(worst > 0.0f) || !(brake > 0.0f) || fm::hypot(d.x, d.y) <= accel * dt) return command;
+  const float along = d.x * n.x + d.y * n.y;  // < 0: braking towards the neighbour
+  if (along >= 0.0f) return command;
+  const Point across{d.x - along * n.x, d.y - along * n.y};
+  const float across_len = fm::hypot(across.x, across.y);
+  const float ratio = accel / brake;
+  const float cap = fm::sqrt(fm::max(0.0f, ratio * ratio - 1.0f)) * -along;
+  if (across_len <= cap) return command;
+  const float k = cap / across_len;
+  return {own.x + along * n.x + k * across.x, own.y + along * n.y + k * across.y};
+}
+
 }  // namespace
 
 SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::LocalizationFix& fix,
@@ -104,9 +137,13 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
     const Point n{nb.offset.x / nb.distance, nb.offset.y / nb.distance};
     const float t = nb.age_s;
     const float room = nb.distance - cfg.separation_m - margin - 0.5f * cfg.max_accel_mps2 * t * t;
+    // Inside the margin a pair that both run the layer may hold (neither closes); one that
+    // does not react, or is only held where it may have stopped (a crashed vehicle's
+    // segment, good to about a metre), is pushed back out to the margin: held at 3.2 m by
+    // the estimate, crashed agent 2 was 2.61 m from agent 6 (fault campaign scene 569).
+    const float inside = nb.reciprocal ? fm::max(0.0f, cfg.separation_m - nb.distance) : -room;
     float allowed =
-        room > 0.0f ? closing_speed_limit(room, brake, dt)
-                    : -cfg.separation_gain_per_s * fm::max(0.0f, cfg.separation_m - nb.distance);
+        room > 0.0f ? closing_speed_limit(room, brake, dt) : -cfg.separation_gain_per_s * inside;
     allowed -= cfg.max_accel_mps2 * t;
     const float theirs = nb.velocity.x * n.x + nb.velocity.y * n.y;
     // Shared is only the room left: a pair that already closes faster than allowed is not
@@ -114,14 +151,26 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
     // or slower to brake than we assumed), and halving the excess let us close on it to
     // 2.27 m (the fault campaign's scenes 30, 87, 132). Then we take the whole excess.
     const float whole = theirs + allowed;
-    const float bound = nb.reciprocal
-                            ? fm::min(0.5f * (own.x * n.x + own.y * n.y + theirs + allowed), whole)
-                            : whole;
+    float bound = nb.reciprocal
+                      ? fm::min(0.5f * (own.x * n.x + own.y * n.y + theirs + allowed), whole)
+                      : whole;
+    // Behind one that moves away, the room its motion makes is only its braking distance:
+    // it may stop (pinned by a wall, braking for its own neighbour) at up to the vehicle's
+    // acceleration, while we plan to brake at half of it. Our own velocity towards it stays
+    // what can still stop short of where it would stop (the following-distance rule of
+    // Responsibility-Sensitive Safety, Shalev-Shwartz et al. 2017): crediting its velocity
+    // whole, followers ran into a leader that came to a stop at a wall, to 2.01 m (the fault
+    // campaign's 8 runs of that kind, docs/ALGORITHM.md "Separation under frame loss").
+    const float receding = fm::max(0.0f, theirs - cfg.max_accel_mps2 * t);
+    if (receding > 0.0f) {
+      const float stop_room = room + 0.5f * receding * receding / cfg.max_accel_mps2;
+      bound = fm::min(bound, closing_speed_limit(stop_room, brake, dt));
+    }
     if (bound < cfg.max_speed_mps) safe.add_soft(n, bound);  // else no velocity breaks it
   }
   const VelocityConstraints::Result r = safe.solve(a.velocity, cfg.max_speed_mps);
   out.infeasible = !r.feasible;
-  v = r.velocity;
+  v = brake_first(own, r.velocity, safe, cfg.max_accel_mps2, brake, dt);
   const float speed = fm::hypot(v.x, v.y);
   const bool along = speed > 0.2f && !(request.hold_heading && !out.avoiding);
   out.setpoint = {v.x, v.y, along ? fm::atan2(v.y, v.x) : request.heading_if_slow};

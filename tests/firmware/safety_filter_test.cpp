@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 using namespace swarm;
 using namespace swarm::fw;
 
@@ -15,9 +18,10 @@ namespace {
 
 constexpr float kDt = 0.02f;
 
-// Agent 1 at the origin flying +x at 4 m/s towards agent 2, which hovers (or moves) ahead;
-// agent 2's pose and motion heard at tick 100, the filter asked at tick 100 + age_ticks.
-float allowed_speed(float gap_m, float their_vx, hal::Tick age_ticks) {
+// Agent 1 at the origin flying `own` and wanting `want`; agent 2 `gap_m` ahead on +x moving
+// at `their_vx` along x in `mode`, its pose and motion heard at tick 100, the filter asked at
+// tick 100 + age_ticks. Returns the setpoint's velocity.
+Point fly(Point own, Point want, float gap_m, float their_vx, can::Mode mode, hal::Tick age_ticks) {
   AgentConfig cfg;
   cfg.id = 1;
   cfg.agent_count = 2;
@@ -25,12 +29,13 @@ float allowed_speed(float gap_m, float their_vx, hal::Tick age_ticks) {
   NeighbourTable table;
   can::AgentMotion motion;
   motion.vx_mps = their_vx;
-  motion.mode = can::Mode::Formation;
+  motion.mode = mode;
   table.on_pose(2, can::AgentPose{gap_m, 0.0f, 0.0f}, 100);
   table.on_motion(2, motion, 100);
   const NeighbourView view{table, 100 + age_ticks, cfg.state_stale_after_ticks, kDt};
   hal::LocalizationFix fix;
-  fix.vx_mps = 4.0f;
+  fix.vx_mps = own.x;
+  fix.vy_mps = own.y;
   fix.valid = true;
   hal::RangeScan scan;
   scan.max_range_m = 30.0f;
@@ -39,8 +44,13 @@ float allowed_speed(float gap_m, float their_vx, hal::Tick age_ticks) {
   const Detection detection{};
   SafetyFilter f;
   const SafeCommand c =
-      f.filter(VelocityRequest{Point{4.0f, 0.0f}, 0.0f, false}, fix, scan, detection, view, 1, cfg);
-  return c.setpoint.vx_mps;
+      f.filter(VelocityRequest{want, 0.0f, false}, fix, scan, detection, view, 1, cfg);
+  return {c.setpoint.vx_mps, c.setpoint.vy_mps};
+}
+
+// Flying +x at 4 m/s towards agent 2, which hovers (or moves) ahead.
+float allowed_speed(float gap_m, float their_vx, hal::Tick age_ticks) {
+  return fly({4.0f, 0.0f}, {4.0f, 0.0f}, gap_m, their_vx, can::Mode::Formation, age_ticks).x;
 }
 
 }  // namespace
@@ -82,28 +92,7 @@ TEST(SafetyFilterAge, TheMarginIsBoundedByTheStaleAge) {
 namespace {
 
 float commanded_speed(float gap_m, float own_vx) {
-  AgentConfig cfg;
-  cfg.id = 1;
-  cfg.agent_count = 2;
-  cfg.algorithm = Algorithm::SenseAvoid;
-  NeighbourTable table;
-  can::AgentMotion motion;
-  motion.mode = can::Mode::Formation;
-  table.on_pose(2, can::AgentPose{gap_m, 0.0f, 0.0f}, 100);
-  table.on_motion(2, motion, 100);
-  const NeighbourView view{table, 100, cfg.state_stale_after_ticks, kDt};
-  hal::LocalizationFix fix;
-  fix.vx_mps = own_vx;
-  fix.valid = true;
-  hal::RangeScan scan;
-  scan.max_range_m = 30.0f;
-  for (float& r : scan.range_m) r = 30.0f;
-  scan.valid = true;
-  const Detection detection{};
-  SafetyFilter f;
-  const SafeCommand c =
-      f.filter(VelocityRequest{Point{4.0f, 0.0f}, 0.0f, false}, fix, scan, detection, view, 1, cfg);
-  return c.setpoint.vx_mps;
+  return fly({own_vx, 0.0f}, {4.0f, 0.0f}, gap_m, 0.0f, can::Mode::Formation, 0).x;
 }
 
 float allowed_closing(float gap_m) {
@@ -133,4 +122,108 @@ TEST(SafetyFilterShare, RoomLeftIsStillShared) {
   const float v = commanded_speed(9.0f, own);
   EXPECT_NEAR(v, 0.5f * (own + allowed), 0.05f);
   EXPECT_LT(v, allowed - 0.5f);
+}
+
+// Behind a neighbour that moves away (firmware/safety_filter.cpp, the following-distance
+// rule): its velocity buys only its braking distance. Agent 2 `gap_m` ahead in formation,
+// moving away at `their_vx`; we fly +x at `own_vx` and want 4 m/s. `mode` Standby makes it a
+// neighbour that does not react.
+namespace {
+
+float commanded_behind(float gap_m, float their_vx, float own_vx, can::Mode mode) {
+  return fly({own_vx, 0.0f}, {4.0f, 0.0f}, gap_m, their_vx, mode, 0).x;
+}
+
+// The oracle: both fly on for one tick (our command takes effect from the next one), then
+// the neighbour brakes at the vehicle's full acceleration to a stop while we brake at the
+// half we plan with, integrated in small steps. Returns the smallest gap.
+float smallest_gap_if_it_stops(float gap_m, float their_v, float our_v) {
+  const AgentConfig cfg;
+  const double dt = 1.0e-4;
+  double gap = gap_m, theirs = their_v, ours = our_v, smallest = gap;
+  for (double t = 0.0; t < 30.0 && (ours > 0.0 || theirs > 0.0); t += dt) {
+    if (t >= kDt) {
+      theirs = std::max(0.0, theirs - cfg.max_accel_mps2 * dt);
+      ours = std::max(0.0, ours - 0.5 * cfg.max_accel_mps2 * dt);
+    }
+    gap += (theirs - ours) * dt;
+    smallest = std::min(smallest, gap);
+  }
+  return static_cast<float>(smallest);
+}
+
+}  // namespace
+
+TEST(SafetyFilterFollowing, ANeighbourMovingAwayBuysOnlyItsBrakingDistance) {
+  // 7 m behind one moving away at 2 m/s, flying 4 m/s: on e310276 its velocity was credited
+  // whole (2 m/s plus the allowed closing) and we kept 4 m/s; had it stopped at a wall we
+  // would have come to 0.7 m of it (the fault campaign's scenes 586, 703, 577 ...).
+  const AgentConfig cfg;
+  const float v = commanded_behind(7.0f, 2.0f, 4.0f, can::Mode::Formation);
+  EXPECT_LT(v, 3.0f) << v;
+  EXPECT_LT(smallest_gap_if_it_stops(7.0f, 2.0f, 4.0f), cfg.separation_m);  // the oracle sees it
+  // Flying what it commands, we stop short of the separation plus the margin.
+  EXPECT_GE(smallest_gap_if_it_stops(7.0f, 2.0f, v), cfg.separation_m + 1.0f - 0.05f) << v;
+  // Over a range of gaps and speeds, the command keeps the separation should it stop.
+  for (float gap = 5.0f; gap <= 20.0f; gap += 1.5f) {
+    for (float theirs = 0.5f; theirs <= 4.0f; theirs += 0.5f) {
+      const float c = commanded_behind(gap, theirs, 4.0f, can::Mode::Formation);
+      EXPECT_GE(smallest_gap_if_it_stops(gap, theirs, c), cfg.separation_m)
+          << "gap " << gap << " theirs " << theirs << " commanded " << c;
+    }
+  }
+  // Far behind, it costs nothing: 25 m back we still fly the 4 m/s we want.
+  EXPECT_NEAR(commanded_behind(25.0f, 2.0f, 4.0f, can::Mode::Formation), 4.0f, 1e-3f);
+}
+
+TEST(SafetyFilterFollowing, OneThatDoesNotReactIsKeptAtTheMargin) {
+  // 3.5 m from a neighbour hovering in standby (or a crashed one held where it stopped),
+  // at rest: inside the 1 m margin we move back out to it (e310276 held still, anywhere
+  // between 3 and 4 m: scene 569's 3.17 m held was 2.61 m real). Two that both run the
+  // layer may still hold there.
+  const AgentConfig cfg;
+  const float back = commanded_behind(3.5f, 0.0f, 0.0f, can::Mode::Standby);
+  EXPECT_LT(back, -0.5f * cfg.separation_gain_per_s * 0.5f) << back;
+  EXPECT_GT(commanded_behind(3.5f, 0.0f, 0.0f, can::Mode::Formation), -0.1f);
+}
+
+// Braking first (firmware/safety_filter.cpp): when the velocity flown breaks a neighbour's
+// constraint, the command's change across the neighbour's direction leaves the braking
+// towards it at least the half acceleration it was planned with. Agent 2 at rest 5 m ahead
+// (+x); we fly `own` and want `want`, sideways.
+namespace {
+
+Point command_with(Point own, Point want) {
+  return fly(own, want, 5.0f, 0.0f, can::Mode::Formation, 0);
+}
+
+// One step of the vehicle (the simulator's plant, sim_host World::integrate): the velocity
+// moves towards the setpoint by at most a dt.
+Point plant_step(Point v, Point setpoint, float accel) {
+  const float dx = setpoint.x - v.x, dy = setpoint.y - v.y;
+  const float len = std::sqrt(dx * dx + dy * dy);
+  const float k = len > accel * kDt ? accel * kDt / len : 1.0f;
+  return {v.x + k * dx, v.y + k * dy};
+}
+
+}  // namespace
+
+TEST(SafetyFilterBraking, ASidewaysCommandStillBrakesTowardsTheNeighbour) {
+  // 2 m/s towards it at 5 m (1 m of room: about 1.2 m/s allowed), asked to go 4 m/s sideways.
+  // On e310276 the command was the sideways velocity itself; the vehicle's change went mostly
+  // sideways and the braking towards it was 0.67 m/s^2 where 0.75 was planned (scene 791:
+  // commanded 0.6 to 0.9 m/s slower towards agent 4 for 1.4 s, flown 0.05 m/s slower).
+  const AgentConfig cfg;
+  for (const Point own : {Point{2.0f, 0.0f}, Point{2.0f, -1.0f}, Point{1.6f, 1.0f}}) {
+    const Point want{0.0f, 4.0f};
+    const Point sp = command_with(own, want);
+    const Point next = plant_step(own, sp, cfg.max_accel_mps2);
+    const float braked = (own.x - next.x) / kDt;  // towards +x, m/s^2
+    EXPECT_GE(braked, 0.5f * cfg.max_accel_mps2 * 0.999f)
+        << "own " << own.x << "," << own.y << " setpoint " << sp.x << "," << sp.y;
+    EXPECT_GT(sp.y, own.y) << "it still turns towards the way it wants";
+  }
+  // Within the constraint, nothing changes: the sideways command is flown as asked.
+  const Point free = command_with(Point{0.5f, 0.0f}, Point{0.0f, 4.0f});
+  EXPECT_NEAR(free.y, 4.0f, 1e-3f);
 }
