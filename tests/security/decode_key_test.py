@@ -3,7 +3,9 @@
 every frame's verdict (authentic, stale, out_of_window, bad_mac; none for a classic frame of a
 secured message) against what the writer says a keyed receiver must see; the same log without
 a key (unverified) and with another key (nothing authentic, a warning); bad key files (exit 2,
-a message naming --key, never the file's bytes); the key never in any output.
+a message naming --key, never the file's bytes); the key never in any output. And a lockstep
+capture (write_secured_log --lockstep: Sync frames, wall-clock timestamps that stall and race):
+freshness judged in the Sync frames' ticks, whatever the timestamps and --step-ms say.
 
 Exit status 0 when all holds, 1 otherwise."""
 
@@ -114,6 +116,26 @@ def main():
         r = run([args.decoder, "--key", path, log])
         if r.returncode != 2 or "--key" not in r.stderr:
             errors.append(f"{path}: exit {r.returncode}, stderr {r.stderr!r}")
+    # A lockstep capture: the tick is the latest Sync's, never moved on by the timestamps, so
+    # the verdicts are the same for any --step-ms (which only logs without Sync frames use).
+    ls_log, ls_expected = w("lockstep.log"), w("lockstep.expected")
+    r = run([args.writer, "--lockstep", KEY, ls_log, ls_expected])
+    if r.returncode != 0:
+        errors.append(f"write_secured_log --lockstep: {r.returncode} {r.stderr}")
+    else:
+        ls_want = open(ls_expected).read().split()
+        for step in ("20", "1", "255"):
+            r = run([args.decoder, "--json", "--key", key, "--step-ms", step, ls_log])
+            recs = [json.loads(x) for x in r.stdout.splitlines() if x]
+            if r.returncode != 0 or len(recs) != len(ls_want):
+                errors.append(f"lockstep --step-ms {step}: exit {r.returncode}, {len(recs)} records for {len(ls_want)} lines")
+            for rec, verdict in zip(recs, ls_want):
+                if rec.get("auth", "-") != verdict:
+                    errors.append(f"lockstep --step-ms {step}: line {rec['line']}: auth {rec.get('auth', '-')}, expected {verdict}")
+        for v in ("authentic", "stale", "out_of_window", "bad_mac"):
+            if v not in ls_want:
+                errors.append(f"the lockstep log has no frame whose verdict is {v}")
+
     r = run([args.decoder, "--help"])
     if "--key" not in r.stdout or KEY in r.stdout:
         errors.append("--help does not document --key")

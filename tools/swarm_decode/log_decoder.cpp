@@ -36,7 +36,7 @@ void LogDecoder::line(std::string_view text, std::uint64_t full_length, std::str
   ++frames_;
   DecodeResult r = decode_record(rec);
   if (r.spec != nullptr && r.spec->type == swarm::can::MessageType::Sync && verifier_) {
-    verifier_->on_sync(rec, static_cast<std::uint32_t>(r.raw[2]));
+    verifier_->on_sync(static_cast<std::uint32_t>(r.raw[2]));
   }
   if (r.secured_fd) {
     r.auth = verifier_ ? verifier_->check(rec) : "unverified";

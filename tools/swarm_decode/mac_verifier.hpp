@@ -1,8 +1,16 @@
 #pragma once
 // swarm_decode --key: checks the MAC and freshness of the secured frames of a candump log as a
 // receiver on the bus would (can_protocol/secured_frame.hpp), with one freshness receiver per
-// sender and message. The receiver's own tick comes from the latest Sync frame (hosted-nodes
-// logs carry the lockstep tick), else from the frame's timestamp: tick = (t - origin) / step.
+// sender and message. The receiver's own tick, in ticks of the fixed step, comes from the log
+// itself, never from the wall clock:
+//
+//   - a log with Sync frames (a candump capture of hosted nodes): the tick of the latest Sync.
+//     The lockstep master sends SYNC(k), then the frames its bus model completed in tick k, so
+//     every frame between SYNC(k) and SYNC(k+1) was sent in tick k or before; the capture's
+//     timestamps (wall-clock time, which under load runs many ticks ahead of the lockstep, or
+//     behind it at full speed) are not used, and a line without one is judged too;
+//   - a log without Sync frames (the simulator's frames.log, whose timestamps are simulated
+//     time): tick = (t - origin) / step, rounded to the nearest tick.
 #include <cstdint>
 #include <map>
 #include <string>
@@ -18,8 +26,8 @@ class MacVerifier {
   MacVerifier(const swarm::can::AesKey& key, std::uint32_t step_ms, std::uint64_t origin_us)
       : mac_(key), step_us_(step_ms * 1000ull), origin_us_(origin_us) {}
 
-  // A Sync frame's tick, at the record's time: the clock of every later frame.
-  void on_sync(const CandumpRecord& rec, std::uint32_t tick);
+  // A Sync frame's tick: the clock of every later frame.
+  void on_sync(std::uint32_t tick);
 
   // The verdict on a secured CAN FD frame (12 bytes, its block decoded): "authentic",
   // "stale", "out_of_window", "bad_mac", or "no_time" when the record has no timestamp and no
@@ -34,7 +42,6 @@ class MacVerifier {
   std::uint64_t origin_us_;
   bool synced_ = false;
   std::uint32_t sync_tick_ = 0;
-  std::uint64_t sync_t_us_ = 0;
   std::map<std::uint32_t, swarm::can::FreshnessReceiver> fresh_;  // by identifier
 };
 

@@ -59,8 +59,10 @@ int main(int argc, char** argv) {
       ->option_text("FILE")
       ->check(swarm::cli::non_empty());
   app.add_option("--step-ms", step_ms,
-                 "With --key: length of the senders' tick in ms (freshness is tick based; the "
-                 "latest Sync frame, when the log has them, gives the tick itself)")
+                 "With --key, for logs without Sync frames: length of the senders' tick in ms; "
+                 "a frame's tick is (timestamp - origin) / step (freshness is tick based). In "
+                 "a log with Sync frames the latest Sync gives the tick and timestamps are not "
+                 "used")
       ->option_text("MS")
       ->check(CLI::Range(1, 255));
   app.add_option("--tick-origin", origin_s,
