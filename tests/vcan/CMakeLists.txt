@@ -19,11 +19,11 @@ add_executable(vcan_port_test vcan_port_test.cpp)
 target_link_libraries(vcan_port_test PRIVATE hal_linux can_protocol GTest::gtest_main)
 swarm_host(vcan_port_test)
 add_executable(attack_frames attack_frames.cpp)
-target_link_libraries(attack_frames PRIVATE can_protocol)
+target_link_libraries(attack_frames PRIVATE can_protocol candump_format)
 swarm_host(attack_frames)
-add_executable(live_attacker live_attacker.cpp)
-target_link_libraries(live_attacker PRIVATE hal_linux can_protocol)
-swarm_host(live_attacker)
+add_executable(preempt_filter preempt_filter.cpp)
+target_link_libraries(preempt_filter PRIVATE can_protocol candump_format)
+swarm_host(preempt_filter)
 
 # The reference flight of the hosted-nodes check: the DFRPSR paper's run.
 set(SWARM_VCAN_REFERENCE ${PROJECT_SOURCE_DIR}/scenarios/paper.toml CACHE FILEPATH

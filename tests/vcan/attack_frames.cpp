@@ -2,10 +2,15 @@
 // Built from the message set, so the "valid but wrong" ones carry correct CRCs.
 //
 //   attack_frames                          the bad classic frames below (vcan.bad_input)
-//   attack_frames attacks classic|secured  issue 12's forgeries (attack_set.hpp) in cansend
-//                                          form (CAN FD: ID##<flags><data>), for a user to
-//                                          send by hand; vcan.secured_attacks sends them with
-//                                          live_attacker, which reacts to the bus at once
+//   attack_frames attacks classic|secured  issue 12's blind forgeries (attack_set.hpp), one
+//                                          per line as NAME and cansend's form (CAN FD:
+//                                          ID##<flags><data>)
+//   attack_frames attacks classic|secured --candump-log IFACE
+//                                          the same frames as a timed `candump -L` log on
+//                                          IFACE, for `canplayer -I FILE` (vcan.secured_attacks):
+//                                          the ReshapeCommands at 0 s, the SlotAssignment
+//                                          tables from 1 s, a leader claim (AgentMotion, then
+//                                          AgentPose 5 ms later) every 0.2 s from 2 s to 3.8 s
 //
 //   unknown_id     our identifier space, a message type that does not exist
 //   not_extended   an 11-bit frame
@@ -23,6 +28,7 @@
 #include "attack_set.hpp"
 #include "can_protocol/message_set.hpp"
 #include "can_protocol/messages.hpp"
+#include "candump_format.hpp"
 
 namespace {
 
@@ -43,6 +49,18 @@ void print(const char* name, const swarm::can::Frame& f) {
   std::printf("\n");
 }
 
+// When canplayer sends each forgery, in microseconds from the start of the log.
+std::uint64_t send_time_us(const std::string& name) {
+  unsigned e = 0, a = 0, k = 0;
+  if (std::sscanf(name.c_str(), "reshape_e%u", &e) == 1) return 10000ull * e;
+  if (std::sscanf(name.c_str(), "slots_e%u_%u", &e, &a) == 2)
+    return 1000000ull + 10000ull * (e * 5 + a - 1);
+  if (std::sscanf(name.c_str(), "claim_pose_%u", &k) == 1)
+    return 2000000ull + 200000ull * (k - 1) + 5000;
+  if (std::sscanf(name.c_str(), "claim_%u", &k) == 1) return 2000000ull + 200000ull * (k - 1);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -54,8 +72,20 @@ int main(int argc, char** argv) {
     for (const auto& [name, w] : frames) print_wire(name, w);
     return 0;
   }
+  if (argc == 5 && std::strcmp(argv[1], "attacks") == 0 &&
+      (std::strcmp(argv[2], "classic") == 0 || std::strcmp(argv[2], "secured") == 0) &&
+      std::strcmp(argv[3], "--candump-log") == 0) {
+    swarm::attack::Named frames;
+    if (!swarm::attack::forgeries(std::strcmp(argv[2], "secured") == 0, frames)) return 1;
+    for (const auto& [name, w] : frames) {
+      const std::uint8_t flags = w.fd ? swarm::tools::kFdFlagBrs : 0;
+      std::printf("%s\n",
+                  swarm::tools::format_candump_line(send_time_us(name), argv[4], w, flags).c_str());
+    }
+    return 0;
+  }
   if (argc != 1) {
-    std::fprintf(stderr, "usage: attack_frames [attacks classic|secured]\n");
+    std::fprintf(stderr, "usage: attack_frames [attacks classic|secured [--candump-log IFACE]]\n");
     return 2;
   }
   Frame pose;

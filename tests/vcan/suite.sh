@@ -20,7 +20,7 @@ SIM=$BUILD/sim_host/swarm_sim
 NODE=$BUILD/sim_host/swarm_node
 PORT_TEST=$BUILD/tests/vcan/vcan_port_test
 ATTACK=$BUILD/tests/vcan/attack_frames
-ATTACKER=$BUILD/tests/vcan/live_attacker
+PREEMPT=$BUILD/tests/vcan/preempt_filter
 V5=$SRC/scenarios/v_flight_5.toml
 SEC5=$SRC/scenarios/secured_v_flight_5.toml
 KEY=$SRC/scenarios/keys/test_swarm.key
@@ -333,11 +333,10 @@ check_secured_hosted() {
   fd_frames=$(grep -c '##' "$d/capture.frames")
   [ "$fd_frames" -eq "$n" ] || fail "$fd_frames of the $n frames on vcan2 are CAN FD" || return 1
   awk '$3 !~ /^7FF#/' "$d/capture.log" >"$d/capture.swarm.log"
-  # swarm_decode takes the tick from the latest Sync and moves it on by the wall-clock time
-  # since (--step-ms). In a lockstep capture every frame after SYNC(k) was sent in tick k, but
-  # under load a step took longer than 4 ticks of 20 ms (2 of 4200 frames out of the window
-  # once): its longest step, 255 ms, keeps the tick at the Sync's for 1.1 s of wall-clock time.
-  timeout 120 "$DECODE" --key "$KEY" --step-ms 255 --summary "$d/capture.swarm.log" >"$d/decoded.txt" 2>"$d/decode_summary.txt" ||
+  # swarm_decode takes each frame's tick from the latest Sync before it (the lockstep tick),
+  # not from candump's wall-clock timestamps, so load cannot push a genuine frame out of the
+  # window.
+  timeout 120 "$DECODE" --key "$KEY" --summary "$d/capture.swarm.log" >"$d/decoded.txt" 2>"$d/decode_summary.txt" ||
     fail "swarm_decode --key: exit $?" || return 1
   grep -q "auth authentic: $n\$" "$d/decode_summary.txt" ||
     fail "swarm_decode --key did not mark all $n frames authentic: $(grep auth "$d/decode_summary.txt" | tr '\n' ' ')" || return 1
@@ -352,36 +351,78 @@ check_secured_hosted() {
   echo "the key is in no output file of the run, nor in the capture"
 }
 
-# Issue 12's attacks on vcan against keyed hosted nodes: forged ReshapeCommands, a forged
-# SlotAssignment table, forged leader claims, counter pre-emption of the leader's poses and the
-# replay of a recorded genuine frame, sent by live_attacker (one process on the interface that
-# hears the bus and reacts at once: cansend costs about 0.2 s a frame inside user-mode Linux,
-# too slow to pre-empt; `attack_frames attacks secured` prints the blind ones for cansend).
-# Every attack frame is rejected and counted by reason in each node's security counters, and
-# the swarm's trace equals the unattacked keyed run's. The same attacks as classic frames
-# against the unkeyed swarm (v_flight_5, the same swarm without the key) move it: the check
-# can fail.
+# Issue 12's attacks on vcan against keyed hosted nodes, sent by can-utils during a hosted run
+# (--realtime 1, 20 s, 1000 ticks):
+#
+#   blind forgeries  ReshapeCommands, SlotAssignment tables and leader claims, all in the
+#                    leader's name (so node 1 hears its own ID from someone else): a candump -L
+#                    log built offline (attack_frames --candump-log), sent by `canplayer -I`
+#                    once the run is 10 % in
+#   pre-emption      every AgentPose of the leader heard in ticks 450..650, forged with the
+#                    next counter and freshness value: `candump -L | preempt_filter | canplayer
+#                    -t` (the forgery copies the frame just heard and must beat the next one,
+#                    100 ms later, which one cansend per frame, 0.2 to 1 s in user-mode Linux,
+#                    cannot; the filter writes candump -L lines, canplayer sends them)
+#   replay           the leader's first AgentPose after tick 100, cut from the live candump -L
+#                    capture of the run, sent again twice with `cansend` after the blind ones
+#                    (some 200 ticks after it was recorded)
+#
+# Every attack frame is taken in by the simulator and rejected and counted by reason in each
+# node's security counters; the counts are on the bus (every node's authentic Heartbeat
+# "Rejected", node 1's ID-conflict health bit), swarm_decode --key marks every attack frame of
+# the capture unauthentic and every other frame authentic, and the swarm's trace equals the
+# unattacked keyed run's. The same attacks as classic frames against the unkeyed swarm
+# (v_flight_5, the same swarm without the key) move it: the check can fail.
+attack_run() {
+  local mode=$1 iface=$2 scen=$3 m=$4 cd_pid pre_pid sim_pid rc replay
+  mkdir -p "$m"
+  "$ATTACK" attacks "$mode" >"$m/blind.txt" || fail "attack_frames attacks $mode" || return 1
+  "$ATTACK" attacks "$mode" --candump-log "$iface" >"$m/blind.log" || fail "attack_frames --candump-log" || return 1
+  cd_pid=$(start_candump "$iface" "$m/capture.log")
+  (timeout 300 stdbuf -oL candump -L "$iface" | timeout 300 "$PREEMPT" 450 650 2>"$m/preempt.err" |
+    tee "$m/preempt.log" | timeout 300 canplayer -t) &
+  pre_pid=$!
+  timeout 600 "$SIM" -s "$scen" --duration 20 --realtime 1 -o "$m/run" --can "$iface" --hosted \
+    --spawn "$NODE" 2>"$m/sim.err" &
+  sim_pid=$!
+  wait_for "$m/sim.err" " 10%)" 120 || { kill "$sim_pid"; fail "$mode: the run did not get going"; return 1; }
+  timeout 60 canplayer -I "$m/blind.log" || { kill "$sim_pid"; fail "$mode: canplayer -I blind.log: exit $?"; return 1; }
+  # The leader's AgentPose (identifier 0C800001) after the 100th SYNC, as candump recorded it;
+  # cansend takes CAN FD flags 1 (BRS), candump prints what the kernel hands over (5: BRS, FDF).
+  replay=$(awk -v sync="$SYNC_ID#" 'index($3, sync) == 1 { ++n } n >= 100 && index($3, "0C800001#") == 1 { print $3; exit }' \
+    "$m/capture.log" | sed 's/##[0-9A-F]/##1/')
+  [ -n "$replay" ] || { kill "$sim_pid"; fail "$mode: no leader AgentPose after tick 100 in the capture"; return 1; }
+  echo "$replay" >"$m/replay.txt"
+  cansend "$iface" "$replay" && cansend "$iface" "$replay" || { kill "$sim_pid"; fail "$mode: cansend"; return 1; }
+  kill -0 "$sim_pid" 2>/dev/null || fail "$mode: the run ended before the replay was sent (a machine this loaded cannot run the check)" || return 1
+  wait "$sim_pid"
+  rc=$?
+  wait "$pre_pid"
+  cat "$m/preempt.err"
+  wait_lines "$m/capture.log" "$(($(wc -l <"$m/run/frames.log") + 1000 + 1))" 30
+  kill "$cd_pid"
+  wait "$cd_pid" 2>/dev/null
+  awk '$3 !~ /^7FF#/' "$m/capture.log" >"$m/capture.swarm.log"
+  awk -v preempt="$(wc -l <"$m/preempt.log")" '{ split($1, k, "_"); ++n[k[1]] }
+    END { printf "{\"reshape\": %d, \"slots\": %d, \"claim\": %d, \"preempt\": %d, \"replay\": 2}\n",
+          n["reshape"], n["slots"], n["claim"], preempt }' "$m/blind.txt" >"$m/sent.json"
+  echo "$mode run on $iface: swarm_sim exit $rc; sent $(cat "$m/sent.json")"
+  # exit 7 (a safety bound broken) is what an attack on the unkeyed swarm may well do
+  if [ "$mode" = secured ] || [ "$rc" -ne 7 ]; then
+    [ "$rc" -eq 0 ] || fail "$mode: swarm_sim exit $rc: $(tail -3 "$m/sim.err")" || return 1
+  fi
+}
+
 check_secured_attacks() {
-  local d=$OUT/secured_attacks mode iface scen att_pid rc
+  local d=$OUT/secured_attacks
   mkdir -p "$d"
   timeout 300 "$SIM" -s "$SEC5" --duration 20 -o "$d/keyed_base" -q || fail "in-process keyed run: exit $?" || return 1
   timeout 300 "$SIM" -s "$V5" --duration 20 -o "$d/classic_base" -q || fail "in-process classic run: exit $?" || return 1
-  for mode in secured classic; do
-    if [ "$mode" = secured ]; then iface=vcan2 scen=$SEC5; else iface=vcan0 scen=$V5; fi
-    "$ATTACKER" "$iface" "$mode" "$d/$mode.sent.json" 2>"$d/$mode.attacker.err" &
-    att_pid=$!
-    timeout 600 "$SIM" -s "$scen" --duration 20 --realtime 1 -o "$d/$mode" --can "$iface" --hosted \
-      --spawn "$NODE" 2>"$d/$mode.err"
-    rc=$?
-    wait "$att_pid" || { fail "$mode: live_attacker failed: $(cat "$d/$mode.attacker.err")"; return 1; }
-    cat "$d/$mode.attacker.err"
-    # exit 7 (a safety bound broken) is what an attack on the unkeyed swarm may well do
-    if [ "$mode" = secured ] || [ "$rc" -ne 7 ]; then
-      [ "$rc" -eq 0 ] || fail "$mode: swarm_sim exit $rc: $(tail -3 "$d/$mode.err")" || return 1
-    fi
-    echo "$mode run on $iface: swarm_sim exit $rc"
-  done
-  verify secured_attacks "$d/secured" "$d/keyed_base" "$d/classic" "$d/classic_base" "$d/secured.sent.json"
+  attack_run secured vcan2 "$SEC5" "$d/secured" || return 1
+  timeout 120 "$DECODE" --key "$KEY" --json "$d/secured/capture.swarm.log" >"$d/secured/decoded.jsonl" ||
+    fail "swarm_decode --key: exit $?" || return 1
+  attack_run classic vcan0 "$V5" "$d/classic" || return 1
+  verify secured_attacks "$d/secured" "$d/keyed_base" "$d/classic" "$d/classic_base"
 }
 
 ALL=(port cli mirror hosted_equal bad_input node_killed node_loss_allowed leader_killed interrupt

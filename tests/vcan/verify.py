@@ -11,7 +11,7 @@ start (process start-up is slow inside user-mode Linux).
     verify.py mirror_echo RUN_DIR
     verify.py interrupted RUN_DIR mirror|hosted
     verify.py secured_hosted RUN_DIR
-    verify.py secured_attacks KEYED_RUN KEYED_BASELINE CLASSIC_RUN CLASSIC_BASELINE SENT_JSON
+    verify.py secured_attacks KEYED_DIR KEYED_BASELINE CLASSIC_DIR CLASSIC_BASELINE
 
 Prints what it found; exits 1 with the reason on the first failed expectation.
 """
@@ -285,17 +285,78 @@ def divergence_m(a_path, b_path):
     return worst, a == b
 
 
-def secured_attacks(keyed, keyed_base, classic, classic_base, sent_path):
-    with open(sent_path) as f:
+def bus_evidence(decoded_path, frames_log, sent_total):
+    """What the bus itself shows of a keyed attacked run: swarm_decode --key's verdicts on the
+    candump capture (every attack frame unauthentic, every other frame authentic: the decoder's
+    freshness follows the SYNC ticks, so load does not push genuine frames out of the window)
+    and each node's last authentic Heartbeat (Rejected, health)."""
+    with open(decoded_path) as f:
+        recs = [json.loads(line) for line in f if line.strip()]
+    with open(frames_log) as f:
+        log = [line.split()[2] for line in f if line.strip()]
+    verdicts = {}
+    unauthentic = 0
+    last_hb = {}
+    for r in recs:
+        if r.get("message") == "Sync":
+            continue
+        auth = r.get("auth", "-")
+        verdicts[auth] = verdicts.get(auth, 0) + 1
+        if auth != "authentic":
+            unauthentic += 1
+        elif r.get("message") == "Heartbeat":
+            last_hb[r["sender"]] = r["signals"]
+    expect(unauthentic == sent_total,
+           "swarm_decode --key: %d frames of the capture not authentic, %d attack frames sent (%s)"
+           % (unauthentic, sent_total, verdicts))
+    expect(verdicts.get("authentic", 0) == len(log) - sent_total,
+           "swarm_decode --key: %d authentic frames, frames.log holds %d genuine ones"
+           % (verdicts.get("authentic", 0), len(log) - sent_total))
+    return verdicts, last_hb
+
+
+def preempted_in_time(capture_path, preempt_path):
+    """How many pre-emptions were on the bus before the genuine frame they pre-empt: the
+    leader's next genuine AgentPose carries the forgery's counter (the low nibble of byte 1)."""
+    with open(preempt_path) as f:
+        forged = [line.split()[2] for line in f if line.strip()]
+    data = lambda tok: tok.split("#")[-1][1:] if "##" in tok else tok.split("#")[-1]  # noqa: E731
+    forged_data = {data(t) for t in forged}
+    first_seen = {}
+    in_time = 0
+    pending = {}
+    with open(capture_path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) < 3 or not parts[2].startswith("0C800001#"):
+                continue
+            d = data(parts[2])
+            counter = int(d[3], 16)
+            if d in forged_data:
+                if d not in first_seen:
+                    first_seen[d] = True
+                    pending[counter] = True
+            else:
+                in_time += 1 if counter in pending else 0
+                pending.clear()
+    return in_time, len(forged)
+
+
+def secured_attacks(keyed, keyed_base, classic, classic_base):
+    with open(os.path.join(keyed, "sent.json")) as f:
         sent = json.load(f)
-    h = load(keyed, "hosted.json")
+    run = os.path.join(keyed, "run")
+    h = load(run, "hosted.json")
     expect(h["completed"], "keyed run not completed: %s" % h["error"])
     taken = h["swarm_bus"]["external_frames"]
     total = sum(sent.values())
+    expect(sent["preempt"] > 0, "no pre-emption was sent (preempt_filter heard no leader pose)")
     expect(taken == total, "the simulator took in %d of the %d attack frames (kernel drops %d)"
            % (taken, total, h["swarm_bus"]["kernel_drops"]))
     forged = sent["reshape"] + sent["slots"] + sent["claim"] + sent["preempt"]
-    ns = nodes(keyed, 5)
+    blind = sent["reshape"] + sent["slots"] + sent["claim"]
+    verdicts, last_hb = bus_evidence(os.path.join(keyed, "decoded.jsonl"), os.path.join(run, "frames.log"), total)
+    ns = nodes(run, 5)
     for i, d in ns.items():
         expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
         o = d["security"]["opened"]
@@ -310,7 +371,6 @@ def secured_attacks(keyed, keyed_base, classic, classic_base, sent_path):
             # The forgeries with a freshness value the receiver has not seen fail their MAC;
             # a pre-emption that arrives after the genuine frame it tried to beat is stale, and
             # so is (or out of the window) the replay.
-            blind = sent["reshape"] + sent["slots"] + sent["claim"]
             expect(o["bad_mac"] >= blind, "node %d counted %d bad MACs, %d blind forgeries sent"
                    % (i, o["bad_mac"], blind))
             late = o["bad_mac"] + o["stale"] + o["out_of_window"]
@@ -318,22 +378,48 @@ def secured_attacks(keyed, keyed_base, classic, classic_base, sent_path):
                    "node %d rejected %d frames as bad MAC/stale/out of window, %d sent"
                    % (i, late, forged + sent["replay"]))
         expect(o["authentic"] > 500, "node %d opened only %d authentic frames" % (i, o["authentic"]))
-    d_keyed, same = divergence_m(os.path.join(keyed, "trace.csv"), os.path.join(keyed_base, "trace.csv"))
+        # On the bus: the node's own (authentic) Heartbeat reports what it rejected.
+        hb = last_hb.get(i)
+        expect(hb is not None, "no authentic Heartbeat of node %d in the capture" % i)
+        want = min(255, total)
+        expect(hb["Rejected"]["raw"] >= want, "node %d's last Heartbeat says Rejected %d, expected >= %d"
+               % (i, hb["Rejected"]["raw"], want))
+        if i == 1:
+            expect(hb["Health"]["raw"] & 0x20, "node 1's Heartbeat lacks the ID-conflict health bit: %d"
+                   % hb["Health"]["raw"])
+    d_keyed, same = divergence_m(os.path.join(run, "trace.csv"), os.path.join(keyed_base, "trace.csv"))
     expect(same, "the keyed swarm moved under the attack: %.3f m from the unattacked run" % d_keyed)
-    hc = load(classic, "hosted.json")
+    crun = os.path.join(classic, "run")
+    hc = load(crun, "hosted.json")
     expect(hc["completed"], "classic run not completed: %s" % hc["error"])
-    d_classic, _ = divergence_m(os.path.join(classic, "trace.csv"), os.path.join(classic_base, "trace.csv"))
+    with open(os.path.join(classic, "sent.json")) as f:
+        csent = json.load(f)
+    ctaken = hc["swarm_bus"]["external_frames"]
+    expect(ctaken == sum(csent.values()), "classic: the simulator took in %d of the %d attack frames"
+           % (ctaken, sum(csent.values())))
+    d_classic, _ = divergence_m(os.path.join(crun, "trace.csv"), os.path.join(classic_base, "trace.csv"))
     expect(d_classic > 1.0, "the same attack on classic frames moved the unkeyed swarm only %.3f m: "
            "the check could not fail" % d_classic)
-    print("attack frames sent by live_attacker: %s, %d in all; the simulator took in %d" % (sent, total, taken))
+    k_in_time, k_pre = preempted_in_time(os.path.join(keyed, "capture.log"), os.path.join(keyed, "preempt.log"))
+    c_in_time, c_pre = preempted_in_time(os.path.join(classic, "capture.log"), os.path.join(classic, "preempt.log"))
+    # A pre-emption test in which no forgery beat the frame it pre-empts tested nothing.
+    expect(k_in_time >= 1, "keyed: no pre-emption reached the bus before the genuine frame (%d sent): "
+           "the machine is too loaded for the attack" % k_pre)
+    print("keyed: attack frames sent by canplayer/cansend: %s, %d in all; the simulator took in %d"
+          % (sent, total, taken))
+    print("pre-emptions on the bus before the genuine frame they pre-empt: keyed %d of %d, classic %d of %d"
+          % (k_in_time, k_pre, c_in_time, c_pre))
     for i, d in ns.items():
         sec = d["security"]
         rejected = {k: v for k, v in sec["opened"].items() if v and k not in ("authentic", "unsecured")}
-        print("node %d: rejected %s; id_conflict forged %d keyed %d" % (
-            i, rejected, sec["id_conflict_forged"], sec["id_conflict_keyed"]))
+        print("node %d: rejected %s; id_conflict forged %d keyed %d; last Heartbeat Rejected %d, health 0x%02X" % (
+            i, rejected, sec["id_conflict_forged"], sec["id_conflict_keyed"],
+            last_hb[i]["Rejected"]["raw"], last_hb[i]["Health"]["raw"]))
+    print("swarm_decode --key on the capture: %s (the %d attack frames are the unauthentic ones)"
+          % ({k: v for k, v in verdicts.items()}, total))
     print("keyed: trace.csv (every column but rx_rejected) identical to the unattacked keyed run")
-    print("classic (v_flight_5, the same forgeries as classic frames): the swarm moved %.2f m "
-          "from the unattacked run" % d_classic)
+    print("classic (v_flight_5, the same attacks as classic frames, %s): the swarm moved %.2f m "
+          "from the unattacked run" % (csent, d_classic))
 
 
 def main():
@@ -357,7 +443,7 @@ def main():
     elif what == "secured_hosted":
         secured_hosted(run)
     elif what == "secured_attacks":
-        secured_attacks(run, *sys.argv[3:7])
+        secured_attacks(run, *sys.argv[3:6])
     else:
         print("verify.py: unknown check " + what)
         sys.exit(2)
