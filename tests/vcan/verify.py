@@ -315,6 +315,40 @@ def bus_evidence(decoded_path, frames_log, sent_total):
     return verdicts, last_hb
 
 
+def per_kind_verdicts(kdir, decoded_path):
+    """swarm_decode --key's verdicts on the capture, per attack kind: each attack frame is found
+    by its bytes (the blind forgeries in blind.txt, the pre-emptions in preempt.log; a replay
+    is the recorded genuine frame again, so its first copy is the genuine one)."""
+    def norm(tok):  # ID#DATA, without CAN FD flags
+        i, _, d = tok.partition("##")
+        return "%s#%s" % (i, d[1:]) if d else tok
+    kind_of = {}
+    with open(os.path.join(kdir, "blind.txt")) as f:
+        for line in f:
+            name, tok = line.split()
+            kind_of[norm(tok)] = name.split("_")[0]
+    with open(os.path.join(kdir, "preempt.log")) as f:
+        for line in f:
+            if line.strip():
+                kind_of[norm(line.split()[2])] = "preempt"
+    with open(os.path.join(kdir, "replay.txt")) as f:
+        replay = norm(f.read().strip())
+    kinds = {}
+    replay_seen = 0
+    with open(decoded_path) as f:
+        for line in f:
+            r = json.loads(line)
+            tok = "%08X#%s" % (r["id"], r["data"])
+            kind = kind_of.get(tok)
+            if tok == replay:
+                replay_seen += 1
+                kind = "replay" if replay_seen > 1 else None
+            if kind is not None:
+                v = kinds.setdefault(kind, {})
+                v[r.get("auth", "-")] = v.get(r.get("auth", "-"), 0) + 1
+    return kinds
+
+
 def preempted_in_time(capture_path, preempt_path):
     """How many pre-emptions were on the bus before the genuine frame they pre-empt: the
     leader's next genuine AgentPose carries the forgery's counter (the low nibble of byte 1)."""
@@ -356,6 +390,11 @@ def secured_attacks(keyed, keyed_base, classic, classic_base):
     forged = sent["reshape"] + sent["slots"] + sent["claim"] + sent["preempt"]
     blind = sent["reshape"] + sent["slots"] + sent["claim"]
     verdicts, last_hb = bus_evidence(os.path.join(keyed, "decoded.jsonl"), os.path.join(run, "frames.log"), total)
+    kinds = per_kind_verdicts(keyed, os.path.join(keyed, "decoded.jsonl"))
+    for kind, n in sent.items():
+        v = kinds.get(kind, {})
+        expect(sum(v.values()) == n and "authentic" not in v,
+               "swarm_decode --key on the capture: %s frames %s, %d sent" % (kind, v, n))
     ns = nodes(run, 5)
     for i, d in ns.items():
         expect(d["exit"] == "end_complete", "node %d ended with %s" % (i, d["exit"]))
@@ -415,8 +454,8 @@ def secured_attacks(keyed, keyed_base, classic, classic_base):
         print("node %d: rejected %s; id_conflict forged %d keyed %d; last Heartbeat Rejected %d, health 0x%02X" % (
             i, rejected, sec["id_conflict_forged"], sec["id_conflict_keyed"],
             last_hb[i]["Rejected"]["raw"], last_hb[i]["Health"]["raw"]))
-    print("swarm_decode --key on the capture: %s (the %d attack frames are the unauthentic ones)"
-          % ({k: v for k, v in verdicts.items()}, total))
+    print("swarm_decode --key on the capture: %s (the %d attack frames are the unauthentic ones); "
+          "per attack: %s" % ({k: v for k, v in verdicts.items()}, total, kinds))
     print("keyed: trace.csv (every column but rx_rejected) identical to the unattacked keyed run")
     print("classic (v_flight_5, the same attacks as classic frames, %s): the swarm moved %.2f m "
           "from the unattacked run" % (csent, d_classic))
