@@ -192,6 +192,11 @@ void AgentController::follow(const SensorFrame& in, const NeighbourView& others)
   status_.leader = p.leader;
   status_.target = p.target;
   status_.target_valid = true;
+  // Through Turn-Back too: the queue turns back as each agent emerges from the passage.
+  if (cfg_.algorithm == Algorithm::Dfrpsr && swarm_.phase() != can::Phase::Formation &&
+      swarm_.decision().reshape_case == can::ReshapeCase::Gap && swarm_.has_gap_centre()) {
+    mark_reported_passage(detection_, swarm_.gap_centre(), in.fix, cfg_);
+  }
   fly(in, others, p.request, p.mode);
 }
 

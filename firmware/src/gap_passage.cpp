@@ -48,6 +48,9 @@ bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& f
                        const hal::RangeScan& scan, const AgentConfig& cfg) {
   const Point here{fix.x_m, fix.y_m};
   if (gap_.latched && !gap_.passed) {
+    if (walls_beside(scan, 0.5f * gap_.width_m + 3.0f)) gap_.entered = true;
+    const float refuse_below =
+        gap_.entered ? kCommittedCorridors * cfg.avoid_half_width_m : cfg.safe_dist_m;
     // The passage as this scan sees it: the detected gap nearest the latched centre.
     const Gap* seen = nullptr;
     WorldGap seen_world{};
@@ -71,13 +74,13 @@ bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& f
         // into two obstacles, a 1.35 m "gap" beside the successor inside an 8.1 m gap, made
         // the passage too narrow, remembered for the mission, and closed the gap round the
         // leader: it hovered in it to the end of the run).
-        const bool narrow = seen->width_m < cfg.safe_dist_m;
+        const bool narrow = seen->width_m < refuse_below;
         gap_.narrow_looks = narrow ? static_cast<std::uint8_t>(gap_.narrow_looks + 1u) : 0u;
         if (!narrow || gap_.narrow_looks >= kNarrowLooksToRefuse) {
           gap_.width_m = fm::min(gap_.width_m, seen->width_m);
         }
       }
-      if (gap_.width_m < cfg.safe_dist_m) {
+      if (gap_.width_m < refuse_below) {
         remember_narrow_gap(gap_);
         gap_ = GapTrack{};
         return false;
@@ -143,6 +146,31 @@ void GapPassage::apply_memory(Detection& detection, const hal::LocalizationFix& 
     }
   }
   if (changed) choose_gap(detection, cfg.safe_dist_m);
+}
+
+void GapPassage::mark_committed(Detection& detection, const hal::LocalizationFix& fix,
+                                const AgentConfig& cfg) const {
+  if (!gap_.latched || gap_.passed || !gap_.entered) return;
+  const Point here{fix.x_m, fix.y_m};
+  for (std::uint8_t k = 0; k < detection.gap_count; ++k) {
+    Gap& g = detection.gaps[k];
+    if (same_passage(gap_, to_world(g, here, fix.heading_rad), cfg)) g.committed = true;
+  }
+}
+
+void mark_reported_passage(Detection& detection, Point reported, const hal::LocalizationFix& fix,
+                           const AgentConfig& cfg) {
+  const Point here{fix.x_m, fix.y_m};
+  for (std::uint8_t k = 0; k < detection.gap_count; ++k) {
+    Gap& g = detection.gaps[k];
+    const WorldGap w = to_world(g, here, fix.heading_rad);
+    GapTrack seen;
+    seen.latched = true;
+    seen.centre = w.centre;
+    seen.axis = w.axis;
+    seen.width_m = g.width_m;
+    if (same_passage(seen, WorldGap{reported, w.axis}, cfg)) g.committed = true;
+  }
 }
 
 void GapPassage::track_exit(const ReshapeDecision& decision, const Detection& detection,

@@ -58,6 +58,7 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
       start_episode(fix, scan, detection, swarm, cfg);
     }
     if (swarm.phase() == can::Phase::Reshape) {
+      passage_.mark_committed(detection, fix, cfg);
       passage_.track_exit(swarm.decision(), detection, fix);
       // Turn-Back as soon as the leader is out: each follower turns back as it emerges.
       // (Only with the position of every member of the episode known: CShape must be

@@ -219,7 +219,7 @@ void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist
   };
   for (std::uint8_t k = 0; k < d.gap_count; ++k) {
     const Gap& g = d.gaps[k];
-    if (g.width_m >= safe_dist_m) continue;
+    if (g.width_m >= safe_dist_m || g.committed) continue;
     const DetectedObstacle& r = d.obstacles[g.right];
     const DetectedObstacle& l = d.obstacles[g.left];
     // Both chords' ends from the scan as it was (before this gap's beams change).

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "firmware/avoidance.hpp"
+#include "firmware/gap_passage.hpp"
 #include "firmware/navigation.hpp"
 #include "sim_host/world.hpp"
 
@@ -491,6 +492,51 @@ TEST(GapWidth, ANarrowGapIsClosedForAvoidanceAWideOneIsNot) {
   const hal::RangeScan before = s;
   close_narrow_gaps(s, d, 6.0f);
   EXPECT_EQ(s.range_m, before.range_m);
+}
+
+// The passage the leader is in (or reports to its queue) is committed: close_narrow_gaps leaves
+// it open whatever this look reads; the narrow gaps beside it are still closed.
+TEST(GapWidth, ACommittedGapIsLeftOpen) {
+  const GapPair c = blocks(5.0, 10.0, 0.0, 0.0);
+  hal::RangeScan s;
+  Detection d = detect_from({c.right, c.left}, {-5.0, 0.0}, 0.0, 6.0f, &s);
+  ASSERT_TRUE(d.has_gap);
+  ASSERT_LT(d.gap.width_m, 6.0f);
+  for (std::uint8_t k = 0; k < d.gap_count; ++k) d.gaps[k].committed = true;
+  const hal::RangeScan before = s;
+  close_narrow_gaps(s, d, 6.0f);
+  EXPECT_EQ(s.range_m, before.range_m);
+  for (std::uint8_t k = 0; k < d.gap_count; ++k) d.gaps[k].committed = false;
+  close_narrow_gaps(s, d, 6.0f);
+  EXPECT_NE(s.range_m, before.range_m);
+}
+
+// A follower marks as committed only the gap of its own scan that is the passage the leader
+// reports (its centre beside that gap's axis, within same_gap_along_m along it), not a narrow
+// slot 10 m beside it (narrow_beside_wide) nor a gap in a wall 40 m further on.
+TEST(GapWidth, AFollowerCommitsOnlyToTheReportedPassage) {
+  std::vector<Polygon> walls = {rect(0.0, 3.5, 1.0, 8.0), rect(0.0, -30.0, 1.0, -3.5),
+                                rect(0.0, 13.5, 1.0, 40.0)};  // 7 m at y = 0, 5.5 m at 10.75
+  const AgentConfig cfg;
+  hal::LocalizationFix fix;
+  fix.x_m = -12.0f;
+  fix.valid = true;
+  const Detection seen = detect_from(walls, {-12.0, 0.0}, 0.0, 6.0f);
+  ASSERT_EQ(seen.gap_count, 2);
+  auto committed = [&](Point reported) {
+    Detection d = seen;
+    mark_reported_passage(d, reported, fix, cfg);
+    std::string out;
+    for (std::uint8_t k = 0; k < d.gap_count; ++k) {
+      out += d.gaps[k].width_m < 6.0f ? (d.gaps[k].committed ? "S" : "s")
+                                      : (d.gaps[k].committed ? "W" : "w");
+    }
+    return out;
+  };
+  EXPECT_EQ(committed({0.5f, 0.0f}), "Ws");  // the wide way, seen from its middle
+  EXPECT_EQ(committed({1.0f, 0.5f}), "Ws");  // the leader just through it
+  EXPECT_EQ(committed({0.5f, 10.75f}), "wS");
+  EXPECT_EQ(committed({45.0f, 0.0f}), "ws");  // another wall's gap further on
 }
 
 // A farther wall seen through the opening of a nearer one does not hide the opening, and it

@@ -188,4 +188,37 @@ TEST(GapPassage, ALookAlongOneWallDoesNotNarrowThePassage) {
   EXPECT_LT(mission["destination_t_s"].get<double>(), s.duration_s);
 }
 
+// A passage the leader has entered is not refused by a closer look narrower than Safe_dist,
+// and no agent of the queue closes it round itself (GapPassage::track, mark_committed,
+// mark_reported_passage). Range noise puts returns inside the true faces, and at the mouth,
+// with both faces close and many beams on them, the narrowest look read 0.2 to 1.6 m below
+// the true width. On main at e310276 each of these fault-campaign scenes (frame loss only, no
+// crash) never got through: s00038 (6.7 m gap, noise 0.17 m) and s00122 (6.2 m, 0.05 m, met
+// 5.5 deg off its axis) refused at the mouth at 5.88 and 5.98 m, and the leader hovered in
+// the gap in case 2 to the end; s00255 (6.7 m, 0.23 m), with the leader's rule alone, left
+// the first follower hovering at the mouth, its own look 5.45 to 5.98 m.
+class CommittedPassage : public testing::TestWithParam<const char*> {};
+
+TEST_P(CommittedPassage, NoisyLooksAtTheMouthDoNotStopTheQueue) {
+  const std::string name = GetParam();
+  const auto s = swarm::test::scenario("tests/integration/data/faults_" + name + ".toml");
+  const auto m = run(s, "committed_" + name, {});
+  const auto& mission = m["mission"];
+  std::printf("%s: gap exit %s s, V re-formed %s s, destination %s s, min separation %s m\n",
+              name.c_str(), mission["gap_exit_t_s"].dump().c_str(),
+              mission["reformation_t_s"].dump().c_str(), mission["destination_t_s"].dump().c_str(),
+              m["safety"]["min_separation_m"].dump().c_str());
+  EXPECT_TRUE(m["safety"]["bounds_kept"].get<bool>());
+  ASSERT_FALSE(mission["gap_exit_t_s"].is_null());
+  ASSERT_FALSE(mission["destination_t_s"].is_null());
+  EXPECT_LT(mission["destination_t_s"].get<double>(), s.duration_s);
+  EXPECT_TRUE(mission["formation_regained"].get<bool>());
+}
+
+INSTANTIATE_TEST_SUITE_P(FaultCampaign, CommittedPassage,
+                         testing::Values("s00038", "s00122", "s00255"),
+                         [](const testing::TestParamInfo<const char*>& i) {
+                           return std::string(i.param);
+                         });
+
 }  // namespace

@@ -25,12 +25,30 @@ struct GapTrack {
   float width_m = 0.0f;
   bool passed = false;            // the leader is through
   std::uint8_t narrow_looks = 0;  // looks in a row narrower than Safe_dist (track())
+  bool entered = false;           // the leader has had its walls beside it: committed
 };
 
 // A look narrower than Safe_dist refuses the latched passage only when this many in a row
 // show it (3 steps, 60 ms at 50 Hz): range noise can split one wall into two obstacles with a
 // "gap" between them for one scan, and one such look refused a passage for good.
 inline constexpr std::uint8_t kNarrowLooksToRefuse = 3;
+
+// Once the leader has the passage's walls beside it, a closer look refuses the passage only
+// when it is narrower than the avoidance corridor (2 avoid_half_width_m), which no vehicle
+// can fly keeping its clearance; narrower than Safe_dist no longer does. Range noise puts
+// returns inside the true faces, and at the mouth, with both faces close and many beams on
+// them, the narrowest look read 0.2 to 1.6 m below the true width (fault campaign: 14 of the
+// 25 no-crash DFRPSR runs that never got through were a 6.2 to 10 m passage refused there at
+// 5.5 to 5.98 m). Refused at its mouth, the leader went on in case 2 with the gap it was in
+// closed round it, and hovered there to the end. The paper decides at the mouth, once.
+inline constexpr float kCommittedCorridors = 2.0f;
+
+// A follower in a gap episode: marks the gaps of its own `detection` that are the passage the
+// leader reports (GapReport's centre, `reported`) as committed, so that its own noisy look at
+// the passage, narrower than the leader's, does not close it round the queue (the leader's
+// decision stands until the leader makes another: a fresh episode).
+void mark_reported_passage(Detection& detection, Point reported, const hal::LocalizationFix& fix,
+                           const AgentConfig& cfg);
 
 // Gaps the leader has found narrower than Safe_dist (world frame): a later, coarser look at
 // one of them (from farther, or another angle) never makes it wide enough again. The world
@@ -69,6 +87,10 @@ class GapPassage {
   // Detection::gap is chosen again.
   void apply_memory(Detection& detection, const hal::LocalizationFix& fix,
                     const AgentConfig& cfg) const;
+  // Marks the gaps of `detection` that are the passage the leader has entered (Gap::committed)
+  // so that close_narrow_gaps leaves it open round the leader whatever one look reads.
+  void mark_committed(Detection& detection, const hal::LocalizationFix& fix,
+                      const AgentConfig& cfg) const;
   // The exit line: where the leader is once through the gap, or once no obstacle is ahead of
   // it in the avoidance cases.
   void track_exit(const ReshapeDecision& decision, const Detection& detection,

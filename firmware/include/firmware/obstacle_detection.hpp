@@ -45,8 +45,10 @@ struct Gap {
   std::uint16_t right_outer_beam = 0;  // the sides' far ends: the right side runs from this
   std::uint16_t left_outer_beam = 0;   // beam to the mouth, the left from the mouth to this
   float fit_tolerance_m = 0.0f;        // the sides' returns lie within this of the fitted runs
-  bool exact = true;  // false: a side needed more than kMaxGapRuns runs even at the widest
-                      // tolerance; width_m is then 0 (never wider than the gap)
+  bool exact = true;       // false: a side needed more than kMaxGapRuns runs even at the widest
+                           // tolerance; width_m is then 0 (never wider than the gap)
+  bool committed = false;  // the passage the leader is in (GapPassage::mark_committed): never
+                           // closed by close_narrow_gaps
 };
 
 struct Detection {
@@ -87,7 +89,8 @@ void choose_gap(Detection& d, float safe_dist_m);
 // never into the gap. Each beam from the right side's far end to the left side's reads no
 // farther than the chord between those two far ends (the front of the two as one, where they
 // span less than a half-turn) and, between the mouth edges, than the chord across the mouth
-// (the narrow end of a passage we are in). `d` must be the detection of this scan.
+// (the narrow end of a passage we are in). A committed gap is left open. `d` must be the
+// detection of this scan.
 void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist_m);
 
 // True when a return lies beside us (60..120 degrees to either side) closer than `reach`: the
