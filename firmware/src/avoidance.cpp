@@ -15,10 +15,14 @@ struct Returns {
   std::size_t n = 0;
 };
 
-bool corridor_free(const Returns& r, float dir_x, float dir_y, float length, float half_width) {
+// The first `n_obstacle` points are the scan's returns, looked at `obstacle_length` ahead; the
+// rest (neighbours) `length` ahead.
+bool corridor_free(const Returns& r, std::size_t n_obstacle, float dir_x, float dir_y, float length,
+                   float obstacle_length, float half_width) {
   for (std::size_t i = 0; i < r.n; ++i) {
     const float along = r.p[i].x * dir_x + r.p[i].y * dir_y;
-    if (along <= 0.0f || along > length) continue;  // behind or beside us: the push handles it
+    const float reach = i < n_obstacle ? obstacle_length : length;
+    if (along <= 0.0f || along > reach) continue;  // behind or beside us: the push handles it
     const float lateral = fm::abs(r.p[i].x * dir_y - r.p[i].y * dir_x);
     if (lateral < half_width) return false;
   }
@@ -29,7 +33,7 @@ bool corridor_free(const Returns& r, float dir_x, float dir_y, float length, flo
 
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
                             const AvoidParams& p, AvoidState& state, const Point* others,
-                            std::size_t n_others) {
+                            std::size_t n_others, Point here) {
   AvoidResult out;
   out.velocity = desired;
   if (!scan.valid) return out;
@@ -45,7 +49,7 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   const std::size_t obstacle_points = r.n;
   for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.p[r.n++] = others[i];
   if (r.n == 0) {
-    state.side = 0;
+    state = AvoidState{};
     return out;
   }
 
@@ -66,9 +70,22 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     return out;
   }
   const float length = fm::max(p.min_lookahead_m, speed * p.lookahead_s);
+  // A dead end met: the scan's returns are looked at as far as the point where the way was
+  // blocked (the dead end's far part stays in view while within range).
+  float obstacle_length = length;
+  if (state.dead_end) {
+    const float to_end = fm::hypot(state.dead_end_at.x - here.x, state.dead_end_at.y - here.y);
+    if (to_end > scan.max_range_m) {
+      state.dead_end = false;
+    } else {
+      obstacle_length =
+          fm::max(length, fm::min(to_end + p.corridor_half_width_m, scan.max_range_m));
+    }
+  }
   const float base = fm::atan2(desired.y, desired.x);
-  if (corridor_free(r, desired.x / speed, desired.y / speed, length, p.corridor_half_width_m)) {
-    state.side = 0;
+  if (corridor_free(r, obstacle_points, desired.x / speed, desired.y / speed, length,
+                    obstacle_length, p.corridor_half_width_m)) {
+    state = AvoidState{};
     out.velocity = {desired.x + push.x, desired.y + push.y};
     out.active = push.x != 0.0f || push.y != 0.0f;
     return out;
@@ -78,10 +95,31 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   auto try_direction = [&](float sign, int k) {
     const float a = base + sign * static_cast<float>(k) * p.step_rad;
     const float dx = fm::cos(a), dy = fm::sin(a);
-    if (!corridor_free(r, dx, dy, length, p.corridor_half_width_m)) return false;
+    if (!corridor_free(r, obstacle_points, dx, dy, length, obstacle_length,
+                       p.corridor_half_width_m)) {
+      return false;
+    }
     state.side = static_cast<std::int8_t>(sign > 0.0f ? 1 : -1);
     out.velocity = {dx * speed + push.x, dy * speed + push.y};
     return true;
+  };
+  // No free direction within max_deviation: a dead end. The leader may go on searching to the
+  // way back; the point where the desired way was blocked is then remembered (above).
+  const int back_steps = static_cast<int>(fm::kPi / p.step_rad + 0.5f);
+  auto turn_back = [&]() {
+    if (!p.may_turn_back) return false;
+    const float side = state.side != 0 ? static_cast<float>(state.side) : 1.0f;
+    for (int k = steps + 1; k <= back_steps; ++k) {
+      if (try_direction(side, k) || try_direction(-side, k)) {
+        if (!state.dead_end) {
+          state.dead_end = true;
+          state.dead_end_at = {here.x + desired.x / speed * length,
+                               here.y + desired.y / speed * length};
+        }
+        return true;
+      }
+    }
+    return false;
   };
   if (state.side == 0) {
     // Starting a manoeuvre: the nearer free direction on either side; on a tie (a face square
@@ -102,6 +140,7 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(first_side, k) || try_direction(-first_side, k)) return out;
     }
+    if (turn_back()) return out;
   } else {
     // Keep going round the way we started; the other way only if that side is closed.
     const float side = static_cast<float>(state.side);
@@ -111,6 +150,7 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(-side, k)) return out;
     }
+    if (turn_back()) return out;
   }
   out.blocked = true;
   out.velocity = push;

@@ -42,6 +42,22 @@ bool same_passage(const GapTrack& t, const WorldGap& g, const AgentConfig& cfg) 
          dot(g.axis, t.axis) > 0.7071f;
 }
 
+// A passage found too narrow further along it: `m` lies ahead along g's axis, within
+// `reach` (the sensor's range) of its centre, beside the axis by less than half g's width (at
+// least same_gap_lateral_m), the axes within 45 degrees. A passage is no wider than its
+// narrowest part: seen again from its mouth (the leader backed out, or came round), one found
+// too narrow deeper in stays too narrow (fault campaign scenes 201 and 253: a crashed
+// vehicle's disc at the far end closed it; seen from the mouth 20 m before, the passage was
+// taken again, and the leader went in and out of it to the end of the run).
+bool narrower_along(const GapTrack& m, const WorldGap& g, float width, float reach,
+                    const AgentConfig& cfg) {
+  const Point d{m.centre.x - g.centre.x, m.centre.y - g.centre.y};
+  const float lateral = fm::abs(d.x * g.axis.y - d.y * g.axis.x);
+  const float along = dot(d, g.axis);
+  return lateral < fm::max(cfg.same_gap_lateral_m, 0.5f * width) && along > -cfg.same_gap_along_m &&
+         along < reach && dot(g.axis, m.axis) > 0.7071f;
+}
+
 }  // namespace
 
 bool GapPassage::track(const Detection& detection, const hal::LocalizationFix& fix,
@@ -129,14 +145,15 @@ void GapPassage::remember_narrow_gap(const GapTrack& g) {
 }
 
 void GapPassage::apply_memory(Detection& detection, const hal::LocalizationFix& fix,
-                              const AgentConfig& cfg) const {
+                              const AgentConfig& cfg, float reach_m) const {
   const Point here{fix.x_m, fix.y_m};
   bool changed = false;
   for (std::uint8_t k = 0; k < detection.gap_count; ++k) {
     Gap& g = detection.gaps[k];
     const WorldGap w = to_world(g, here, fix.heading_rad);
     for (const GapTrack& m : narrow_gaps_.gaps) {
-      if (m.latched && same_passage(m, w, cfg) && m.width_m < g.width_m) {
+      if (m.latched && m.width_m < g.width_m &&
+          (same_passage(m, w, cfg) || narrower_along(m, w, g.width_m, reach_m, cfg))) {
         g.width_m = m.width_m;
         changed = true;
       }

@@ -17,7 +17,7 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
   const bool dfrpsr = cfg.algorithm == Algorithm::Dfrpsr;
   const SwarmPose me{{fix.x_m, fix.y_m}, fix.heading_rad, true};
   const bool turn_back = swarm.phase() == can::Phase::TurnBack && swarm.assignment_applied();
-  if (dfrpsr) passage_.apply_memory(detection, fix, cfg);
+  if (dfrpsr) passage_.apply_memory(detection, fix, cfg, scan.max_range_m);
   swarm.navigate(detection, fix.heading_rad, me,
                  current_shape(fix, others, cfg.id, cfg.agent_count), cfg, dfrpsr, turn_back,
                  &members.registered());
@@ -53,7 +53,7 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
       // A closer look found the latched gap narrower than Safe_dist: decide again without it
       // (another gap wide enough, else case 2, the obstacles as one), as another episode so
       // that every follower leaves the queue for the next decision.
-      passage_.apply_memory(detection, fix, cfg);
+      passage_.apply_memory(detection, fix, cfg, scan.max_range_m);
       swarm.redecide(reshape_and_avoidance(detection, fix.heading_rad, cfg.safe_dist_m));
       start_episode(fix, scan, detection, swarm, cfg);
     }
@@ -96,7 +96,9 @@ LeaderPlan LeaderPlanner::plan(const hal::LocalizationFix& fix, const hal::Range
   } else {
     v = route_.velocity(fix, cfg, heading, out.target, out.target_valid);
   }
-  out.request = VelocityRequest{v, heading, !in_gap};
+  // A dead end (the way on closed, a crashed vehicle's disc in a passage) is left the way the
+  // leader came, and gone round (avoidance.hpp): the leader hovering in it holds the mission.
+  out.request = VelocityRequest{v, heading, !in_gap, dfrpsr};
   if (swarm.phase() == can::Phase::Reshape) {
     out.mode = can::Mode::Reshape;
   } else if (swarm.phase() == can::Phase::TurnBack) {

@@ -74,8 +74,9 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   }
   AvoidParams ap;
   ap.corridor_half_width_m = cfg.avoid_half_width_m;
-  const AvoidResult a =
-      avoid_obstacles(scan, fix.heading_rad, v, ap, avoid_state_, close.data(), n_close);
+  ap.may_turn_back = request.may_turn_back;
+  const AvoidResult a = avoid_obstacles(scan, fix.heading_rad, v, ap, avoid_state_, close.data(),
+                                        n_close, Point{fix.x_m, fix.y_m});
   SafeCommand out;
   out.avoiding = a.active;
 

@@ -493,6 +493,75 @@ TEST(GapWidth, ANarrowGapIsClosedForAvoidanceAWideOneIsNot) {
   EXPECT_EQ(s.range_m, before.range_m);
 }
 
+// A passage 8 m wide and 20 m deep (x = 0 to 20) with a 2 m block in it at x = 13 to 17 (a
+// crashed vehicle's held disc, as the fault campaign's successors met it): two ways 3 m wide
+// beside it, both narrower than Safe_dist. Seen from inside (x = 5), the far ends of each
+// gap's sides are beside and behind us.
+std::vector<Polygon> blocked_passage() {
+  return {rect(0.0, -35.0, 20.0, -4.0), rect(0.0, 4.0, 20.0, 35.0), rect(13.0, -1.0, 17.0, 1.0)};
+}
+
+// Closing the narrow gaps of a passage we are in closes the narrow ways ahead, not the space
+// we are in: no beam is drawn nearer than the walls beside us (4 m), and the way back is left
+// as the scan saw it. (On e310276 the chord between each gap's far ends, one of them behind
+// us, passed 0.2 to 2 m from us: every way out closed, the successor hovered for good.)
+TEST(GapWidth, ClosingTheNarrowWaysAheadInAPassageLeavesTheWayBack) {
+  hal::RangeScan s;
+  const Detection d = detect_from(blocked_passage(), {5.0, 0.0}, 0.0, 6.0f, &s);
+  ASSERT_GE(d.gap_count, 2);
+  for (std::uint8_t k = 0; k < d.gap_count; ++k) EXPECT_LT(d.gaps[k].width_m, 6.0f);
+  const hal::RangeScan before = s;
+  close_narrow_gaps(s, d, 6.0f);
+  bool closed_ahead = false;
+  for (std::size_t j = 0; j < hal::kRangeBeams; ++j) {
+    const double b = swarm::sim::World::beam_bearing_rad(0.0, j);
+    EXPECT_GE(s.range_m[j], 3.9f) << "beam at " << b / kDegToRad;
+    if (std::abs(b) > 90.0 * kDegToRad) {
+      EXPECT_EQ(s.range_m[j], before.range_m[j]) << "beam at " << b / kDegToRad;
+    }
+    // The ways beside the block (bearings 8 to 14 degrees) no longer reach past it.
+    if (std::abs(std::abs(b) - 11.0 * kDegToRad) < 3.0 * kDegToRad && before.range_m[j] > 15.0f) {
+      closed_ahead = closed_ahead || s.range_m[j] < 15.0f;
+    }
+  }
+  EXPECT_TRUE(closed_ahead) << "the narrow ways ahead were left open";
+}
+
+// A dead end: the way on closed and the walls beside us, nothing free within 150 degrees.
+// An agent that may turn back (the leader) leaves it the way it came; one that may not hovers.
+// Out at the mouth the dead end is remembered: the way back in is not free although its
+// first 6 m are, so the leader does not dither in and out of it; without the memory it is.
+TEST(Avoidance, TheLeaderLeavesADeadEndTheWayItCameAndDoesNotGoBackIn) {
+  hal::RangeScan inside;
+  const Detection d = detect_from(blocked_passage(), {9.0, 0.0}, 0.0, 6.0f, &inside);
+  close_narrow_gaps(inside, d, 6.0f);
+  const Point forward{1.6f, 0.0f};
+  AvoidState follower;
+  EXPECT_TRUE(avoid_obstacles(inside, 0.0f, forward, AvoidParams{}, follower).blocked);
+  AvoidParams leader;
+  leader.may_turn_back = true;
+  AvoidState st;
+  const AvoidResult back =
+      avoid_obstacles(inside, 0.0f, forward, leader, st, nullptr, 0, Point{9.0f, 0.0f});
+  EXPECT_FALSE(back.blocked);
+  EXPECT_LT(back.velocity.x, -1.5f);
+  EXPECT_TRUE(st.dead_end);
+
+  hal::RangeScan mouth;  // backed out to 3 m before the mouth
+  const Detection dm = detect_from(blocked_passage(), {-3.0, 0.0}, 0.0, 6.0f, &mouth);
+  close_narrow_gaps(mouth, dm, 6.0f);
+  AvoidState fresh;
+  const AvoidResult again =
+      avoid_obstacles(mouth, 0.0f, forward, leader, fresh, nullptr, 0, Point{-3.0f, 0.0f});
+  EXPECT_GT(again.velocity.x, 1.5f)
+      << "the first 6 m ahead are free: without the memory it goes in";
+  const AvoidResult out =
+      avoid_obstacles(mouth, 0.0f, forward, leader, st, nullptr, 0, Point{-3.0f, 0.0f});
+  EXPECT_TRUE(out.active);
+  EXPECT_LT(out.velocity.x, 0.5f) << "back into the dead end";
+  EXPECT_TRUE(st.dead_end);
+}
+
 // A farther wall seen through the opening of a nearer one does not hide the opening, and it
 // does not narrow it either; a pillar just behind an opening leaves two ways too narrow.
 TEST(GapWidth, WhatIsSeenThroughAGapBehindItsMouth) {

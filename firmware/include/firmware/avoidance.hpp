@@ -9,6 +9,13 @@
 //   direction closest to it is flown at the same speed, searched in steps on the side chosen
 //   at the start of the manoeuvre first (so the agent does not dither between two ways
 //   around), then on the other. No free direction within max_deviation: stop and hover.
+//   A dead end (AvoidParams::may_turn_back, the swarm leader): the search goes on to the
+//   way back (180 deg), and the point where the way was blocked is remembered. While it is,
+//   every corridor reaches that far (to the remembered point plus the half-width, within
+//   the sensor's range): a way back into the dead end is not free though its first metres
+//   are, so the agent does not dither at the mouth of a passage whose far part is closed
+//   (a crashed vehicle's disc in it), and goes round along the faces. It is forgotten once
+//   the desired direction is free that far, or the point is out of sensor range.
 //   Independently, a return closer than the corridor half-width pushes straight away from it.
 #include <cstdint>
 
@@ -25,10 +32,13 @@ struct AvoidParams {
   float step_rad = 5.0f * 0.0174532925f;
   float max_deviation_rad = 150.0f * 0.0174532925f;
   float push_gain_per_s = 2.0f;
+  bool may_turn_back = false;  // a dead end may be left the way it came (above)
 };
 
 struct AvoidState {
-  std::int8_t side = 0;  // +1 turning left (counter-clockwise), -1 right, 0 not avoiding
+  std::int8_t side = 0;   // +1 turning left (counter-clockwise), -1 right, 0 not avoiding
+  bool dead_end = false;  // a dead end met and not yet left behind (may_turn_back)
+  Point dead_end_at;      // world frame: where the way was blocked, the corridor's far end
 };
 
 struct AvoidResult {
@@ -39,10 +49,10 @@ struct AvoidResult {
 
 // `others` (count `n_others`, world-frame offsets from us) are agents close by: a direction that
 // leads into one of them is not free either, so dodging an obstacle never means flying into a
-// neighbour.
+// neighbour. `here`: our world position (the dead end's memory is kept in the world frame).
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
                             const AvoidParams& p, AvoidState& state, const Point* others = nullptr,
-                            std::size_t n_others = 0);
+                            std::size_t n_others = 0, Point here = {0.0f, 0.0f});
 
 // The obstacles' part of the safety layer (safe_velocity.hpp): towards every return of the
 // scan, no faster than the agent could still stop `stop_distance` short of it, reacting after

@@ -65,10 +65,11 @@ class GapPassage {
   bool track(const Detection& detection, const hal::LocalizationFix& fix,
              const hal::RangeScan& scan, const AgentConfig& cfg);
   // What the leader knows of the gaps in view: one it found too narrow stays too narrow (a look
-  // from farther or from another angle can only show it wider than it is). Then
-  // Detection::gap is chosen again.
-  void apply_memory(Detection& detection, const hal::LocalizationFix& fix,
-                    const AgentConfig& cfg) const;
+  // from farther or from another angle can only show it wider than it is), and so does a gap
+  // whose passage it found too narrow further along its axis, within `reach_m` (the sensor's
+  // range) of it. Then Detection::gap is chosen again.
+  void apply_memory(Detection& detection, const hal::LocalizationFix& fix, const AgentConfig& cfg,
+                    float reach_m) const;
   // The exit line: where the leader is once through the gap, or once no obstacle is ahead of
   // it in the avoidance cases.
   void track_exit(const ReshapeDecision& decision, const Detection& detection,

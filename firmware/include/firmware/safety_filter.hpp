@@ -11,7 +11,7 @@
 //      stop short of every obstacle (hard) and every neighbour (soft), solved at once;
 //   5. the heading: along the velocity when moving, else the planner's.
 //
-// Memory between steps: the avoidance manoeuvre's side (AvoidState, 1 byte).
+// Memory between steps: the avoidance manoeuvre's side and dead end (AvoidState, 12 bytes).
 #include "firmware/agent_config.hpp"
 #include "firmware/avoidance.hpp"
 #include "firmware/link.hpp"
@@ -26,6 +26,7 @@ struct VelocityRequest {
   Point velocity;                // world frame, any magnitude
   float heading_if_slow = 0.0f;  // the heading when hardly moving
   bool hold_heading = false;     // keep heading_if_slow always, unless avoidance turned it
+  bool may_turn_back = false;    // avoidance may leave a dead end the way it came (the leader)
 };
 
 struct SafeCommand {
