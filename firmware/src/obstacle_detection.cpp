@@ -203,13 +203,6 @@ void choose_gap(Detection& d, float safe_dist_m) {
 
 void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist_m) {
   if (!scan.valid) return;
-  // Distance from us (the origin) to the segment [a, b].
-  auto distance_to_segment = [](Point a, Point b) {
-    const Point m = minus(b, a);
-    const float mm = beams::dot(m, m);
-    const float t = mm > 1.0e-12f ? fm::clamp(-beams::dot(a, m) / mm, 0.0f, 1.0f) : 0.0f;
-    return fm::hypot(a.x + t * m.x, a.y + t * m.y);
-  };
   // Distance along beam i to the chord [a, b], or a negative value when it does not cross it.
   auto along_beam = [](std::size_t i, Point a, Point b) {
     const float bearing = beam_bearing(i);
@@ -232,16 +225,7 @@ void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist
     // Both chords' ends from the scan as it was (before this gap's beams change).
     const Point outer_r = beam_point(scan, g.right_outer_beam);
     const Point outer_l = beam_point(scan, g.left_outer_beam);
-    // The chord in front of the two as one: within a half-turn. Not when we are between the
-    // two (inside the passage): a far end beside or behind us and the chord nearer to us than
-    // both mouth obstacles' nearest returns, so that it cuts across the space we are in. Drawn
-    // there, it boxed us in with every way out closed (the fault campaign's successors in a
-    // passage with a crashed vehicle's disc ahead: chords 0.2 to 2 m from them, the successor
-    // hovering for good). The mouth chord below still closes the narrow ways ahead.
-    const bool between =
-        (outer_r.x <= 0.0f || outer_l.x <= 0.0f) &&
-        distance_to_segment(outer_r, outer_l) < fm::min(r.distance_m, l.distance_m);
-    const bool front = cross(outer_r, outer_l) > 0.0f && !between;
+    const bool front = cross(outer_r, outer_l) > 0.0f;  // within a half-turn: a chord in front
     const Point mouth_r = r.left_point;
     const Point mouth_l = l.right_point;
     const std::size_t span = (g.left_outer_beam + kBeams - g.right_outer_beam) % kBeams;

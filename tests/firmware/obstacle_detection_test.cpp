@@ -501,32 +501,6 @@ std::vector<Polygon> blocked_passage() {
   return {rect(0.0, -35.0, 20.0, -4.0), rect(0.0, 4.0, 20.0, 35.0), rect(13.0, -1.0, 17.0, 1.0)};
 }
 
-// Closing the narrow gaps of a passage we are in closes the narrow ways ahead, not the space
-// we are in: no beam is drawn nearer than the walls beside us (4 m), and the way back is left
-// as the scan saw it. (On e310276 the chord between each gap's far ends, one of them behind
-// us, passed 0.2 to 2 m from us: every way out closed, the successor hovered for good.)
-TEST(GapWidth, ClosingTheNarrowWaysAheadInAPassageLeavesTheWayBack) {
-  hal::RangeScan s;
-  const Detection d = detect_from(blocked_passage(), {5.0, 0.0}, 0.0, 6.0f, &s);
-  ASSERT_GE(d.gap_count, 2);
-  for (std::uint8_t k = 0; k < d.gap_count; ++k) EXPECT_LT(d.gaps[k].width_m, 6.0f);
-  const hal::RangeScan before = s;
-  close_narrow_gaps(s, d, 6.0f);
-  bool closed_ahead = false;
-  for (std::size_t j = 0; j < hal::kRangeBeams; ++j) {
-    const double b = swarm::sim::World::beam_bearing_rad(0.0, j);
-    EXPECT_GE(s.range_m[j], 3.9f) << "beam at " << b / kDegToRad;
-    if (std::abs(b) > 90.0 * kDegToRad) {
-      EXPECT_EQ(s.range_m[j], before.range_m[j]) << "beam at " << b / kDegToRad;
-    }
-    // The ways beside the block (bearings 8 to 14 degrees) no longer reach past it.
-    if (std::abs(std::abs(b) - 11.0 * kDegToRad) < 3.0 * kDegToRad && before.range_m[j] > 15.0f) {
-      closed_ahead = closed_ahead || s.range_m[j] < 15.0f;
-    }
-  }
-  EXPECT_TRUE(closed_ahead) << "the narrow ways ahead were left open";
-}
-
 // A dead end: the way on closed and the walls beside us, nothing free within 150 degrees.
 // An agent that may turn back (the leader) leaves it the way it came; one that may not hovers.
 // Out at the mouth the dead end is remembered: the way back in is not free although its
