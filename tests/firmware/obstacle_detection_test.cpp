@@ -495,8 +495,7 @@ TEST(GapWidth, ANarrowGapIsClosedForAvoidanceAWideOneIsNot) {
 
 // A passage 8 m wide and 20 m deep (x = 0 to 20) with a 2 m block in it at x = 13 to 17 (a
 // crashed vehicle's held disc, as the fault campaign's successors met it): two ways 3 m wide
-// beside it, both narrower than Safe_dist. Seen from inside (x = 5), the far ends of each
-// gap's sides are beside and behind us.
+// beside it, narrower than the avoidance corridor (4 m) and than Safe_dist.
 std::vector<Polygon> blocked_passage() {
   return {rect(0.0, -35.0, 20.0, -4.0), rect(0.0, 4.0, 20.0, 35.0), rect(13.0, -1.0, 17.0, 1.0)};
 }
@@ -506,9 +505,8 @@ std::vector<Polygon> blocked_passage() {
 // Out at the mouth the dead end is remembered: the way back in is not free although its
 // first 6 m are, so the leader does not dither in and out of it; without the memory it is.
 TEST(Avoidance, TheLeaderLeavesADeadEndTheWayItCameAndDoesNotGoBackIn) {
-  hal::RangeScan inside;
-  const Detection d = detect_from(blocked_passage(), {9.0, 0.0}, 0.0, 6.0f, &inside);
-  close_narrow_gaps(inside, d, 6.0f);
+  hal::RangeScan inside;  // the ways beside the block (3 m) are narrower than the corridor
+  detect_from(blocked_passage(), {9.0, 0.0}, 0.0, 6.0f, &inside);
   const Point forward{1.6f, 0.0f};
   AvoidState follower;
   EXPECT_TRUE(avoid_obstacles(inside, 0.0f, forward, AvoidParams{}, follower).blocked);
@@ -522,8 +520,7 @@ TEST(Avoidance, TheLeaderLeavesADeadEndTheWayItCameAndDoesNotGoBackIn) {
   EXPECT_TRUE(st.dead_end);
 
   hal::RangeScan mouth;  // backed out to 3 m before the mouth
-  const Detection dm = detect_from(blocked_passage(), {-3.0, 0.0}, 0.0, 6.0f, &mouth);
-  close_narrow_gaps(mouth, dm, 6.0f);
+  detect_from(blocked_passage(), {-3.0, 0.0}, 0.0, 6.0f, &mouth);
   AvoidState fresh;
   const AvoidResult again =
       avoid_obstacles(mouth, 0.0f, forward, leader, fresh, nullptr, 0, Point{-3.0f, 0.0f});
