@@ -539,6 +539,46 @@ TEST(GapWidth, AFollowerCommitsOnlyToTheReportedPassage) {
   EXPECT_EQ(committed({45.0f, 0.0f}), "ws");  // another wall's gap further on
 }
 
+// A passage 8 m wide and 20 m deep (x = 0 to 20) with a 2 m block in it at x = 13 to 17 (a
+// crashed vehicle's held disc, as the fault campaign's successors met it): two ways 3 m wide
+// beside it, narrower than the avoidance corridor (4 m) and than Safe_dist.
+std::vector<Polygon> blocked_passage() {
+  return {rect(0.0, -35.0, 20.0, -4.0), rect(0.0, 4.0, 20.0, 35.0), rect(13.0, -1.0, 17.0, 1.0)};
+}
+
+// A dead end: the way on closed and the walls beside us, nothing free within 150 degrees.
+// An agent that may turn back (the leader) leaves it the way it came; one that may not hovers.
+// Out at the mouth the dead end is remembered: the way back in is not free although its
+// first 6 m are, so the leader does not dither in and out of it; without the memory it is.
+TEST(Avoidance, TheLeaderLeavesADeadEndTheWayItCameAndDoesNotGoBackIn) {
+  hal::RangeScan inside;  // the ways beside the block (3 m) are narrower than the corridor
+  detect_from(blocked_passage(), {9.0, 0.0}, 0.0, 6.0f, &inside);
+  const Point forward{1.6f, 0.0f};
+  AvoidState follower;
+  EXPECT_TRUE(avoid_obstacles(inside, 0.0f, forward, AvoidParams{}, follower).blocked);
+  AvoidParams leader;
+  leader.may_turn_back = true;
+  AvoidState st;
+  const AvoidResult back =
+      avoid_obstacles(inside, 0.0f, forward, leader, st, nullptr, 0, Point{9.0f, 0.0f});
+  EXPECT_FALSE(back.blocked);
+  EXPECT_LT(back.velocity.x, -1.5f);
+  EXPECT_TRUE(st.dead_end);
+
+  hal::RangeScan mouth;  // backed out to 3 m before the mouth
+  detect_from(blocked_passage(), {-3.0, 0.0}, 0.0, 6.0f, &mouth);
+  AvoidState fresh;
+  const AvoidResult again =
+      avoid_obstacles(mouth, 0.0f, forward, leader, fresh, nullptr, 0, Point{-3.0f, 0.0f});
+  EXPECT_GT(again.velocity.x, 1.5f)
+      << "the first 6 m ahead are free: without the memory it goes in";
+  const AvoidResult out =
+      avoid_obstacles(mouth, 0.0f, forward, leader, st, nullptr, 0, Point{-3.0f, 0.0f});
+  EXPECT_TRUE(out.active);
+  EXPECT_LT(out.velocity.x, 0.5f) << "back into the dead end";
+  EXPECT_TRUE(st.dead_end);
+}
+
 // A farther wall seen through the opening of a nearer one does not hide the opening, and it
 // does not narrow it either; a pillar just behind an opening leaves two ways too narrow.
 TEST(GapWidth, WhatIsSeenThroughAGapBehindItsMouth) {

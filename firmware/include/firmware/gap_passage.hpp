@@ -83,10 +83,11 @@ class GapPassage {
   bool track(const Detection& detection, const hal::LocalizationFix& fix,
              const hal::RangeScan& scan, const AgentConfig& cfg);
   // What the leader knows of the gaps in view: one it found too narrow stays too narrow (a look
-  // from farther or from another angle can only show it wider than it is). Then
-  // Detection::gap is chosen again.
-  void apply_memory(Detection& detection, const hal::LocalizationFix& fix,
-                    const AgentConfig& cfg) const;
+  // from farther or from another angle can only show it wider than it is), and so does a gap
+  // whose passage it found too narrow further along its axis, within `reach_m` (the sensor's
+  // range) of it. Then Detection::gap is chosen again.
+  void apply_memory(Detection& detection, const hal::LocalizationFix& fix, const AgentConfig& cfg,
+                    float reach_m) const;
   // Marks the gaps of `detection` that are the passage the leader has entered (Gap::committed)
   // so that close_narrow_gaps leaves it open round the leader whatever one look reads.
   void mark_committed(Detection& detection, const hal::LocalizationFix& fix,
