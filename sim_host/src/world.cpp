@@ -241,19 +241,25 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
         for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, edge);
         continue;
       }
-      for (long j = j0; j <= j1; ++j) {
-        test_beam(static_cast<std::size_t>(((j % n_beams) + n_beams) % n_beams), edge);
+      // Beams j0 .. j1 modulo a full turn, in that order, wrapped once instead of per beam.
+      auto j = static_cast<std::size_t>(((j0 % n_beams) + n_beams) % n_beams);
+      for (long beam = j0; beam <= j1; ++beam) {
+        test_beam(j, edge);
+        j = j + 1 == kBeams ? 0 : j + 1;
       }
     }
   }
 
   const double sigma = scenario_.range_noise_m;
-  for (std::size_t j = 0; j < kBeams; ++j) {
-    double r = range[j];
-    if (sigma > 0.0 && r < max_range) {
-      r = std::clamp(r + sigma * range_rng_[i].normal(), 0.0, max_range);
+  if (sigma > 0.0) {
+    for (std::size_t j = 0; j < kBeams; ++j) {
+      double r = range[j];
+      if (r < max_range) r = std::clamp(r + sigma * range_rng_[i].normal(), 0.0, max_range);
+      out.range_m[j] = static_cast<float>(r);
     }
-    out.range_m[j] = static_cast<float>(r);
+  } else {
+    // Without noise a plain conversion, which the compiler vectorises.
+    for (std::size_t j = 0; j < kBeams; ++j) out.range_m[j] = static_cast<float>(range[j]);
   }
   out.max_range_m = static_cast<float>(max_range);
   out.valid = true;
