@@ -47,8 +47,15 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
   }
   // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep.
   if (start < n) {
+    // Eight beams a round with no branch between them: in open air every beam is read, and
+    // a branch per beam cost more than the comparison.
     bool any = false;
-    for (std::size_t i = start + 1; i < n && !any; ++i) any = hit(i);
+    std::size_t i = start + 1;
+    for (; i + 8 <= n && !any; i += 8) {
+      any = hit(i) | hit(i + 1) | hit(i + 2) | hit(i + 3) | hit(i + 4) | hit(i + 5) |
+            hit(i + 6) | hit(i + 7);
+    }
+    for (; i < n && !any; ++i) any = hit(i);
     if (!any) return d;
   }
   std::uint8_t count = 0;
