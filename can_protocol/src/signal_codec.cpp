@@ -9,10 +9,14 @@ constexpr std::uint64_t mask_of(std::uint8_t length) {
   return length >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << length) - 1u);
 }
 
+// Written out byte by byte, so that the compiler sees one little-endian 8-byte load (the
+// loop form stayed eight loads, shifts and ORs at -O2; unpack() runs for every frame heard).
 std::uint64_t load_le(const std::array<std::uint8_t, kMaxDlc>& d) {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < kMaxDlc; ++i) v |= static_cast<std::uint64_t>(d[i]) << (8u * i);
-  return v;
+  static_assert(kMaxDlc == 8);
+  return static_cast<std::uint64_t>(d[0]) | static_cast<std::uint64_t>(d[1]) << 8u |
+         static_cast<std::uint64_t>(d[2]) << 16u | static_cast<std::uint64_t>(d[3]) << 24u |
+         static_cast<std::uint64_t>(d[4]) << 32u | static_cast<std::uint64_t>(d[5]) << 40u |
+         static_cast<std::uint64_t>(d[6]) << 48u | static_cast<std::uint64_t>(d[7]) << 56u;
 }
 
 void store_le(std::uint64_t v, std::array<std::uint8_t, kMaxDlc>& d) {
