@@ -194,7 +194,7 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
   const double max_range = scenario_.sensor_range_m;
 
   std::array<double, kBeams> range;
-  range.fill(max_range);
+  bool in_reach = false;  // an edge within range was seen, and `range` is filled
   // Beam directions depend on the heading alone: kept from the last scan while the heading is
   // bit for bit the same (a V flying straight), computed lazily and exactly as before.
   BeamDirections& cache = beam_dirs_[i];
@@ -221,6 +221,10 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
     for (std::size_t k = b.first_edge; k < b.first_edge + b.edge_count; ++k) {
       const Edge& edge = edges_[k];
       if (distance_to_segment(o, edge.a, edge.a + edge.e) > max_range) continue;
+      if (!in_reach) {
+        range.fill(max_range);
+        in_reach = true;
+      }
       const Vec2 pa = edge.a - o;
       const Vec2 pb = pa + edge.e;
       const double c = cross(pa, pb);
@@ -251,7 +255,10 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
   }
 
   const double sigma = scenario_.range_noise_m;
-  if (sigma > 0.0) {
+  if (!in_reach) {
+    // Every beam reads max range, and none has a return to add noise to.
+    out.range_m.fill(static_cast<float>(max_range));
+  } else if (sigma > 0.0) {
     for (std::size_t j = 0; j < kBeams; ++j) {
       double r = range[j];
       if (r < max_range) r = std::clamp(r + sigma * range_rng_[i].normal(), 0.0, max_range);
