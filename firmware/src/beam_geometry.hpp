@@ -12,7 +12,7 @@ namespace swarm::fw::beams {
 
 constexpr std::size_t kBeams = hal::kRangeBeams;
 
-inline float beam_bearing(std::size_t i) {
+constexpr float beam_bearing(std::size_t i) {
   return (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) * fm::kRadPerDeg;
 }
 
@@ -34,24 +34,34 @@ inline Point minus(Point a, Point b) {
 }
 
 // Every beam's unit direction, body frame: a rotation by one beam step from the previous one,
-// seeded with exact trigonometry every 30 beams, so rounding never builds up over more.
-struct BeamFrame {
-  const hal::RangeScan& scan;
+// seeded with exact trigonometry every 30 beams, so rounding never builds up over more. The
+// same for every scan, so made once, at compile time (fm::cos and fm::sin are float
+// arithmetic only, which the compiler folds to the bits the target computes; 2.9 KB of
+// constants instead of as much stack and 360 rotations per detection).
+constexpr std::array<Point, kBeams> make_beam_units() {
   std::array<Point, kBeams> u{};
-
-  explicit BeamFrame(const hal::RangeScan& s) : scan(s) {
-    const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
-    const float cs = fm::cos(step), ss = fm::sin(step);
-    for (std::size_t i = 0; i < kBeams; ++i) {
-      if (i % 30 == 0) {
-        const float b = beam_bearing(i);
-        u[i] = {fm::cos(b), fm::sin(b)};
-      } else {
-        const Point p = u[i - 1];
-        u[i] = {p.x * cs - p.y * ss, p.x * ss + p.y * cs};
-      }
+  const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
+  const float cs = fm::cos(step), ss = fm::sin(step);
+  for (std::size_t i = 0; i < kBeams; ++i) {
+    if (i % 30 == 0) {
+      const float b = beam_bearing(i);
+      u[i] = {fm::cos(b), fm::sin(b)};
+    } else {
+      const Point p = u[i - 1];
+      u[i] = {p.x * cs - p.y * ss, p.x * ss + p.y * cs};
     }
   }
+  return u;
+}
+
+inline constexpr std::array<Point, kBeams> kBeamUnits = make_beam_units();
+
+// A scan with its beams' unit directions (kBeamUnits).
+struct BeamFrame {
+  const hal::RangeScan& scan;
+  const std::array<Point, kBeams>& u = kBeamUnits;
+
+  explicit BeamFrame(const hal::RangeScan& s) : scan(s) {}
   Point point(std::size_t beam) const {
     return {scan.range_m[beam] * u[beam].x, scan.range_m[beam] * u[beam].y};
   }

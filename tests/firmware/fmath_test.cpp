@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace fm = swarm::fw::fm;
 
@@ -15,6 +18,37 @@ TEST(Fmath, SinCosMatchLibmWithinFewUlps) {
   }
   EXPECT_LT(worst_s, 4e-7);
   EXPECT_LT(worst_c, 4e-7);
+}
+
+// The range sensor's beam directions are a table made at compile time
+// (firmware/src/beam_geometry.hpp). That is exact only if the compiler folds fm::sin and
+// fm::cos to the bits they compute at run time: checked at every half degree and at
+// arguments that need the wrap to [-pi, pi], bit for bit.
+namespace {
+constexpr std::size_t kFolded = 2 * 1441;
+constexpr float folded_angle(std::size_t i) {
+  const float deg = -720.0f + 0.5f * static_cast<float>(i / 2);
+  return (i % 2 == 0 ? deg : deg + 0.123f) * swarm::fw::fm::kRadPerDeg;
+}
+constexpr std::array<std::array<float, 2>, kFolded> kFoldedSinCos = [] {
+  std::array<std::array<float, 2>, kFolded> t{};
+  for (std::size_t i = 0; i < kFolded; ++i)
+    t[i] = {fm::sin(folded_angle(i)), fm::cos(folded_angle(i))};
+  return t;
+}();
+}  // namespace
+
+TEST(Fmath, SinCosFoldedAtCompileTimeAreTheRunTimeBits) {
+  for (std::size_t i = 0; i < kFolded; ++i) {
+    volatile std::size_t vi = i;  // keeps the run-time calls from being folded too
+    const float a = folded_angle(vi);
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(fm::sin(a)),
+              std::bit_cast<std::uint32_t>(kFoldedSinCos[i][0]))
+        << a;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(fm::cos(a)),
+              std::bit_cast<std::uint32_t>(kFoldedSinCos[i][1]))
+        << a;
+  }
 }
 
 TEST(Fmath, Atan2AllQuadrantsAndAxes) {

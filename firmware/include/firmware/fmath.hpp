@@ -32,12 +32,12 @@ inline float sqrt(float x) {
   return x > 0.0f ? __builtin_sqrtf(x) : 0.0f;
 }
 
-inline std::int32_t round_to_int(float x) {
+constexpr std::int32_t round_to_int(float x) {
   return x >= 0.0f ? static_cast<std::int32_t>(x + 0.5f) : -static_cast<std::int32_t>(-x + 0.5f);
 }
 
 // Angle reduced to [-pi, pi]. Cody-Waite split of 2*pi keeps the reduction accurate.
-inline float wrap_pi(float a) {
+constexpr float wrap_pi(float a) {
   if (a >= -kPi && a <= kPi) return a;
   if (!(a > -1.0e5f && a < 1.0e5f)) return 0.0f;  // NaN or absurd: a defined answer
   const float k = static_cast<float>(round_to_int(a * (1.0f / kTwoPi)));
@@ -51,19 +51,19 @@ inline float wrap_pi(float a) {
 
 namespace detail {
 // |r| <= pi/4: Taylor series to the term below float precision.
-inline float sin_kernel(float r) {
+constexpr float sin_kernel(float r) {
   const float r2 = r * r;
   return r *
          (1.0f + r2 * (-1.0f / 6 + r2 * (1.0f / 120 + r2 * (-1.0f / 5040 + r2 * (1.0f / 362880)))));
 }
-inline float cos_kernel(float r) {
+constexpr float cos_kernel(float r) {
   const float r2 = r * r;
   return 1.0f +
          r2 * (-0.5f + r2 * (1.0f / 24 +
                              r2 * (-1.0f / 720 + r2 * (1.0f / 40320 + r2 * (-1.0f / 3628800)))));
 }
 // sin and cos of a reduced to quadrant q and remainder r.
-inline void quadrant(float a, std::int32_t& q, float& r) {
+constexpr void quadrant(float a, std::int32_t& q, float& r) {
   a = wrap_pi(a);
   q = round_to_int(a * (1.0f / kHalfPi));
   constexpr float kHalfPiHi = 1.5703125f;
@@ -72,7 +72,7 @@ inline void quadrant(float a, std::int32_t& q, float& r) {
 }
 }  // namespace detail
 
-inline float sin(float a) {
+constexpr float sin(float a) {
   std::int32_t q = 0;
   float r = 0.0f;
   detail::quadrant(a, q, r);
@@ -88,7 +88,7 @@ inline float sin(float a) {
   }
 }
 
-inline float cos(float a) {
+constexpr float cos(float a) {
   std::int32_t q = 0;
   float r = 0.0f;
   detail::quadrant(a, q, r);
