@@ -30,27 +30,35 @@ double round_to(double v, double q) {
 // trace was the largest share of a whole run.
 class CsvLine {
  public:
-  // Appends to `text` (cleared first; its capacity stays, so a reused buffer allocates
-  // nothing once it has held the longest line).
-  explicit CsvLine(std::string& text) : text_(text) { text_.clear(); }
+  // Assembled in a buffer on the stack and stored into `text` by finish(), in one copy (its
+  // capacity stays, so a reused buffer allocates nothing once it has held the longest line).
+  explicit CsvLine(std::string& text) : text_(text) {}
   CsvLine& fixed(double v, int precision) {
-    // 309 integer digits (DBL_MAX), sign, point and the precision: every double fits.
-    char field[352];
-    return append(field, format_fixed(field, field + sizeof field, v, precision));
-  }
-  CsvLine& integer(unsigned long long v) {
-    char field[24];
-    const auto r = std::to_chars(field, field + sizeof field, v);
-    return append(field, r.ptr);
-  }
-  void finish() { text_.push_back('\n'); }
-
- private:
-  CsvLine& append(const char* first, const char* last) {
-    if (!text_.empty()) text_.push_back(',');
-    text_.append(first, last);
+    end_ = format_fixed(field(), line_ + sizeof line_, v, precision);
     return *this;
   }
+  CsvLine& integer(unsigned long long v) {
+    end_ = std::to_chars(field(), line_ + sizeof line_, v).ptr;
+    return *this;
+  }
+  void finish() {
+    *end_++ = '\n';
+    text_.assign(line_, end_);
+  }
+
+ private:
+  // 309 integer digits (DBL_MAX), sign, point and the precision: every double fits in this.
+  static constexpr std::size_t kFieldChars = 352;
+  static constexpr std::size_t kMaxFields = 24;
+  // Where the next field goes, after its comma.
+  char* field() {
+    if (end_ != line_) *end_++ = ',';
+    if (static_cast<std::size_t>(line_ + sizeof line_ - end_) < kFieldChars + 1)
+      throw std::logic_error("trace.csv: more fields in a line than CsvLine holds");
+    return end_;
+  }
+  char line_[kMaxFields * (kFieldChars + 1) + 1];
+  char* end_ = line_;
   std::string& text_;
 };
 

@@ -32,19 +32,34 @@ inline char* format_fixed(char* first, char* last, double v, int precision) {
   const double margin = y * 0x1p-50 + 0x1p-1074;
   if (std::fabs(frac - 0.5) <= margin) return exact();
   std::uint64_t n = truncated + (frac > 0.5 ? 1u : 0u);
-  // Digits from the right: `precision` of them after the point, at least one before it.
+  // Digits from the right, two at a time: `precision` of them after the point, at least one
+  // before it.
+  static constexpr char kPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
   char digits[24];
   int count = 0;
-  do {
-    digits[count++] = static_cast<char>('0' + n % 10u);
-    n /= 10u;
-  } while (n != 0);
+  while (n >= 100u) {
+    const auto pair = static_cast<unsigned>(n % 100u);
+    n /= 100u;
+    digits[count++] = kPairs[2u * pair + 1u];
+    digits[count++] = kPairs[2u * pair];
+  }
+  if (n >= 10u) {
+    digits[count++] = kPairs[2u * n + 1u];
+    digits[count++] = kPairs[2u * n];
+  } else {
+    digits[count++] = static_cast<char>('0' + n);
+  }
   while (count < precision + 1) digits[count++] = '0';
   char* out = first;
   if (std::signbit(v)) *out++ = '-';
-  for (int i = count - 1; i >= 0; --i) {
-    *out++ = digits[i];
-    if (i == precision && precision > 0) *out++ = '.';
+  int i = count - 1;
+  for (; i >= precision; --i) *out++ = digits[i];
+  if (precision > 0) {
+    *out++ = '.';
+    for (; i >= 0; --i) *out++ = digits[i];
   }
   return out;
 }
