@@ -127,13 +127,28 @@ Status to_raw(const SignalSpec& s, float physical, std::int64_t& raw) {
   return Status::Ok;
 }
 
+// The identifier's four bytes (little-endian) and data bytes 1 to 7, as three runs of lookups
+// that do not wait for each other (the receive path checks every frame of every neighbour),
+// joined through kZeros7 and kZeros4: the register the whole sequence leaves, by linearity
+// (crc8.hpp), the same value as crc8_update over the eleven bytes in a row.
 std::uint8_t frame_crc(std::uint32_t id, const std::array<std::uint8_t, kMaxDlc>& data) {
-  const std::uint8_t id_bytes[4] = {
-      static_cast<std::uint8_t>(id), static_cast<std::uint8_t>(id >> 8),
-      static_cast<std::uint8_t>(id >> 16), static_cast<std::uint8_t>(id >> 24)};
-  std::uint8_t crc = crc8_update(kCrc8Init, id_bytes, sizeof id_bytes);
-  crc = crc8_update(crc, data.data() + 1, kMaxDlc - 1u);
-  return static_cast<std::uint8_t>(crc ^ kCrc8FinalXor);
+  static_assert(kMaxDlc == 8);
+  static constexpr std::array<std::uint8_t, 256> kZeros7 = make_crc8_zeros_table(7);
+  static constexpr std::array<std::uint8_t, 256> kZeros4 = make_crc8_zeros_table(4);
+  const auto& t = kCrc8Table;
+  std::uint8_t a = kCrc8Init;
+  a = t[static_cast<std::uint8_t>(a ^ id)];
+  a = t[static_cast<std::uint8_t>(a ^ (id >> 8))];
+  a = t[static_cast<std::uint8_t>(a ^ (id >> 16))];
+  a = t[static_cast<std::uint8_t>(a ^ (id >> 24))];
+  std::uint8_t b = t[data[1]];
+  b = t[static_cast<std::uint8_t>(b ^ data[2])];
+  b = t[static_cast<std::uint8_t>(b ^ data[3])];
+  std::uint8_t c = t[data[4]];
+  c = t[static_cast<std::uint8_t>(c ^ data[5])];
+  c = t[static_cast<std::uint8_t>(c ^ data[6])];
+  c = t[static_cast<std::uint8_t>(c ^ data[7])];
+  return static_cast<std::uint8_t>(kZeros7[a] ^ kZeros4[b] ^ c ^ kCrc8FinalXor);
 }
 
 Status pack(const MessageSpec& m, NodeId sender, std::uint8_t counter, const RawSignals& raw,

@@ -323,7 +323,7 @@ TEST(SignalCodec, PackHandlesAFullWidthSignal) {
 
 TEST(SignalCodec, FrameCrcMatchesReference) {
   std::mt19937 rng(7);
-  for (int n = 0; n < 1000; ++n) {
+  for (int n = 0; n < 200000; ++n) {
     Frame f;
     f.id = static_cast<std::uint32_t>(rng()) & kExtendedIdMask;
     for (auto& b : f.data) b = static_cast<std::uint8_t>(rng());

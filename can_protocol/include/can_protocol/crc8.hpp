@@ -33,6 +33,20 @@ constexpr std::uint8_t crc8_update(std::uint8_t crc, const std::uint8_t* bytes, 
   return crc;
 }
 
+// The register after feeding n zero bytes into register r, for every r: the register is
+// linear in what it is fed (entry a ^ b is entry a ^ entry b), so a run of bytes can be fed
+// into a zero register on its own and joined afterwards through this table, which lets
+// independent runs go on at once instead of one lookup waiting for the one before.
+constexpr std::array<std::uint8_t, 256> make_crc8_zeros_table(std::size_t n) {
+  std::array<std::uint8_t, 256> table{};
+  for (unsigned r = 0; r < 256; ++r) {
+    auto crc = static_cast<std::uint8_t>(r);
+    for (std::size_t i = 0; i < n; ++i) crc = kCrc8Table[crc];
+    table[r] = crc;
+  }
+  return table;
+}
+
 constexpr std::uint8_t crc8_sae_j1850(const std::uint8_t* bytes, std::size_t n) {
   return static_cast<std::uint8_t>(crc8_update(kCrc8Init, bytes, n) ^ kCrc8FinalXor);
 }
