@@ -297,6 +297,28 @@ CanBus::CanBus(CanBusConfig config) : config_(config) {
   }
 }
 
+void CanBus::time_queue(const hal::sim::SimCanPort& port, std::size_t i) {
+  if (i >= timings_.size()) return;
+  NodeTimings& t = timings_[i];
+  for (std::size_t k = 0; k < port.tx_depth() && k < kTimedPerNode; ++k) {
+    const can::WireFrame& f = port.tx_frame(k);
+    bool known = false;
+    for (const TimedFrame& e : t.entry) known = known || (e.valid && e.frame == f);
+    if (known) continue;
+    t.entry[t.next] = {f, wire_timing(f, config_.bitrate_bps, config_.data_bitrate_bps), true};
+    t.next = (t.next + 1) % kTimedPerNode;
+  }
+}
+
+WireTiming CanBus::timing_of(const can::WireFrame& frame, std::size_t sender) const {
+  if (sender < timings_.size()) {
+    for (const TimedFrame& e : timings_[sender].entry) {
+      if (e.valid && e.frame == frame) return e.timing;
+    }
+  }
+  return wire_timing(frame, config_.bitrate_bps, config_.data_bitrate_bps);
+}
+
 bool CanBus::inject(const can::WireFrame& frame) {
   if (external_.size() >= config_.external_queue_capacity) {
     ++stats_.external_dropped;
@@ -513,7 +535,7 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
     }
 
     InFlight f{*best, winner, t, 0, 0, 0};
-    const WireTiming timing = wire_timing(f.frame, config_.bitrate_bps, config_.data_bitrate_bps);
+    const WireTiming timing = timing_of(f.frame, winner);
     f.bits = timing.bits;
     f.stuff_bits = timing.stuff_bits;
     std::uint64_t on_wire_ns = timing.ns;

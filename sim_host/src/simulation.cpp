@@ -59,6 +59,7 @@ Simulation::Simulation(const Scenario& scenario, SimulationOptions options)
     ports_.push_back(&nodes_.back()->hal.can);
   }
   key.fill(0);  // the nodes hold its schedule; no copy of the bytes stays here
+  bus_.reserve_timing(nodes_.size());
   order_.resize(nodes_.size());
   std::iota(order_.begin(), order_.end(), std::size_t{0});
   crashed_at_.assign(nodes_.size(), kNotCrashed);
@@ -162,7 +163,10 @@ void Simulation::step_controllers() {
   // is cheap against a step.
   pool_->for_each(order_.size(), 1, [this](std::size_t first, std::size_t last) {
     for (std::size_t k = first; k < last; ++k) {
-      if (crashed_at_[order_[k]] == kNotCrashed) nodes_[order_[k]]->controller.step();
+      const std::size_t i = order_[k];
+      if (crashed_at_[i] != kNotCrashed) continue;
+      nodes_[i]->controller.step();
+      bus_.time_queue(nodes_[i]->hal.can, i);  // the arbitration after the loop finds it done
     }
   });
 }

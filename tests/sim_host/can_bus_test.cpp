@@ -782,5 +782,50 @@ TEST(DeferredDelivery, SameReceiveQueuesAndCountsAsTransfer) {
   EXPECT_GT(bus_a.stats().frames, 100u);
 }
 
+TEST(TimedQueue, SameBusWithFramesTimedAheadAsWithout) {
+  // Simulation times each node's queued frames in its parallel controller loop
+  // (CanBus::time_queue); transfer() must then carry exactly what it carries without: the same
+  // frames, senders, end times and bit counts, also when a timed frame has left the queue,
+  // when frames were queued after the timing, for a node never timed, and for more queued
+  // frames than time_queue keeps.
+  constexpr std::size_t kNodes = 6;
+  Nodes a(kNodes), b(kNodes);
+  CanBus bus_a(CanBusConfig{500'000, 256}), bus_b(CanBusConfig{500'000, 256});
+  bus_b.reserve_timing(kNodes - 1);  // node 5 has no entry: always timed by transfer()
+  std::mt19937 rng(11);
+  std::vector<DeliveredFrame> da, db;
+  constexpr std::uint64_t kWindow = 700'000;
+  for (std::uint64_t w = 0; w < 120; ++w) {
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      const auto count = rng() % 7;
+      for (unsigned k = 0; k < count; ++k) {
+        const Frame f =
+            ext_frame(can::make_id(static_cast<std::uint8_t>(rng() % 8), MessageType::AgentPose,
+                                   static_cast<std::uint8_t>(i + 1)),
+                      static_cast<std::uint8_t>(rng() % 9), static_cast<std::uint8_t>(rng()));
+        ASSERT_EQ(a.ports[i].send(f), b.ports[i].send(f));
+        if (rng() % 3 == 0) bus_b.time_queue(b.ports[i], i);  // some frames come after
+      }
+      if (rng() % 4 != 0) bus_b.time_queue(b.ports[i], i);
+    }
+    da.clear();
+    db.clear();
+    bus_a.transfer(a.ptrs, w * kWindow, (w + 1) * kWindow, da);
+    bus_b.transfer(b.ptrs, w * kWindow, (w + 1) * kWindow, db);
+    ASSERT_EQ(da, db) << "window " << w;
+    ASSERT_EQ(bus_a.stats().bits, bus_b.stats().bits);
+    ASSERT_EQ(bus_a.stats().stuff_bits, bus_b.stats().stuff_bits);
+    ASSERT_EQ(bus_a.stats().busy_ns, bus_b.stats().busy_ns);
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      can::WireFrame x;
+      while (a.ports[i].receive(x)) {
+      }
+      while (b.ports[i].receive(x)) {
+      }
+    }
+  }
+  EXPECT_GT(bus_a.stats().frames, 300u);
+}
+
 }  // namespace
 }  // namespace swarm::sim

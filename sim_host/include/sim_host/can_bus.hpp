@@ -220,6 +220,15 @@ class CanBus {
   }
   const std::vector<BusOffEpisode>& bus_off_episodes() const { return bus_off_; }
 
+  // The stuffed length of every frame (wire_timing()) is most of the arbitration's work, and
+  // transfer() runs on one thread. A caller that steps the nodes on several threads can time
+  // the first frames of node i's transmit queue there, right after its step: transfer() then
+  // finds them done. reserve_timing(n) makes room for nodes 0 .. n-1 first (on one thread);
+  // time_queue(port, i) touches node i's entry alone. A frame's timing is a function of the
+  // frame alone and looked up by the whole frame, so the bus does the same with or without.
+  void reserve_timing(std::size_t nodes) { timings_.resize(nodes); }
+  void time_queue(const hal::sim::SimCanPort& port, std::size_t i);
+
   const BusStats& stats() const { return stats_; }
   const CanBusConfig& config() const { return config_; }
   bool in_flight() const { return in_flight_.has_value(); }
@@ -271,6 +280,19 @@ class CanBus {
     bool corrupted = false;  // destroyed by a bus error: an error frame, no delivery
   };
 
+  struct TimedFrame {
+    can::WireFrame frame;
+    WireTiming timing;
+    bool valid = false;
+  };
+  static constexpr std::size_t kTimedPerNode = 4;
+  struct NodeTimings {
+    std::array<TimedFrame, kTimedPerNode> entry{};
+    std::size_t next = 0;  // the entry replaced next
+  };
+  // time_queue()'s timing of the frame when it has one for this sender, else wire_timing().
+  WireTiming timing_of(const can::WireFrame& frame, std::size_t sender) const;
+
   void track_new_frames(std::span<hal::sim::SimCanPort* const> ports, std::uint64_t window_start);
   void complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> ports,
                 std::vector<DeliveredFrame>& delivered);
@@ -289,6 +311,7 @@ class CanBus {
   std::vector<NodeErrorState> errors_;
   std::vector<BusOffEpisode> bus_off_;
   std::vector<can::WireFrame> babble_;  // each node's babble frame of the current arbitration
+  std::vector<NodeTimings> timings_;    // by node: time_queue()'s frames and their timing
 };
 
 }  // namespace swarm::sim
