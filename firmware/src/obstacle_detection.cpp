@@ -47,16 +47,8 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
   }
   // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep.
   if (start < n) {
-    // Eight beams a round with no branch between them: in open air every beam is read, and
-    // a branch per beam cost more than the comparison.
-    auto hit_bit = [&](std::size_t k) { return hit(k) ? 1u : 0u; };
     bool any = false;
-    std::size_t i = start + 1;
-    for (; i + 8 <= n && !any; i += 8) {
-      any = (hit_bit(i) | hit_bit(i + 1) | hit_bit(i + 2) | hit_bit(i + 3) | hit_bit(i + 4) |
-             hit_bit(i + 5) | hit_bit(i + 6) | hit_bit(i + 7)) != 0u;
-    }
-    for (; i < n && !any; ++i) any = hit(i);
+    for (std::size_t i = start + 1; i < n && !any; ++i) any = hit(i);
     if (!any) return d;
   }
   std::uint8_t count = 0;
