@@ -45,9 +45,10 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
       break;
     }
   }
-  // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep.
+  // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep. The beams
+  // before the first free one are returns (an obstacle just right of straight behind).
   if (start < n) {
-    bool any = false;
+    bool any = start > 0;
     for (std::size_t i = start + 1; i < n && !any; ++i) any = hit(i);
     if (!any) return d;
   }

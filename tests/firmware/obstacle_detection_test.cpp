@@ -55,6 +55,21 @@ TEST(ObstacleDetection, NothingInRange) {
   EXPECT_FALSE(detect(invalid).obs_flag);
 }
 
+// The sweep starts at the first beam without a return; the returns before it (beams 0 to
+// start - 1, just right of straight behind) are an obstacle too, even with nothing after it
+// (found by h/fast4: the open-air check looked only after the first free beam).
+TEST(ObstacleDetection, AnObstacleOnlyOnTheFirstBeamsIsSeen) {
+  hal::RangeScan s = empty_scan();
+  block(s, -180, -176, 8.0f);  // beams 0..4
+  const Detection d = detect(s);
+  ASSERT_EQ(d.count, 1);
+  EXPECT_EQ(d.ahead, 0);  // behind: no threat, ObsFlag stays down
+  EXPECT_FALSE(d.obs_flag);
+  EXPECT_EQ(d.obstacles[0].first_beam, 0);
+  EXPECT_EQ(d.obstacles[0].last_beam, 4);
+  EXPECT_FLOAT_EQ(d.obstacles[0].distance_m, 8.0f);
+}
+
 TEST(ObstacleDetection, OneObstacleEdgesAndDistance) {
   hal::RangeScan s = empty_scan();
   block(s, 10, 30, 20.0f);
