@@ -20,10 +20,7 @@ namespace {
 void expect_the_successor_arrives(const std::string& scene, double duration_s) {
   auto s = swarm::test::scenario("tests/integration/data/faults_" + scene + ".toml");
   s.duration_s = duration_s;
-  swarm::sim::RecorderOptions out;
-  out.out_dir = swarm::test::out_dir("dead_end_" + scene);
-  out.trace = false;
-  const auto m = swarm::sim::run_scenario(s, {}, out);
+  const auto m = swarm::test::fly_without_trace(s, "dead_end_" + scene);
   const auto& mission = m["mission"];
   const auto& safety = m["safety"];
   std::printf("%s: gap exit %s s, destination %s s, min separation %.3f m, min clearance %.3f m\n",

@@ -20,13 +20,7 @@ struct Box {
   bool holds(swarm::sim::Vec2 p) const { return p.x > x0 && p.x < x1 && p.y > y0 && p.y < y1; }
 };
 
-nlohmann::json run(const swarm::sim::Scenario& s, const std::string& name,
-                   const swarm::sim::TickObserver& observer) {
-  swarm::sim::RecorderOptions out;
-  out.out_dir = swarm::test::out_dir(name);
-  out.trace = false;
-  return swarm::sim::run_scenario(s, {}, out, observer);
-}
+using swarm::test::fly_without_trace;
 
 struct NarrowCase {
   const char* scenario;
@@ -47,7 +41,7 @@ TEST_P(NarrowGap, IsNeverFlownThrough) {
   const auto s = swarm::test::scenario(std::string("scenarios/") + c.scenario + ".toml");
   std::uint64_t inside_ticks = 0, gap_case_ticks = 0, gap_case_near_ticks = 0;
   std::string first_inside;
-  run(s, std::string("narrow_") + c.scenario, [&](const Simulation& sim) {
+  fly_without_trace(s, std::string("narrow_") + c.scenario, [&](const Simulation& sim) {
     for (std::size_t i = 0; i < sim.agents(); ++i) {
       const swarm::sim::Vec2 p = sim.world().vehicle(i).position;
       if (c.passage.holds(p)) {
@@ -114,7 +108,7 @@ TEST_P(GapsInSuccession, EveryAgentThroughEveryOpeningInTheQueue) {
   std::vector<double> last_x(n, -1e9);
   std::uint64_t crossings_outside_gap_case = 0;
   const nlohmann::json m =
-      run(s, std::string("succession_") + c.scenario, [&](const Simulation& sim) {
+      fly_without_trace(s, std::string("succession_") + c.scenario, [&](const Simulation& sim) {
         const bool gap_case =
             sim.controller(0).navigation().decision().reshape_case == ReshapeCase::Gap;
         for (std::size_t i = 0; i < n; ++i) {
@@ -176,7 +170,7 @@ namespace {
 // 3 in a row show it; pillar_behind_gap (NarrowGap.*) still refuses its 3 m ways.
 TEST(GapPassage, ALookAlongOneWallDoesNotNarrowThePassage) {
   const auto s = swarm::test::scenario("tests/integration/data/faults_s00170.toml");
-  const auto m = run(s, "gap_s00170", {});
+  const auto m = fly_without_trace(s, "gap_s00170", {});
   const auto& mission = m["mission"];
   std::printf("s00170: gap exit %s s, V re-formed %s s, destination %s s\n",
               mission["gap_exit_t_s"].dump().c_str(), mission["reformation_t_s"].dump().c_str(),
@@ -202,7 +196,7 @@ class CommittedPassage : public testing::TestWithParam<const char*> {};
 TEST_P(CommittedPassage, NoisyLooksAtTheMouthDoNotStopTheQueue) {
   const std::string name = GetParam();
   const auto s = swarm::test::scenario("tests/integration/data/faults_" + name + ".toml");
-  const auto m = run(s, "committed_" + name, {});
+  const auto m = fly_without_trace(s, "committed_" + name, {});
   const auto& mission = m["mission"];
   std::printf("%s: gap exit %s s, V re-formed %s s, destination %s s, min separation %s m\n",
               name.c_str(), mission["gap_exit_t_s"].dump().c_str(),

@@ -22,6 +22,16 @@ inline std::string out_dir(const std::string& name) {
   return p.string();
 }
 
+// Flies `s` through run_scenario with outputs under out_dir(name), without trace.csv (these
+// tests assert on metrics.json and on what the observer sees every tick).
+inline nlohmann::json fly_without_trace(const sim::Scenario& s, const std::string& name,
+                                        const sim::TickObserver& observer = {}) {
+  sim::RecorderOptions out;
+  out.out_dir = out_dir(name);
+  out.trace = false;
+  return sim::run_scenario(s, {}, out, observer);
+}
+
 inline std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;

@@ -54,10 +54,7 @@ namespace {
 void expect_survivors_separated(const std::string& file, double duration_s) {
   auto s = swarm::test::scenario("tests/integration/data/" + file + ".toml");
   s.duration_s = duration_s;
-  swarm::sim::RecorderOptions out;
-  out.out_dir = swarm::test::out_dir("separation_" + file);
-  out.trace = false;
-  const auto m = swarm::sim::run_scenario(s, {}, out);
+  const auto m = swarm::test::fly_without_trace(s, "separation_" + file);
   const auto& safety = m["safety"];
   std::printf(
       "%s: min separation %.3f m (pair %s at %.2f s), %d violating pair-ticks\n", file.c_str(),

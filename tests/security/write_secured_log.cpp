@@ -73,11 +73,33 @@ std::uint64_t lockstep_time_us(std::uint32_t tick) {
   return t;
 }
 
-int write_lockstep(const can::AesKey& key, std::ofstream& log, std::ofstream& expected) {
-  Log out(log, expected);
+// Nodes 1 and 2 with the swarm's key, and a forger in node 1's name with another key.
+can::AesKey other_key(const can::AesKey& key) {
   can::AesKey other = key;
   other[0] ^= 0x5A;
-  fw::FrameSecurity a1(key, 1, 8), a2(key, 2, 8), forger(other, 1, 8);
+  return other;
+}
+struct Senders {
+  explicit Senders(const can::AesKey& key)
+      : a1(key, 1, 8), a2(key, 2, 8), forger(other_key(key), 1, 8) {}
+  fw::FrameSecurity a1, a2, forger;
+};
+
+// Closes both outputs: 0, or 1 with a message when either could not be written whole.
+int finish(std::ofstream& log, std::ofstream& expected) {
+  log.close();
+  expected.close();
+  if (!log || !expected) {
+    std::cerr << "write_secured_log: cannot write the output\n";
+    return 1;
+  }
+  return 0;
+}
+
+int write_lockstep(const can::AesKey& key, std::ofstream& log, std::ofstream& expected) {
+  Log out(log, expected);
+  Senders senders(key);
+  fw::FrameSecurity &a1 = senders.a1, &a2 = senders.a2, &forger = senders.forger;
   can::WireFrame w, recorded, recorded_in_stall;
   std::uint8_t counter = 0;
   for (std::uint32_t tick = 0; tick < 70; ++tick) {
@@ -113,13 +135,7 @@ int write_lockstep(const can::AesKey& key, std::ofstream& log, std::ofstream& ex
       out.fd(t + 500, w, "bad_mac");
     }
   }
-  log.close();
-  expected.close();
-  if (!log || !expected) {
-    std::cerr << "write_secured_log: cannot write the output\n";
-    return 1;
-  }
-  return 0;
+  return finish(log, expected);
 }
 
 }  // namespace
@@ -138,9 +154,8 @@ int main(int argc, char** argv) {
   std::ofstream log(argv[2]), expected(argv[3]);
   if (lockstep) return write_lockstep(key, log, expected);
   Log out(log, expected);
-  can::AesKey other = key;
-  other[0] ^= 0x5A;
-  fw::FrameSecurity a1(key, 1, 8), a2(key, 2, 8), forger(other, 1, 8);
+  Senders senders(key);
+  fw::FrameSecurity &a1 = senders.a1, &a2 = senders.a2, &forger = senders.forger;
   can::WireFrame w, recorded;
   std::uint8_t counter = 0;
   for (std::uint32_t tick = 0; tick < 60; ++tick) {
@@ -182,11 +197,5 @@ int main(int argc, char** argv) {
       out.classic(t + 800, sync, "-");
     }
   }
-  log.close();
-  expected.close();
-  if (!log || !expected) {
-    std::cerr << "write_secured_log: cannot write the output\n";
-    return 1;
-  }
-  return 0;
+  return finish(log, expected);
 }

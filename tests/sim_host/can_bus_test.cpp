@@ -724,6 +724,15 @@ TEST(Determinism, SameQueuesSameBusOrderWhateverTheEnqueueOrder) {
   EXPECT_EQ(a, run_swarm(false));
 }
 
+// An AgentPose of `node` with a random priority, length and fill, for the bus-equivalence
+// tests below.
+Frame random_pose(std::mt19937& rng, std::uint8_t node) {
+  const auto priority = static_cast<std::uint8_t>(rng() % 8);
+  const auto dlc = static_cast<std::uint8_t>(rng() % 9);
+  return ext_frame(can::make_id(priority, MessageType::AgentPose, node), dlc,
+                   static_cast<std::uint8_t>(rng()));
+}
+
 TEST(DeferredDelivery, SameReceiveQueuesAndCountsAsTransfer) {
   // Simulation::finish_tick() spreads the receive side over its threads; each receiver must
   // see what transfer() gives it: the same frames in the same order, a full queue dropping the
@@ -742,10 +751,7 @@ TEST(DeferredDelivery, SameReceiveQueuesAndCountsAsTransfer) {
     for (std::size_t i = 0; i < kNodes; ++i) {
       const auto count = rng() % 4;
       for (unsigned k = 0; k < count; ++k) {
-        const Frame f =
-            ext_frame(can::make_id(static_cast<std::uint8_t>(rng() % 8), MessageType::AgentPose,
-                                   static_cast<std::uint8_t>(i + 1)),
-                      static_cast<std::uint8_t>(rng() % 9), static_cast<std::uint8_t>(rng()));
+        const Frame f = random_pose(rng, static_cast<std::uint8_t>(i + 1));
         ASSERT_EQ(a.ports[i].send(f), b.ports[i].send(f));
       }
     }
@@ -799,10 +805,7 @@ TEST(TimedQueue, SameBusWithFramesTimedAheadAsWithout) {
     for (std::size_t i = 0; i < kNodes; ++i) {
       const auto count = rng() % 7;
       for (unsigned k = 0; k < count; ++k) {
-        const Frame f =
-            ext_frame(can::make_id(static_cast<std::uint8_t>(rng() % 8), MessageType::AgentPose,
-                                   static_cast<std::uint8_t>(i + 1)),
-                      static_cast<std::uint8_t>(rng() % 9), static_cast<std::uint8_t>(rng()));
+        const Frame f = random_pose(rng, static_cast<std::uint8_t>(i + 1));
         ASSERT_EQ(a.ports[i].send(f), b.ports[i].send(f));
         if (rng() % 3 == 0) bus_b.time_queue(b.ports[i], i);  // some frames come after
       }
