@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "beam_geometry.hpp"
 #include "firmware/capacities.hpp"
 #include "firmware/fmath.hpp"
 
@@ -39,9 +40,9 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   if (!scan.valid) return out;
   const float hit_limit = scan.max_range_m * 0.999f;
   Returns r;
-  for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
+  for (std::size_t i = beams::first_return(scan, 0, hit_limit); i < hal::kRangeBeams;
+       i = beams::first_return(scan, i + 1, hit_limit)) {
     const float range = scan.range_m[i];
-    if (!(range < hit_limit)) continue;
     const float b = heading_rad + (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) *
                                       fm::kRadPerDeg;
     r.p[r.n++] = {range * fm::cos(b), range * fm::sin(b)};
@@ -163,11 +164,8 @@ void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, flo
   if (!scan.valid) return;
   const float hit_limit = scan.max_range_m * 0.999f;
   // No return at all (open air, most steps): no constraint, and none of the set-up below.
-  bool returns = false;
-  for (std::size_t i = 0; i < hal::kRangeBeams && !returns; ++i) {
-    returns = scan.range_m[i] < hit_limit;
-  }
-  if (!returns) return;
+  const std::size_t first_hit = beams::first_return(scan, 0, hit_limit);
+  if (first_hit == hal::kRangeBeams) return;
   const float step = hal::kBeamStepDeg * fm::kRadPerDeg;
   // A beam between two neighbouring constraint directions m_k, m_k+1 (an angle w apart) has
   // the direction alpha m_k + beta m_k+1 with alpha, beta >= 0 and alpha + beta =
@@ -189,9 +187,10 @@ void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, flo
   std::array<float, kObstacleSectors> bound;
   bound.fill(max_speed);
   bool any = false;
-  for (std::size_t i = 0; i < hal::kRangeBeams; ++i) {
+  for (std::size_t i = first_hit; i < hal::kRangeBeams;
+       i = beams::first_return(scan, i + 1, hit_limit)) {
     const float range = scan.range_m[i];
-    if (!(range < hit_limit) || range >= reach) continue;
+    if (range >= reach) continue;
     const std::size_t k = i / kBeamsPerSector, e = i % kBeamsPerSector;
     const float b = closing_speed_limit(range - stop_distance, brake, reaction_s) * factor[e];
     bound[k] = fm::min(bound[k], b);

@@ -21,6 +21,26 @@ inline Point beam_point(const hal::RangeScan& scan, std::size_t i) {
   return {scan.range_m[i] * fm::cos(b), scan.range_m[i] * fm::sin(b)};
 }
 
+// The first beam from `from` on whose return is nearer than `limit` (a beam without a return
+// reads max range, as does NaN: never nearer), kBeams if there is none. Most steps see open
+// air and three stages ask, so the test runs eight beams at a time without a branch per beam
+// (a loop the host compiler vectorises; on the target 7 instructions a beam instead of 11).
+inline std::size_t first_return(const hal::RangeScan& scan, std::size_t from, float limit) {
+  constexpr std::size_t kBlock = 8;
+  std::size_t i = from;
+  for (; i + kBlock <= kBeams; i += kBlock) {
+    unsigned any = 0;
+    for (std::size_t k = 0; k < kBlock; ++k) {
+      any |= static_cast<unsigned>(scan.range_m[i + k] < limit);
+    }
+    if (any != 0) break;
+  }
+  for (; i < kBeams; ++i) {
+    if (scan.range_m[i] < limit) return i;
+  }
+  return kBeams;
+}
+
 inline float cross(Point a, Point b) {
   return a.x * b.y - a.y * b.x;
 }

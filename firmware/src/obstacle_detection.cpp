@@ -47,11 +47,7 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
   }
   // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep. The beams
   // before the first free one are returns (an obstacle just right of straight behind).
-  if (start < n) {
-    bool any = start > 0;
-    for (std::size_t i = start + 1; i < n && !any; ++i) any = hit(i);
-    if (!any) return d;
-  }
+  if (start == 0 && beams::first_return(scan, 1, hit_limit) == n) return d;
   std::uint8_t count = 0;
   bool touching = false;  // the segment being stored began right where the previous one ended
   auto store = [&](std::size_t first, std::size_t last, float nearest) {
