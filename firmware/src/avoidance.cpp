@@ -10,10 +10,18 @@ namespace swarm::fw {
 namespace {
 
 // Every beam's return and every neighbour: room for both at once (a full scan inside a
-// crowded passage has both).
+// crowded passage has both). Only the first n points are ever read, so the 3.4 KB are not
+// cleared each step.
 struct Returns {
-  std::array<Point, hal::kRangeBeams + kMaxAgents> p{};  // world-frame offsets from the agent
+  // World-frame offsets from the agent (plain floats: Point's initialisers would clear them).
+  std::array<float, hal::kRangeBeams + kMaxAgents> x;
+  std::array<float, hal::kRangeBeams + kMaxAgents> y;
   std::size_t n = 0;
+  void add(Point q) {
+    x[n] = q.x;
+    y[n] = q.y;
+    ++n;
+  }
 };
 
 // The first `n_obstacle` points are the scan's returns, looked at `obstacle_length` ahead; the
@@ -21,10 +29,10 @@ struct Returns {
 bool corridor_free(const Returns& r, std::size_t n_obstacle, float dir_x, float dir_y, float length,
                    float obstacle_length, float half_width) {
   for (std::size_t i = 0; i < r.n; ++i) {
-    const float along = r.p[i].x * dir_x + r.p[i].y * dir_y;
+    const float along = r.x[i] * dir_x + r.y[i] * dir_y;
     const float reach = i < n_obstacle ? obstacle_length : length;
     if (along <= 0.0f || along > reach) continue;  // behind or beside us: the push handles it
-    const float lateral = fm::abs(r.p[i].x * dir_y - r.p[i].y * dir_x);
+    const float lateral = fm::abs(r.x[i] * dir_y - r.y[i] * dir_x);
     if (lateral < half_width) return false;
   }
   return true;
@@ -39,17 +47,35 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   out.velocity = desired;
   if (!scan.valid) return out;
   const float hit_limit = scan.max_range_m * 0.999f;
+  // A return matters to the push within the half-width of us, and to a corridor only if it
+  // can lie in one: along in (0, reach] and lateral under the half-width put it within
+  // sqrt(reach^2 + half_width^2) of us, whatever the direction. The returns farther than
+  // that by 1 % (far more than the rounding of a point's length, a few parts in 10^7) can
+  // change nothing below, and their sine and cosine are not computed (most of a scan's
+  // returns inside a passage). reach is at most the look-ahead, or the sensor's range after
+  // a dead end (obstacle_length below).
+  const float speed = fm::hypot(desired.x, desired.y);
+  float reach = 0.0f;
+  if (speed >= 1.0e-3f) {
+    reach = fm::max(p.min_lookahead_m, speed * p.lookahead_s);
+    if (state.dead_end) reach = fm::max(reach, scan.max_range_m);
+  }
+  const float hw = p.corridor_half_width_m;
+  const float keep_within = 1.01f * fm::sqrt(reach * reach + hw * hw);
   Returns r;
+  std::size_t returns = 0;  // all of them, the far ones too
   for (std::size_t i = beams::first_return(scan, 0, hit_limit); i < hal::kRangeBeams;
        i = beams::first_return(scan, i + 1, hit_limit)) {
+    ++returns;
     const float range = scan.range_m[i];
+    if (range > keep_within) continue;
     const float b = heading_rad + (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) *
                                       fm::kRadPerDeg;
-    r.p[r.n++] = {range * fm::cos(b), range * fm::sin(b)};
+    r.add({range * fm::cos(b), range * fm::sin(b)});
   }
   const std::size_t obstacle_points = r.n;
-  for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.p[r.n++] = others[i];
-  if (r.n == 0) {
+  for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.add(others[i]);
+  if (returns == 0 && r.n == 0) {
     state = AvoidState{};
     return out;
   }
@@ -57,14 +83,13 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   // Push away from returns inside the corridor half-width, whatever the direction of flight.
   Point push{0.0f, 0.0f};
   for (std::size_t i = 0; i < obstacle_points; ++i) {  // agents push through separation
-    const float d = fm::hypot(r.p[i].x, r.p[i].y);
+    const float d = fm::hypot(r.x[i], r.y[i]);
     if (d >= p.corridor_half_width_m || d <= 1.0e-3f) continue;
     const float k = p.push_gain_per_s * (p.corridor_half_width_m - d) / d;
-    push.x -= r.p[i].x * k;
-    push.y -= r.p[i].y * k;
+    push.x -= r.x[i] * k;
+    push.y -= r.y[i] * k;
   }
 
-  const float speed = fm::hypot(desired.x, desired.y);
   if (speed < 1.0e-3f) {
     out.velocity = {desired.x + push.x, desired.y + push.y};
     out.active = push.x != 0.0f || push.y != 0.0f;
