@@ -10,6 +10,7 @@ swarm_gtest(firmware_test unit
   agent_controller_test.cpp
   queue_test.cpp
   avoidance_test.cpp
+  avoidance_reference_test.cpp
   safe_velocity_test.cpp
   fix_filter_test.cpp
   registration_test.cpp
