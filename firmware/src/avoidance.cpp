@@ -64,10 +64,10 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   const float keep_within = 1.01f * fm::sqrt(reach * reach + hw * hw);
   Returns r;
   std::size_t returns = 0;  // all of them, the far ones too
-  for (std::size_t i = beams::first_return(scan, 0, hit_limit); i < hal::kRangeBeams;
-       i = beams::first_return(scan, i + 1, hit_limit)) {
-    ++returns;
+  for (std::size_t i = beams::first_return(scan, 0, hit_limit); i < hal::kRangeBeams; ++i) {
     const float range = scan.range_m[i];
+    if (!(range < hit_limit)) continue;
+    ++returns;
     if (range > keep_within) continue;
     const float b = heading_rad + (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) *
                                       fm::kRadPerDeg;
@@ -212,10 +212,9 @@ void add_obstacle_constraints(const hal::RangeScan& scan, float heading_rad, flo
   std::array<float, kObstacleSectors> bound;
   bound.fill(max_speed);
   bool any = false;
-  for (std::size_t i = first_hit; i < hal::kRangeBeams;
-       i = beams::first_return(scan, i + 1, hit_limit)) {
+  for (std::size_t i = first_hit; i < hal::kRangeBeams; ++i) {
     const float range = scan.range_m[i];
-    if (range >= reach) continue;
+    if (!(range < hit_limit) || range >= reach) continue;
     const std::size_t k = i / kBeamsPerSector, e = i % kBeamsPerSector;
     const float b = closing_speed_limit(range - stop_distance, brake, reaction_s) * factor[e];
     bound[k] = fm::min(bound[k], b);

@@ -25,6 +25,8 @@ inline Point beam_point(const hal::RangeScan& scan, std::size_t i) {
 // reads max range, as does NaN: never nearer), kBeams if there is none. Most steps see open
 // air and three stages ask, so the test runs eight beams at a time without a branch per beam
 // (a loop the host compiler vectorises; on the target 7 instructions a beam instead of 11).
+// For the first return only: after it, a plain loop over the beams (a call per return made the
+// M4F's steps with many returns up to 30 000 instructions heavier).
 inline std::size_t first_return(const hal::RangeScan& scan, std::size_t from, float limit) {
   constexpr std::size_t kBlock = 8;
   std::size_t i = from;
