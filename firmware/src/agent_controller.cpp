@@ -46,8 +46,7 @@ void AgentController::step() {
   // Agents unheard past the membership timeout are vehicles in the obstacle picture.
   draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_);
   safety_.take_whole_correction(swarm_.unheard());
-  const NeighbourView others =
-      link_.view(now, cfg_.state_stale_after_ticks, dt_s(), cfg_.agent_count);
+  const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
 
   // Detect, plan, safety. Failsafe reasons in their order (can::FailsafeReason); the ID
   // conflict that FrameSecurity holds goes first here once the link opens frames with it.

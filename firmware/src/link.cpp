@@ -43,16 +43,6 @@ Shape current_shape(const hal::LocalizationFix& fix, const NeighbourView& others
   return shape;
 }
 
-NeighbourView Link::view(hal::Tick now, std::uint16_t stale_after, float dt_s,
-                         std::uint8_t agent_count) {
-  const auto n = static_cast<std::uint8_t>(agent_count < kMaxAgents ? agent_count : kMaxAgents);
-  for (std::uint8_t id = 1; id <= n; ++id) {
-    states_.known[id] = table_.state(id, now, stale_after, dt_s, states_.state[id]);
-  }
-  states_.count = n;
-  return NeighbourView{table_, now, stale_after, dt_s, &states_};
-}
-
 bool Link::open(const can::WireFrame& in, hal::Tick now, can::Frame& out, Diagnostics& diag) {
   if (security_ == nullptr) {
     if (in.fd) {

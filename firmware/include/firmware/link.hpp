@@ -7,9 +7,7 @@
 //
 // Memory between steps: the neighbour table (per agent: latest pose and motion, the ticks
 // they came, rolling-counter state per message type) and the membership sets:
-// about 62 bytes per agent of kMaxAgents (4036 bytes at 64); and the latest step's states
-// of them (NeighbourStates, 29 bytes per agent).
-#include <array>
+// about 62 bytes per agent of kMaxAgents (4036 bytes at 64).
 #include <cstdint>
 
 #include "firmware/agent_config.hpp"
@@ -24,31 +22,14 @@
 
 namespace swarm::fw {
 
-// Every neighbour's state at one tick, worked out once a step (Link::view) for the IDs up to
-// `count`: CShape, the safety filter and the planners each ask for every neighbour again
-// (twice per neighbour and step at least, 10 % of a 64-agent run's instructions).
-struct NeighbourStates {
-  std::array<NeighbourState, kMaxAgents + 1> state;  // index = node ID, read where known
-  std::array<bool, kMaxAgents + 1> known{};
-  std::uint8_t count = 0;
-};
-
 // The table as one step sees it: every neighbour's state at this step's tick, unusable once
 // older than the configured age. What the stages after the link read of the others.
-// `states`, when given, holds NeighbourTable::state for this tick (the same numbers, not
-// worked out again).
 struct NeighbourView {
   const NeighbourTable& table;
   hal::Tick now;
   std::uint16_t stale_after;
   float dt_s;
-  const NeighbourStates* states = nullptr;
   bool state(can::NodeId id, NeighbourState& out) const {
-    if (states != nullptr && id >= 1 && id <= states->count) {
-      if (!states->known[id]) return false;
-      out = states->state[id];
-      return true;
-    }
     return table.state(id, now, stale_after, dt_s, out);
   }
   // An agent whose state is stale now (silent, crashed, or its frames lost) but that was seen
@@ -56,7 +37,8 @@ struct NeighbourView {
   // (safety_filter.cpp).
   bool lost(can::NodeId id, std::uint32_t within, Point& where) const {
     NeighbourState s;
-    return !state(id, s) && table.last_position(id, now, within, where);
+    return !table.state(id, now, stale_after, dt_s, s) &&
+           table.last_position(id, now, within, where);
   }
   // An agent heard once whose state is stale now: the point nearest `me` of where it may be
   // (NeighbourTable::held_segment: its last pose, flown on for `hold_s`, braked at
@@ -65,7 +47,8 @@ struct NeighbourView {
     NeighbourState s;
     Point a;
     Point b;
-    if (state(id, s) || !table.held_segment(id, hold_s, brake_mps2, a, b)) {
+    if (table.state(id, now, stale_after, dt_s, s) ||
+        !table.held_segment(id, hold_s, brake_mps2, a, b)) {
       return false;
     }
     const Point ab{b.x - a.x, b.y - a.y};
@@ -102,10 +85,9 @@ class Link {
   // The leader's Turn-Back starts: the members now are the agents it places and waits for.
   void freeze_registered() { members_.freeze_registered(); }
 
-  // The others as this step sees them, once receive() and update_membership() are done:
-  // every state of IDs 1 to agent_count worked out here, once.
-  NeighbourView view(hal::Tick now, std::uint16_t stale_after, float dt_s,
-                     std::uint8_t agent_count);
+  NeighbourView view(hal::Tick now, std::uint16_t stale_after, float dt_s) const {
+    return NeighbourView{table_, now, stale_after, dt_s};
+  }
   const NeighbourTable& neighbours() const { return table_; }
   const Membership& membership() const { return members_; }
 
@@ -118,8 +100,7 @@ class Link {
 
   FrameSecurity* security_;
   NeighbourTable table_;
-  NeighbourStates states_;  // of the latest view()
-  Membership members_;      // who is in the swarm, and in this episode (membership.hpp)
+  Membership members_;  // who is in the swarm, and in this episode (membership.hpp)
 };
 
 }  // namespace swarm::fw
