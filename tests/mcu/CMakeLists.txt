@@ -39,12 +39,12 @@ set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a st
 # Issue 13's target, stated per agent in the reports as met or not (not a failure).
 set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
 # Regression bounds: the worst step of every metered agent, the measured worst plus 3 %
-# (docs/MCU.md "Step budget"; measured at h/fast: 171 680 at N = 5 and 211 520 at N = 64, both
-# the leader's Turn-Back): a change that makes a step heavier fails here, long before it
-# reaches the budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 177000
+# (docs/MCU.md "Step budget"; measured at h/fast5: 155 760 at N = 5 and 201 040 at N = 64, both
+# the leader): a change that makes a step heavier fails here, long before it reaches the
+# budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 160500
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 218000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 207100
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
