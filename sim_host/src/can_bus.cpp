@@ -1,6 +1,7 @@
 #include "sim_host/can_bus.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <stdexcept>
 
 #include "can_protocol/identifier.hpp"
@@ -231,6 +232,14 @@ std::uint32_t stuff_count(const PackedBits& b) {
 std::uint32_t arbitration_head(const can::WireFrame& f) {
   const std::uint32_t id = masked_id(f);
   return f.extended ? (((id >> 18) << 2) | 0b11u) : (id << 2);
+}
+
+// The arbitration order as one number: of two frames, the one with the lower key wins
+// (wins_arbitration()), equal keys tie. The head's 13 bits first, then an extended frame's
+// ID[17:0] (equal heads mean the same format; a standard frame has nothing after its head).
+std::uint64_t arbitration_key(const can::WireFrame& f) {
+  const std::uint64_t head = arbitration_head(f);
+  return (head << 18) | (f.extended ? (masked_id(f) & 0x3FFFFu) : 0u);
 }
 
 }  // namespace
@@ -483,6 +492,19 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
     }
   }
 
+  // Without faults every port with a queued frame contends until its queue is empty, and only
+  // the winner's head changes: the heads are kept in a heap ordered as the loop below orders
+  // them (arbitration, then the lower index), so a frame costs O(log N) instead of O(N).
+  const bool ideal = faults_ == nullptr;
+  if (ideal) {
+    contenders_.clear();
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+      if (ports[i] != nullptr && ports[i]->tx_pending())
+        contenders_.push_back({arbitration_key(ports[i]->tx_head()), i});
+    }
+    std::make_heap(contenders_.begin(), contenders_.end(), std::greater<>{});
+  }
+
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max() - 1;
   while (!in_flight_ && t < window_end_ns) {
     // Arbitration between the heads of all queues; index order breaks ties, external last.
@@ -490,7 +512,11 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
     const can::WireFrame* best = nullptr;
     bool babble = false;
     if (faults_ != nullptr && babble_.size() < ports.size()) babble_.resize(ports.size());
-    for (std::size_t i = 0; i < ports.size(); ++i) {
+    if (ideal && !contenders_.empty()) {
+      winner = contenders_.front().node;
+      best = &ports[winner]->tx_head();
+    }
+    for (std::size_t i = 0; !ideal && i < ports.size(); ++i) {
       if (ports[i] == nullptr) continue;
       if (faults_ != nullptr) {
         if (off_bus(i, t) || !faults_->may_transmit(i, t)) continue;
@@ -569,6 +595,14 @@ void CanBus::transfer(std::span<hal::sim::SimCanPort* const> ports, std::uint64_
         --s.tracked;
       }
       ports[winner]->pop_tx_head();
+      if (ideal) {
+        std::pop_heap(contenders_.begin(), contenders_.end(), std::greater<>{});
+        contenders_.pop_back();
+        if (ports[winner]->tx_pending()) {
+          contenders_.push_back({arbitration_key(ports[winner]->tx_head()), winner});
+          std::push_heap(contenders_.begin(), contenders_.end(), std::greater<>{});
+        }
+      }
     }
     stats_.max_queue_wait_ns = std::max(stats_.max_queue_wait_ns, t - pending_since);
 

@@ -733,6 +733,82 @@ Frame random_pose(std::mt19937& rng, std::uint8_t node) {
                    static_cast<std::uint8_t>(rng()));
 }
 
+// A fault model that never does anything: with it installed transfer() takes the linear
+// search over every queue head, without it the heap of heads.
+class NoFaults final : public BusFaults {
+ public:
+  bool may_transmit(std::size_t, std::uint64_t) override { return true; }
+  bool babble(std::size_t, std::uint64_t, can::Frame&) override { return false; }
+  void babbled(std::size_t, std::uint64_t) override {}
+  bool corrupted(std::size_t, std::uint64_t) override { return false; }
+  bool lost(std::size_t, std::uint64_t) override { return false; }
+  bool forced_bus_off(std::size_t, std::uint64_t) override { return false; }
+  std::uint64_t next_babble_ns(std::size_t, std::uint64_t) override { return UINT64_MAX; }
+  std::uint64_t restart_ns(std::size_t, std::uint64_t) override { return 0; }
+};
+
+TEST(Arbitration, HeapOfHeadsPicksWhatTheLinearSearchPicks) {
+  // Many nodes whose queues hold identical arbitration fields across nodes (ties go to the
+  // lower index), standard frames against extended ones with the same base ID, injected
+  // frames, ports off the bus, and windows short enough that queues carry over.
+  constexpr std::size_t kNodes = 40;
+  Nodes a(kNodes), b(kNodes);
+  for (const std::size_t off : {3u, 17u, 39u}) a.ptrs[off] = b.ptrs[off] = nullptr;
+  CanBus bus_a(CanBusConfig{500'000, 256}), bus_b(CanBusConfig{500'000, 256});
+  NoFaults inert;
+  bus_a.set_faults(&inert);
+  std::mt19937 rng(23);
+  const auto random_frame = [&rng]() {
+    Frame f;
+    switch (rng() % 4) {
+      case 0:  // a few identifiers shared by every node: ties
+        f = ext_frame(can::make_id(static_cast<std::uint8_t>(rng() % 2), MessageType::AgentPose, 9),
+                      static_cast<std::uint8_t>(rng() % 9), static_cast<std::uint8_t>(rng()));
+        break;
+      case 1:  // standard frames, some with the base ID of the extended ones
+        f = std_frame(rng() % 2 == 0 ? (can::make_id(0, MessageType::AgentPose, 9) >> 18)
+                                     : static_cast<std::uint32_t>(rng() % 0x800),
+                      static_cast<std::uint8_t>(rng() % 9));
+        break;
+      default:
+        f = random_pose(rng, static_cast<std::uint8_t>(1 + rng() % 120));
+    }
+    return f;
+  };
+  std::vector<DeliveredFrame> da, db;
+  constexpr std::uint64_t kWindow = 2'000'000;  // some 8 to 16 frames
+  for (std::uint64_t w = 0; w < 150; ++w) {
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      const auto count = rng() % 3 == 0 ? rng() % 4 : 0;
+      for (unsigned k = 0; k < count; ++k) {
+        const Frame f = random_frame();
+        ASSERT_EQ(a.ports[i].send(f), b.ports[i].send(f));
+      }
+    }
+    if (rng() % 5 == 0) {
+      const Frame f = random_frame();
+      ASSERT_EQ(bus_a.inject(f), bus_b.inject(f));
+    }
+    da.clear();
+    db.clear();
+    bus_a.transfer(a.ptrs, w * kWindow, (w + 1) * kWindow, da);
+    bus_b.transfer(b.ptrs, w * kWindow, (w + 1) * kWindow, db);
+    ASSERT_EQ(da, db) << "window " << w;
+    for (std::size_t i = 0; i < kNodes; ++i) {
+      ASSERT_EQ(a.ports[i].tx_depth(), b.ports[i].tx_depth());
+      can::WireFrame x, y;
+      while (a.ports[i].receive(x)) {
+        ASSERT_TRUE(b.ports[i].receive(y));
+        ASSERT_TRUE(x == y);
+      }
+      ASSERT_FALSE(b.ports[i].receive(y));
+    }
+  }
+  EXPECT_EQ(bus_a.stats().max_queue_wait_ns, bus_b.stats().max_queue_wait_ns);
+  EXPECT_GT(bus_a.stats().frames, 1000u);
+  EXPECT_GT(bus_a.stats().max_queue_wait_ns, kWindow);  // queues did carry over
+}
+
 TEST(DeferredDelivery, SameReceiveQueuesAndCountsAsTransfer) {
   // Simulation::finish_tick() spreads the receive side over its threads; each receiver must
   // see what transfer() gives it: the same frames in the same order, a full queue dropping the

@@ -14,6 +14,7 @@
 // Nothing depends on the order in which nodes queued their frames, on wall-clock time or on
 // container iteration order: the result is a function of the queue contents alone.
 #include <array>
+#include <compare>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -312,6 +313,14 @@ class CanBus {
   std::vector<BusOffEpisode> bus_off_;
   std::vector<can::WireFrame> babble_;  // each node's babble frame of the current arbitration
   std::vector<NodeTimings> timings_;    // by node: time_queue()'s frames and their timing
+  // A port's queue head in the fault-free arbitration heap of transfer(): the lowest
+  // (arbitration key, node) wins, as the linear search's first best does.
+  struct Contender {
+    std::uint64_t key;
+    std::size_t node;
+    friend auto operator<=>(const Contender&, const Contender&) = default;
+  };
+  std::vector<Contender> contenders_;
 };
 
 }  // namespace swarm::sim
