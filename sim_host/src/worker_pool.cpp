@@ -2,14 +2,20 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
 #if defined(__linux__)
 #include <linux/futex.h>
 #include <sched.h>
+#include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
+#endif
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
 #endif
 
 namespace swarm::sim {
@@ -128,6 +134,13 @@ constexpr std::uint32_t back_of(std::uint64_t word) {
 }  // namespace
 
 WorkerPool::WorkerPool(unsigned threads) {
+  profile_ = std::getenv("SWARM_POOL_PROFILE") != nullptr;
+  if (profile_) {
+    busy_.resize(std::max(threads, 1u));
+    worker_involuntary_.assign(busy_.size(), 0);
+    profile_start_ = std::chrono::steady_clock::now();
+    profile_start_ticks_ = stamp();
+  }
   if (threads > 1) {
     const unsigned cores = std::thread::hardware_concurrency();
     spin_budget_ = cores != 0 && threads > cores ? kOversubscribedSpin : kSpinBudget;
@@ -143,6 +156,93 @@ WorkerPool::~WorkerPool() {
   started_.fetch_add(1, std::memory_order_seq_cst);
   futex_wake_all(started_);
   for (std::thread& t : workers_) t.join();
+  if (profile_) print_profile();
+}
+
+std::uint64_t WorkerPool::stamp() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __rdtsc();
+#else
+  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+void WorkerPool::record(Call fn, std::size_t n, std::uint32_t loop, std::uint64_t t0,
+                        std::uint64_t t1) {
+  if (last_loop_end_ != 0) serial_ticks_ += t0 - last_loop_end_;
+  last_loop_end_ = t1;
+  LoopSite* site = nullptr;
+  for (LoopSite& s : sites_) {
+    if (s.fn == fn) site = &s;
+  }
+  if (site == nullptr) site = &sites_.emplace_back(LoopSite{fn, n});
+  ++site->loops;
+  site->wall += t1 - t0;
+  std::uint64_t most = 0;
+  std::uint64_t first_worker = t1;
+  for (std::size_t k = 0; k < busy_.size(); ++k) {
+    const Busy& b = busy_[k];
+    if (b.loop != loop) continue;  // this thread ran no range of the loop
+    site->busy_sum += b.ticks;
+    most = std::max(most, b.ticks);
+    if (k == 0) site->caller += b.ticks;
+    if (k != 0) first_worker = std::min(first_worker, b.first);
+  }
+  site->busy_max += most;
+  if (first_worker < t1) {
+    site->start += first_worker - t0;
+    ++site->started;
+  }
+}
+
+void WorkerPool::record_inline(Call fn, std::size_t n, std::uint64_t t0, std::uint64_t t1) {
+  constexpr std::uint32_t kInline = ~std::uint32_t{0};  // never a pooled loop's number (24 bits)
+  busy_[0] = Busy{kInline, t1 - t0, t0, t1};
+  record(fn, n, kInline, t0, t1);
+}
+
+void WorkerPool::print_profile() const {
+  const double ns = static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                            std::chrono::steady_clock::now() - profile_start_)
+                                            .count());
+  const double per_tick = ns / static_cast<double>(stamp() - profile_start_ticks_);
+  const auto us = [per_tick](std::uint64_t ticks, std::uint64_t count) {
+    return count == 0 ? 0.0
+                      : static_cast<double>(ticks) * per_tick / 1e3 / static_cast<double>(count);
+  };
+  const auto threads = static_cast<double>(busy_.size());
+  std::fprintf(stderr,
+               "pool profile: %zu thread(s); per loop, mean microseconds: wall = the caller's "
+               "publish to done; busy = inside ranges (all threads, the busiest, the caller); "
+               "imbalance = busiest - all / threads; hand-over = wall - busiest; start = publish "
+               "to a worker's first range (loops a worker took part in)\n",
+               busy_.size());
+  std::fprintf(stderr, "%-5s %5s %8s %9s %9s %9s %9s %9s %9s %9s\n", "loop", "n", "count", "wall",
+               "busy all", "busiest", "caller", "imbal.", "hand-over", "start");
+  std::uint64_t wall = 0;
+  std::uint64_t busy = 0;
+  for (std::size_t k = 0; k < sites_.size(); ++k) {
+    const LoopSite& s = sites_[k];
+    wall += s.wall;
+    busy += s.busy_sum;
+    std::fprintf(stderr, "%-5zu %5zu %8llu %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f\n", k, s.n,
+                 static_cast<unsigned long long>(s.loops), us(s.wall, s.loops),
+                 us(s.busy_sum, s.loops), us(s.busy_max, s.loops), us(s.caller, s.loops),
+                 us(s.busy_max, s.loops) - us(s.busy_sum, s.loops) / threads,
+                 us(s.wall, s.loops) - us(s.busy_max, s.loops), us(s.start, s.started));
+  }
+  std::fprintf(stderr,
+               "totals (ms): loops' wall %.1f, inside ranges %.1f (all threads), serial between "
+               "loops %.1f\n",
+               us(wall, 1) / 1e3, us(busy, 1) / 1e3, us(serial_ticks_, 1) / 1e3);
+#if defined(__linux__)
+  rusage r{};
+  getrusage(RUSAGE_THREAD, &r);
+  std::fprintf(stderr, "context switches, involuntary: caller %ld", r.ru_nivcsw);
+  for (std::size_t k = 1; k < worker_involuntary_.size(); ++k)
+    std::fprintf(stderr, ", worker %zu %ld", k, worker_involuntary_[k]);
+  std::fprintf(stderr, "\n");
+#endif
 }
 
 void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
@@ -163,7 +263,8 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   started_.fetch_add(1, std::memory_order_seq_cst);
   if (worker_sleepers_.load(std::memory_order_seq_cst) != 0) futex_wake_all(started_);
 
-  work(loop, true);
+  const std::uint64_t t0 = profile_ ? stamp() : 0;
+  work(loop, true, 0);
 
   const auto total = static_cast<std::uint32_t>(n);
   await(
@@ -174,6 +275,7 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
         return false;
       },
       [total](std::uint32_t d) { return d == total; });
+  if (profile_) record(fn, n, loop, t0, stamp());
   if (error_) {
     std::exception_ptr e;
     std::swap(e, error_);
@@ -181,7 +283,7 @@ void WorkerPool::run(std::size_t n, std::size_t grain, Call fn, void* ctx) {
   }
 }
 
-void WorkerPool::work(std::uint32_t loop, bool from_front) {
+void WorkerPool::work(std::uint32_t loop, bool from_front, std::size_t thread) {
   std::uint64_t word = claim_.load(std::memory_order_acquire);
   // The loop's parameters, read after its word was seen: a claim that succeeds below proves
   // the loop is still unfinished, so they cannot belong to a later loop.
@@ -202,11 +304,19 @@ void WorkerPool::work(std::uint32_t loop, bool from_front) {
                                       std::memory_order_acquire)) {
       continue;  // `word` now holds the current value
     }
+    const std::uint64_t began = profile_ ? stamp() : 0;
     try {
       fn(ctx, first, last);
     } catch (...) {
       const std::lock_guard<std::mutex> lock(error_mutex_);
       if (!error_) error_ = std::current_exception();
+    }
+    if (profile_) {  // before the ranges count as done: the caller reads it then
+      const std::uint64_t ended = stamp();
+      Busy& b = busy_[thread];
+      if (b.loop != loop) b = Busy{loop, 0, began, ended};
+      b.ticks += ended - began;
+      b.last = ended;
     }
     const std::uint32_t count = last - first;
     if (done_.fetch_add(count, std::memory_order_seq_cst) + count == n &&
@@ -226,8 +336,17 @@ void WorkerPool::worker_main(std::size_t index) {
         [this](int cpu) { return caller_cpu_.load(std::memory_order_relaxed) == cpu; },
         [seen](std::uint32_t s) { return s != seen; });
     seen = started_.load(std::memory_order_acquire);
-    if (stop_.load(std::memory_order_acquire)) return;
-    work(loop_of(claim_.load(std::memory_order_acquire)), false);
+    if (stop_.load(std::memory_order_acquire)) {
+#if defined(__linux__)
+      if (profile_) {
+        rusage r{};
+        getrusage(RUSAGE_THREAD, &r);
+        worker_involuntary_[1 + index] = r.ru_nivcsw;
+      }
+#endif
+      return;
+    }
+    work(loop_of(claim_.load(std::memory_order_acquire)), false, 1 + index);
   }
 }
 
