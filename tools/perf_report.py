@@ -14,7 +14,9 @@ Sections:
          simulation tick for N = 5, 16, 32, 64, the bus model.
   runs   whole swarm_sim runs, wall clock, best of --repeat: the reference scenario with and
          without trace.csv; a 64-agent V flight of 120 s on 1 and 2 threads, with the check
-         that both give identical frames.log and trace.csv bytes.
+         that both give identical frames.log and trace.csv bytes; then one more run of it on each
+         with SWARM_POOL_PROFILE=1, whose per-loop table (sim_host/worker_pool.hpp) says where
+         two threads lose against one: imbalance, hand-over, work that grew, serial time.
   curve  the cost curve: V flights (no trace) for N = 5 .. 64, the 60 s run minus the 15 s run
          so start-up drops out: time per tick and per agent-step, a linear fit of the per-agent
          cost against N, and docs/perf_cost_curve.png.
@@ -162,6 +164,63 @@ def digest(folder: Path, names: tuple[str, ...], skip_json_keys: tuple[str, ...]
     return h.hexdigest()
 
 
+# The loops of a tick in the order they first run (Simulation::prepare_tick, step_controllers,
+# RunRecorder::sample, Simulation::finish_tick without faults).
+POOL_LOOPS = ("sensors (`World::localize`, `World::scan`)", "controller steps",
+              "recorder: per-agent figures, trace rows, writing the files", "plant and frame delivery")
+
+
+def pool_profile(sim: Path, scenario: Path, out: Path, threads: int) -> dict:
+    """One run with SWARM_POOL_PROFILE=1: the pool's per-loop table (mean microseconds a loop), the
+    totals and the involuntary context switches, as WorkerPool::print_profile() writes them."""
+    env = dict(os.environ, SWARM_POOL_PROFILE="1")
+    proc = run([str(sim), "--scenario", str(scenario), "--out", str(out), "--quiet", "--threads", str(threads)],
+               env=env)
+    loops, totals, switches = [], {}, []
+    for line in proc.stderr.splitlines():
+        f = line.split()
+        if len(f) == 10 and f[0].isdigit():
+            loops.append(dict(zip(("n", "count", "wall", "all", "busiest", "caller", "imbalance", "handover",
+                                   "start"), (float(x) for x in f[1:]))))
+        m = re.match(r"totals \(ms\): loops' wall ([0-9.]+), inside ranges ([0-9.]+) .*serial between loops ([0-9.]+)",
+                     line)
+        if m:
+            totals = {"wall": float(m.group(1)), "inside": float(m.group(2)), "serial": float(m.group(3))}
+        if line.startswith("context switches, involuntary:"):
+            switches = [int(x) for x in re.findall(r"(\d+)(?:,|$)", line)]
+    if not loops or not totals:
+        raise Failure(f"{sim}: no pool profile on stderr (SWARM_POOL_PROFILE)")
+    return {"loops": loops, "totals": totals, "switches": switches}
+
+
+def profile_table(one: dict, two: dict, ticks: int, load: float) -> str:
+    rows = []
+    for k, (a, b) in enumerate(zip(one["loops"], two["loops"])):
+        name = POOL_LOOPS[k] if len(one["loops"]) == len(POOL_LOOPS) else f"loop {k}"
+        grown = b["all"] / a["all"] if a["all"] > 0 else 0.0
+        rows.append(f"| {name} | {a['wall']:.1f} | {b['wall']:.1f} | {b['busiest']:.1f} | {b['all']:.1f} ({grown:.2f}x) "
+                    f"| {b['imbalance']:.1f} | {b['handover']:.1f} | {b['start']:.1f} |")
+    serial1 = one["totals"]["serial"] * 1e3 / ticks
+    serial2 = two["totals"]["serial"] * 1e3 / ticks
+    tick1 = (one["totals"]["wall"] + one["totals"]["serial"]) * 1e3 / ticks
+    tick2 = (two["totals"]["wall"] + two["totals"]["serial"]) * 1e3 / ticks
+    return ("Where two threads' time goes: one more run of the 64-agent flight on each thread count with "
+            "`SWARM_POOL_PROFILE=1` (the pool times each loop with the time stamp counter; "
+            f"load average {load:.1f} before them). Microseconds per loop, mean over the run's {ticks} ticks. "
+            "*Busiest*: the thread that spent longest inside ranges; *both threads*: their sum, against one "
+            "thread's time (above 1x: the same work took longer on two threads: caches, memory, preemption "
+            "inside a range); *imbalance*: busiest minus half of both; *hand-over*: the loop's wall clock minus "
+            "the busiest thread's (publishing, waking, claiming, seeing the end); *worker start*: publish to the "
+            "worker's first range.\n\n"
+            "| loop | 1 thread | 2 threads | busiest | both threads | imbalance | hand-over | worker start |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|\n" + "\n".join(rows) + "\n\n"
+            f"Serial time between the loops (the bus arbitration, the recorder's merge): {serial1:.1f} us a tick on "
+            f"one thread, {serial2:.1f} us on two; a whole tick {tick1:.1f} us and {tick2:.1f} us "
+            f"({tick1 / tick2:.2f}x). Involuntary context switches (preemptions) over the run: "
+            f"{', '.join(map(str, one['switches']))} on one thread, {', '.join(map(str, two['switches']))} "
+            "(caller, worker) on two.\n")
+
+
 def section_runs(build: Path, work: Path, repeat: int) -> str:
     sim = build / "sim_host" / "swarm_sim"
     paper = ROOT / "scenarios" / "paper.toml"
@@ -195,13 +254,15 @@ def section_runs(build: Path, work: Path, repeat: int) -> str:
     table = ("| run | threads | wall clock (best of %d) | real-time factor | CPU time of that run |\n"
              "|---|---:|---:|---:|---:|\n" % repeat)
     load = os.getloadavg()[0]
+    profiles = {t: pool_profile(sim, v64, work / f"v64_profile_t{t}", t) for t in (1, 2)}
     return (table + "\n".join(rows) + "\n\n"
             f"Two threads against one on the 64-agent run (runs interleaved, 1 then 2 threads, best of {repeat} each): "
             f"{times[1] / times[2]:.2f}x in wall clock, with {cpus[2] / cpus[1]:.2f}x the CPU time (load average "
             f"{load_before:.1f} before and {load:.1f} after these runs on {os.cpu_count()} cores: a load above about 0.5 "
             "means other processes hold cores, and a lockstep run whose threads meet four times a tick loses whenever "
             "one of them is preempted, so the ratio says little about an idle machine then); "
-            "frames.log, trace.csv and metrics.json byte-identical (checked by the script).\n")
+            "frames.log, trace.csv and metrics.json byte-identical (checked by the script).\n\n"
+            + profile_table(profiles[1], profiles[2], 6000, load))
 
 
 def section_curve(build: Path, work: Path, quick: bool, plot: Path) -> str:
