@@ -193,9 +193,15 @@ void AgentController::follow(const SensorFrame& in, const NeighbourView& others)
   status_.target = p.target;
   status_.target_valid = true;
   // Through Turn-Back too: the queue turns back as each agent emerges from the passage.
+  // Every passage reported in the episode (ReportedPassages), not only the last one.
+  if (swarm_.phase() == can::Phase::Formation || swarm_.epoch() != reported_epoch_) {
+    reported_.clear();
+    reported_epoch_ = swarm_.epoch();
+  }
   if (cfg_.algorithm == Algorithm::Dfrpsr && swarm_.phase() != can::Phase::Formation &&
       swarm_.decision().reshape_case == can::ReshapeCase::Gap && swarm_.has_gap_centre()) {
-    mark_reported_passage(detection_, swarm_.gap_centre(), in.fix, cfg_);
+    reported_.note(swarm_.gap_centre(), cfg_);
+    reported_.mark(detection_, in.fix, cfg_);
   }
   fly(in, others, p.request, p.mode);
 }

@@ -190,6 +190,29 @@ void mark_reported_passage(Detection& detection, Point reported, const hal::Loca
   }
 }
 
+void ReportedPassages::note(Point reported, const AgentConfig& cfg) {
+  // One passage: the reported centre moves along the passage as the leader's looks narrow it
+  // down, never by more than the passage's length (the match window along the axis).
+  if (count > 0) {
+    const Point last = centres[count - 1u];
+    if (fm::hypot(reported.x - last.x, reported.y - last.y) < cfg.same_gap_along_m) {
+      centres[count - 1u] = reported;
+      return;
+    }
+  }
+  if (count == kCapacity) {
+    for (std::size_t i = 1; i < kCapacity; ++i) centres[i - 1u] = centres[i];
+    --count;
+    ++overwritten;
+  }
+  centres[count++] = reported;
+}
+
+void ReportedPassages::mark(Detection& detection, const hal::LocalizationFix& fix,
+                            const AgentConfig& cfg) const {
+  for (std::uint8_t i = 0; i < count; ++i) mark_reported_passage(detection, centres[i], fix, cfg);
+}
+
 void GapPassage::track_exit(const ReshapeDecision& decision, const Detection& detection,
                             const hal::LocalizationFix& fix) {
   if (exit_.known) return;

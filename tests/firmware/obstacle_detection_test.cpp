@@ -554,6 +554,54 @@ TEST(GapWidth, AFollowerCommitsOnlyToTheReportedPassage) {
   EXPECT_EQ(committed({45.0f, 0.0f}), "ws");  // another wall's gap further on
 }
 
+// Gaps in close succession are one episode, and the leader reports the next gap as soon as it
+// has latched it. A follower still in the first passage (here its mouth, read 5 m: narrower
+// than Safe_dist) keeps it committed: every passage reported in the episode is, not only the
+// one named last (fault campaign scenes 46 and 498: the rear of the queue closed the first
+// passage round itself and hovered in it to the end).
+TEST(GapWidth, AFollowerKeepsEveryPassageOfTheEpisodeCommitted) {
+  const GapPair c = blocks(5.0, 10.0, 0.0, 0.0);
+  const AgentConfig cfg;
+  hal::LocalizationFix fix;
+  fix.x_m = -3.0f;
+  fix.valid = true;
+  hal::RangeScan scan;
+  const Detection seen = detect_from({c.right, c.left}, {-3.0, 0.0}, 0.0, 6.0f, &scan);
+  ASSERT_TRUE(seen.has_gap);
+  ASSERT_LT(seen.gap.width_m, 6.0f);
+  auto any_committed = [](const Detection& d) {
+    for (std::uint8_t k = 0; k < d.gap_count; ++k) {
+      if (d.gaps[k].committed) return true;
+    }
+    return false;
+  };
+  ReportedPassages reported;
+  reported.note({5.0f, 0.0f}, cfg);  // the first passage, as the leader latched it
+  reported.note({9.5f, 0.3f}, cfg);  // the same one, its centre moved as it looked closer
+  EXPECT_EQ(reported.count, 1);
+  reported.note({45.0f, 0.0f}, cfg);  // the next wall's gap, in the same episode
+  EXPECT_EQ(reported.count, 2);
+
+  Detection last_only = seen;
+  mark_reported_passage(last_only, {45.0f, 0.0f}, fix, cfg);
+  EXPECT_FALSE(any_committed(last_only)) << "the gap named last is not the one we are in";
+  Detection d = seen;
+  reported.mark(d, fix, cfg);
+  EXPECT_TRUE(any_committed(d));
+  hal::RangeScan kept = scan;
+  close_narrow_gaps(kept, d, 6.0f);
+  EXPECT_EQ(kept.range_m, scan.range_m) << "the passage we are in was closed round us";
+
+  reported.clear();  // the episode is over
+  Detection after = seen;
+  reported.mark(after, fix, cfg);
+  EXPECT_FALSE(any_committed(after));
+
+  for (int i = 0; i < 5; ++i) reported.note({40.0f * static_cast<float>(i), 0.0f}, cfg);
+  EXPECT_EQ(reported.count, ReportedPassages::kCapacity);
+  EXPECT_EQ(reported.overwritten, 1u) << "the oldest goes, counted";
+}
+
 // A passage 8 m wide and 20 m deep (x = 0 to 20) with a 2 m block in it at x = 13 to 17 (a
 // crashed vehicle's held disc, as the fault campaign's successors met it): two ways 3 m wide
 // beside it, narrower than the avoidance corridor (4 m) and than Safe_dist.

@@ -12,6 +12,7 @@ swarm_gtest(integration_test integration
   held_vehicle_test.cpp
   dead_end_test.cpp
   separation_test.cpp
+  reported_passages_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host candump_format)
 target_compile_definitions(integration_test PRIVATE

@@ -110,6 +110,8 @@ class AgentController {
   Link link_;
   Sense sense_;
   SwarmState swarm_;
+  ReportedPassages reported_;  // follower: the passages of this episode (gap_passage.hpp)
+  std::uint8_t reported_epoch_ = 0;
   Detection detection_{};  // this step's (kept off the stack: 776 bytes at 64 agents)
   LeaderPlanner leader_;
   FollowerPlanner follower_;

@@ -50,6 +50,29 @@ inline constexpr float kCommittedCorridors = 2.0f;
 void mark_reported_passage(Detection& detection, Point reported, const hal::LocalizationFix& fix,
                            const AgentConfig& cfg);
 
+// The passages the leader has reported in this episode, for a follower: with gaps in close
+// succession one episode spans them, and the leader's GapReport names the next gap as soon as
+// it has latched it, while the rear of the queue is still inside the first. Marking only the
+// gap named last, the agents still in the first passage read it narrower than Safe_dist on
+// their own noisy looks, closed it round themselves and hovered in it to the end (fault
+// campaign, no crash: scenes 46 and 498, the rear four of 14 agents). Every passage reported
+// in the episode stays committed until the episode ends (`clear`: back in formation, or a
+// fresh episode). Capacity 4 (a queue spans at most a few passages); when full, the oldest
+// goes, counted.
+struct ReportedPassages {
+  static constexpr std::size_t kCapacity = 4;
+  std::array<Point, kCapacity> centres{};
+  std::uint8_t count = 0;
+  std::uint32_t overwritten = 0;
+
+  // The leader's latest report: the same passage as the last one noted (its latched centre
+  // moves as it looks closer) updates it, another one is added.
+  void note(Point reported, const AgentConfig& cfg);
+  void clear() { count = 0; }
+  // Marks the gaps of `detection` that are any of the noted passages (mark_reported_passage).
+  void mark(Detection& detection, const hal::LocalizationFix& fix, const AgentConfig& cfg) const;
+};
+
 // Gaps the leader has found narrower than Safe_dist (world frame): a later, coarser look at
 // one of them (from farther, or another angle) never makes it wide enough again. The world
 // is static, so they are kept for the mission; when all slots are used the oldest goes.
