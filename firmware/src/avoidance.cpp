@@ -16,10 +16,12 @@ struct Returns {
 };
 
 // The first `n_obstacle` points are the scan's returns, looked at `obstacle_length` ahead; the
-// rest (neighbours) `length` ahead.
-bool corridor_free(const Returns& r, std::size_t n_obstacle, float dir_x, float dir_y, float length,
-                   float obstacle_length, float half_width) {
+// rest (neighbours) `length` ahead. Points [n_obstacle, skip_end) are not looked at (the
+// neighbours that make way, when only the obstacles may close a side).
+bool corridor_free(const Returns& r, std::size_t n_obstacle, std::size_t skip_end, float dir_x,
+                   float dir_y, float length, float obstacle_length, float half_width) {
   for (std::size_t i = 0; i < r.n; ++i) {
+    if (i >= n_obstacle && i < skip_end) continue;
     const float along = r.p[i].x * dir_x + r.p[i].y * dir_y;
     const float reach = i < n_obstacle ? obstacle_length : length;
     if (along <= 0.0f || along > reach) continue;  // behind or beside us: the push handles it
@@ -33,7 +35,7 @@ bool corridor_free(const Returns& r, std::size_t n_obstacle, float dir_x, float 
 
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
                             const AvoidParams& p, AvoidState& state, const Point* others,
-                            std::size_t n_others, Point here) {
+                            std::size_t n_others, Point here, std::size_t n_yielding) {
   AvoidResult out;
   out.velocity = desired;
   if (!scan.valid) return out;
@@ -48,6 +50,8 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   }
   const std::size_t obstacle_points = r.n;
   for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.p[r.n++] = others[i];
+  const std::size_t yielding_end =
+      obstacle_points + (n_yielding < r.n - obstacle_points ? n_yielding : r.n - obstacle_points);
   if (r.n == 0) {
     state = AvoidState{};
     return out;
@@ -83,8 +87,8 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     }
   }
   const float base = fm::atan2(desired.y, desired.x);
-  if (corridor_free(r, obstacle_points, desired.x / speed, desired.y / speed, length,
-                    obstacle_length, p.corridor_half_width_m)) {
+  if (corridor_free(r, obstacle_points, obstacle_points, desired.x / speed, desired.y / speed,
+                    length, obstacle_length, p.corridor_half_width_m)) {
     state = AvoidState{};
     out.velocity = {desired.x + push.x, desired.y + push.y};
     out.active = push.x != 0.0f || push.y != 0.0f;
@@ -92,11 +96,11 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   }
   out.active = true;
   const int steps = static_cast<int>(p.max_deviation_rad / p.step_rad);
-  auto try_direction = [&](float sign, int k) {
+  auto try_direction = [&](float sign, int k, bool past_yielding = false) {
     const float a = base + sign * static_cast<float>(k) * p.step_rad;
     const float dx = fm::cos(a), dy = fm::sin(a);
-    if (!corridor_free(r, obstacle_points, dx, dy, length, obstacle_length,
-                       p.corridor_half_width_m)) {
+    if (!corridor_free(r, obstacle_points, past_yielding ? yielding_end : obstacle_points, dx, dy,
+                       length, obstacle_length, p.corridor_half_width_m)) {
       return false;
     }
     state.side = static_cast<std::int8_t>(sign > 0.0f ? 1 : -1);
@@ -146,6 +150,13 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     const float side = static_cast<float>(state.side);
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(side, k)) return out;
+    }
+    // Closed only by agents that make way (a follower flying to its slot along the face):
+    // keep the side and the way round; the separation layer slows us to them.
+    if (p.keep_side_past_agents && yielding_end > obstacle_points) {
+      for (int k = 1; k <= steps; ++k) {
+        if (try_direction(side, k, true)) return out;
+      }
     }
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(-side, k)) return out;

@@ -67,6 +67,7 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
     float distance;
     float age_s;
     bool reciprocal;  // it runs this layer too (not hovering in standby or failsafe)
+    bool yields;      // heard and flying (not held, standby or failsafe): it makes way
   };
   std::array<Near, kMaxAgents> near{};
   std::size_t n_near = 0;
@@ -80,7 +81,8 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
       const bool reciprocal =
           !whole_correction_ && s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
-      near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
+      const bool flying = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
+      near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal, flying};
     } else if (neighbours.held(id, Point{fix.x_m, fix.y_m}, kLinkLossHoldS, cfg.max_accel_mps2,
                                last)) {
       // An agent gone silent is held where it may have come to a stop, for good, at rest and
@@ -96,20 +98,27 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       const Point off{last.x - fix.x_m, last.y - fix.y_m};
       const float d = fm::hypot(off.x, off.y);
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
-      near[n_near++] = {off, Point{0.0f, 0.0f}, d, 0.0f, false};
+      near[n_near++] = {off, Point{0.0f, 0.0f}, d, 0.0f, false, false};
     }
   }
   // Neighbours close by are obstacles to avoidance's corridor, so a dodge never aims at one.
+  // Those that make way (heard, flying: not held, standby or failsafe) first.
   std::array<Point, kMaxAgents> close{};
-  std::size_t n_close = 0;
-  for (std::size_t i = 0; i < n_near; ++i) {
-    if (near[i].distance < 2.0f * cfg.separation_m) close[n_close++] = near[i].offset;
+  std::size_t n_close = 0, n_yielding = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t i = 0; i < n_near; ++i) {
+      if (near[i].distance < 2.0f * cfg.separation_m && near[i].yields == (pass == 0)) {
+        close[n_close++] = near[i].offset;
+      }
+    }
+    if (pass == 0) n_yielding = n_close;
   }
   AvoidParams ap;
   ap.corridor_half_width_m = cfg.avoid_half_width_m;
   ap.may_turn_back = request.may_turn_back;
+  ap.keep_side_past_agents = request.may_turn_back;  // the DFRPSR leader: its side is the swarm's
   const AvoidResult a = avoid_obstacles(scan, fix.heading_rad, v, ap, avoid_state_, close.data(),
-                                        n_close, Point{fix.x_m, fix.y_m});
+                                        n_close, Point{fix.x_m, fix.y_m}, n_yielding);
   SafeCommand out;
   out.avoiding = a.active;
 

@@ -120,6 +120,57 @@ TEST(Avoidance, NeighbourInTheWayIsAvoidedLikeAReturn) {
   EXPECT_GT(std::abs(bearing_deg(r.velocity)), 10.0f);
 }
 
+// The leader going round a long face on its right (side -1, campaign scene 475 at 68 s): the face
+// 2.3 m ahead, square to the way, and two followers flying to their slots just ahead of it
+// along the face. Nothing but the followers closes the right side: the leader keeps going
+// right (the separation layer slows it to them). Before, it turned back along the face, and it
+// swept the face to and fro for minutes. A vehicle that does not make way (held: not among the
+// first n_yielding) still closes the side, as the obstacles do.
+TEST(Avoidance, FollowersAlongTheFaceDoNotTurnTheLeaderBack) {
+  RangeScan s = empty_scan();
+  for (std::size_t i = 0; i < kRangeBeams; ++i) {
+    const float b = kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg;
+    const float r = 2.3f / std::cos(b * 0.0174532925f);
+    if (std::abs(b) < 90.0f && r < kMaxRange) s.range_m[i] = r;
+  }
+  const Point followers[2] = {{-1.0f, -4.5f}, {-4.0f, -2.5f}};
+  const Point desired{1.6f, 0.0f};
+  AvoidParams leader;
+  leader.may_turn_back = true;
+  leader.keep_side_past_agents = true;
+  AvoidState st;
+  st.side = -1;
+  const AvoidResult r = avoid_obstacles(s, 0.0f, desired, leader, st, followers, 2, {}, 2);
+  EXPECT_TRUE(r.active);
+  EXPECT_FALSE(r.blocked);
+  EXPECT_EQ(st.side, -1);
+  EXPECT_LT(r.velocity.y, -1.0f) << "on along the face, the way it started";
+  EXPECT_LT(r.velocity.x, 0.5f) << "not into the face";
+
+  // What it did before the rule (and what a follower still does): the right side is closed,
+  // the left is taken, back along the face.
+  AvoidState old_rule;
+  old_rule.side = -1;
+  AvoidParams follower;
+  const AvoidResult back = avoid_obstacles(s, 0.0f, desired, follower, old_rule, followers, 2);
+  EXPECT_EQ(old_rule.side, 1);
+  EXPECT_GT(back.velocity.y, 1.0f);
+
+  // Vehicles that do not make way close the side like an obstacle.
+  AvoidState held;
+  held.side = -1;
+  const AvoidResult round = avoid_obstacles(s, 0.0f, desired, leader, held, followers, 2, {}, 0);
+  EXPECT_EQ(held.side, 1);
+  EXPECT_GT(round.velocity.y, 1.0f);
+
+  // Only the side already being gone round is kept: a fresh manoeuvre still starts on the side
+  // that is free, followers or not.
+  AvoidState fresh;
+  const AvoidResult start = avoid_obstacles(s, 0.0f, desired, leader, fresh, followers, 2, {}, 2);
+  EXPECT_EQ(fresh.side, 1);
+  EXPECT_GT(start.velocity.y, 1.0f);
+}
+
 TEST(Avoidance, CloseReturnPushesAway) {
   RangeScan s = empty_scan();
   hit(s, 90.0f, 0.0f, 1.0f);  // one return 1 m to the left

@@ -33,6 +33,10 @@ struct AvoidParams {
   float max_deviation_rad = 150.0f * 0.0174532925f;
   float push_gain_per_s = 2.0f;
   bool may_turn_back = false;  // a dead end may be left the way it came (above)
+  // Only the obstacles close the side a manoeuvre is going round (the swarm leader, whose side
+  // is the swarm's way round): a direction on it that only agents which make way block is
+  // flown, not the other way round (below).
+  bool keep_side_past_agents = false;
 };
 
 struct AvoidState {
@@ -49,10 +53,15 @@ struct AvoidResult {
 
 // `others` (count `n_others`, world-frame offsets from us) are agents close by: a direction that
 // leads into one of them is not free either, so dodging an obstacle never means flying into a
-// neighbour. `here`: our world position (the dead end's memory is kept in the world frame).
+// neighbour. The first `n_yielding` of them make way (they run the separation layer): with
+// AvoidParams::keep_side_past_agents they alone do not close the manoeuvre's side. Without it a
+// follower catching up along a face in front of the leader turned the leader back along the
+// face, and it swept the face to and fro (campaign scenes 475, 595, 828: docs/ALGORITHM.md).
+// `here`: our world position (the dead end's memory is kept in the world frame).
 AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point desired,
                             const AvoidParams& p, AvoidState& state, const Point* others = nullptr,
-                            std::size_t n_others = 0, Point here = {0.0f, 0.0f});
+                            std::size_t n_others = 0, Point here = {0.0f, 0.0f},
+                            std::size_t n_yielding = 0);
 
 // The obstacles' part of the safety layer (safe_velocity.hpp): towards every return of the
 // scan, no faster than the agent could still stop `stop_distance` short of it, reacting after
