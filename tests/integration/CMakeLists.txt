@@ -11,6 +11,7 @@ swarm_gtest(integration_test integration
   frame_loss_test.cpp
   held_vehicle_test.cpp
   dead_end_test.cpp
+  face_side_test.cpp
   separation_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host candump_format)
