@@ -432,7 +432,7 @@ void CanBus::complete(const InFlight& f, std::span<hal::sim::SimCanPort* const> 
       } else if (e.rec > 0) {
         --e.rec;
       }
-      if (faults_->lost(i, f.end_ns)) {
+      if (faults_->lost(i, f.sender, f.end_ns)) {
         ++stats_.fault_lost;
         continue;
       }

@@ -39,10 +39,12 @@ std::string percent(double p) {
 std::string describe(const Fault& f) {
   const std::string who = uav_list(f.nodes);
   switch (f.kind) {
-    case FaultKind::FrameLoss:
-      return f.model == LossModel::Random ? "frame loss " + percent(f.loss) + " at " + who
+    case FaultKind::FrameLoss: {
+      const std::string from = f.senders.empty() ? "" : " of " + uav_list(f.senders);
+      return f.model == LossModel::Random ? "frame loss " + percent(f.loss) + from + " at " + who
                                           : "burst frame loss (Gilbert-Elliott, mean " +
-                                                percent(mean_loss(f)) + ") at " + who;
+                                                percent(mean_loss(f)) + ")" + from + " at " + who;
+    }
     case FaultKind::TxSilent:
       return who + " transmitter silent";
     case FaultKind::Crash:
@@ -72,6 +74,11 @@ std::string describe(const Fault& f) {
 bool Fault::applies_to(std::size_t agent_index) const {
   return std::binary_search(nodes.begin(), nodes.end(),
                             static_cast<std::uint32_t>(agent_index + 1));
+}
+
+bool Fault::loses_from(std::size_t sender_index) const {
+  return senders.empty() || std::binary_search(senders.begin(), senders.end(),
+                                               static_cast<std::uint32_t>(sender_index + 1));
 }
 
 const char* to_string(FaultKind k) {
@@ -201,13 +208,14 @@ bool FaultInjector::corrupted(std::size_t sender, std::uint64_t t_ns) {
   return false;
 }
 
-bool FaultInjector::lost(std::size_t receiver, std::uint64_t t_ns) {
+bool FaultInjector::lost(std::size_t receiver, std::size_t sender, std::uint64_t t_ns) {
   bool lost = false;
-  // Every active loss fault draws for every frame, lost or not: each fault's stream does not
-  // depend on the others.
+  // Every active loss fault draws for every frame of its senders, lost or not: each fault's
+  // stream does not depend on the others.
   for (std::size_t k = 0; k < faults_.size(); ++k) {
     const Fault& f = faults_[k];
-    if (f.kind != FaultKind::FrameLoss || !active(k, receiver, t_ns)) continue;
+    if (f.kind != FaultKind::FrameLoss || !active(k, receiver, t_ns) || !f.loses_from(sender))
+      continue;
     Channel& c = channel(k, receiver);
     ++c.counts.offered;
     double p = f.loss;
@@ -313,6 +321,7 @@ nlohmann::json FaultInjector::json(double end_s) const {
           j["loss_outside"] = f.loss_outside;
           j["mean_burst_frames"] = round6(mean_burst_frames(f));
         }
+        if (!f.senders.empty()) j["senders"] = f.senders;  // absent: every sender
         j["expected_loss"] = round6(mean_loss(f));
         break;
       case FaultKind::Babble:

@@ -19,7 +19,8 @@ const std::vector<KindSpec>& kinds() {
   static const std::vector<KindSpec> k = {
       {"frame_loss",
        FaultKind::FrameLoss,
-       {"model", "loss", "p_enter_burst", "p_leave_burst", "loss_in_burst", "loss_outside"}},
+       {"model", "loss", "p_enter_burst", "p_leave_burst", "loss_in_burst", "loss_outside",
+        "senders"}},
       {"tx_silent", FaultKind::TxSilent, {}},
       {"crash", FaultKind::Crash, {"vehicle", "hold_s"}},
       {"babble", FaultKind::Babble, {"id", "extended", "dlc", "interval_ms"}},
@@ -119,13 +120,14 @@ class Entry {
   const KindSpec* kind_ = nullptr;
 };
 
-std::vector<std::uint32_t> read_nodes(const Entry& e, std::uint32_t agents) {
-  const toml::node* n = e.find("nodes");
-  if (!n) e.fail("nodes", "required key is missing (a list of agent IDs, or \"all\")");
+// A set of agent IDs under `key` (nodes, senders): one ID, a list of IDs, or "all".
+std::vector<std::uint32_t> read_nodes(const Entry& e, std::uint32_t agents,
+                                      std::string_view key = "nodes") {
+  const toml::node* n = e.find(key);
+  if (!n) e.fail(key, "required key is missing (a list of agent IDs, or \"all\")");
   std::vector<std::uint32_t> ids;
   if (const auto* s = n->as_string()) {
-    if (s->get() != "all")
-      e.fail("nodes", "must be a list of agent IDs or \"all\"" + e.got("nodes"));
+    if (s->get() != "all") e.fail(key, "must be a list of agent IDs or \"all\"" + e.got(key));
     for (std::uint32_t id = 1; id <= agents; ++id) ids.push_back(id);
     return ids;
   }
@@ -135,18 +137,18 @@ std::vector<std::uint32_t> read_nodes(const Entry& e, std::uint32_t agents) {
     single.push_back(*n->as_integer());
     a = &single;
   }
-  if (!a) e.fail("nodes", "must be an agent ID, a list of agent IDs or \"all\"" + e.got("nodes"));
-  if (a->empty()) e.fail("nodes", "names no agent (got an empty array)");
+  if (!a) e.fail(key, "must be an agent ID, a list of agent IDs or \"all\"" + e.got(key));
+  if (a->empty()) e.fail(key, "names no agent (got an empty array)");
   for (const toml::node& v : *a) {
     const auto* i = v.as_integer();
     if (!i || i->get() < 1 || i->get() > static_cast<std::int64_t>(agents)) {
-      e.fail("nodes", "agent IDs must be integers between 1 and swarm.agents (" +
-                          std::to_string(agents) + ")" + " (got " +
-                          (i ? std::to_string(i->get()) : std::string("a non-integer")) + ")");
+      e.fail(key, "agent IDs must be integers between 1 and swarm.agents (" +
+                      std::to_string(agents) + ")" + " (got " +
+                      (i ? std::to_string(i->get()) : std::string("a non-integer")) + ")");
     }
     const auto id = static_cast<std::uint32_t>(i->get());
     if (std::find(ids.begin(), ids.end(), id) != ids.end()) {
-      e.fail("nodes", "names agent " + std::to_string(id) + " twice");
+      e.fail(key, "names agent " + std::to_string(id) + " twice");
     }
     ids.push_back(id);
   }
@@ -218,6 +220,7 @@ Fault read_fault(Entry& e, const toml::table& t, const FaultReadContext& ctx) {
       } else {
         e.fail("model", "must be \"random\" or \"burst\"" + e.got("model"));
       }
+      if (e.find("senders")) f.senders = read_nodes(e, ctx.agents, "senders");
       break;
     }
     case FaultKind::Crash: {

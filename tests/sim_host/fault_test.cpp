@@ -85,7 +85,8 @@ TEST(FrameLoss, RandomRateMatchesTheProbability) {
     FaultInjector inj({loss_fault(p)}, 7, 1);
     const int n = 200000;
     int lost = 0;
-    for (int k = 0; k < n; ++k) lost += inj.lost(0, static_cast<std::uint64_t>(k) * 1000) ? 1 : 0;
+    for (int k = 0; k < n; ++k)
+      lost += inj.lost(0, 1, static_cast<std::uint64_t>(k) * 1000) ? 1 : 0;
     const double sigma = std::sqrt(p * (1 - p) / n);
     EXPECT_NEAR(static_cast<double>(lost) / n, p, 5 * sigma) << p;
     EXPECT_EQ(inj.counts(0, 0).offered, static_cast<std::uint64_t>(n));
@@ -104,7 +105,7 @@ TEST(FrameLoss, BurstStatisticsMatchTheGilbertElliottChain) {
   int lost = 0, runs = 0, after_lost = 0, lost_after_lost = 0, after_ok = 0, lost_after_ok = 0;
   bool prev = false;
   for (int k = 0; k < n; ++k) {
-    const bool l = inj.lost(0, static_cast<std::uint64_t>(k));
+    const bool l = inj.lost(0, 1, static_cast<std::uint64_t>(k));
     lost += l ? 1 : 0;
     if (l && !prev) ++runs;
     if (k > 0) {
@@ -133,7 +134,7 @@ TEST(FrameLoss, BurstWithPartialLossInBothStates) {
   FaultInjector inj({burst_fault(p, r, hb, hg)}, 3, 1);
   const int n = 1000000;
   int lost = 0;
-  for (int k = 0; k < n; ++k) lost += inj.lost(0, static_cast<std::uint64_t>(k)) ? 1 : 0;
+  for (int k = 0; k < n; ++k) lost += inj.lost(0, 1, static_cast<std::uint64_t>(k)) ? 1 : 0;
   const double pi_b = p / (p + r);
   const double expected = (1 - pi_b) * hg + pi_b * hb;
   EXPECT_NEAR(static_cast<double>(lost) / n, expected, 0.005);
@@ -146,13 +147,35 @@ TEST(FrameLoss, OnlyInsideTheWindowAndOnlyTheNamedReceivers) {
   f.until_s = 2.0;
   FaultInjector inj({f}, 1, 4);
   for (std::size_t r = 0; r < 4; ++r) {
-    EXPECT_FALSE(inj.lost(r, kSecond - 1)) << r;
-    EXPECT_EQ(inj.lost(r, kSecond), r == 1 || r == 2) << r;
-    EXPECT_EQ(inj.lost(r, 2 * kSecond - 1), r == 1 || r == 2) << r;
-    EXPECT_FALSE(inj.lost(r, 2 * kSecond)) << r;
+    EXPECT_FALSE(inj.lost(r, 3, kSecond - 1)) << r;
+    EXPECT_EQ(inj.lost(r, 3, kSecond), r == 1 || r == 2) << r;
+    EXPECT_EQ(inj.lost(r, 3, 2 * kSecond - 1), r == 1 || r == 2) << r;
+    EXPECT_FALSE(inj.lost(r, 3, 2 * kSecond)) << r;
   }
   EXPECT_EQ(inj.counts(0, 1).offered, 2u);
   EXPECT_EQ(inj.counts(0, 0).offered, 0u);
+}
+
+// senders = [2]: a receiver deaf to agent 2 alone. Frames of the other senders are not drawn
+// for (the fault's stream counts only the frames it may lose) and always arrive.
+TEST(FrameLoss, OnlyTheNamedSenders) {
+  Fault f = loss_fault(1.0, {1, 3});
+  f.senders = {2};
+  FaultInjector inj({f}, 1, 4);
+  for (std::size_t r = 0; r < 4; ++r) {
+    for (std::size_t sender = 0; sender < 4; ++sender) {
+      if (sender == r) continue;
+      EXPECT_EQ(inj.lost(r, sender, kSecond), (r == 0 || r == 2) && sender == 1)
+          << r << " from " << sender;
+    }
+  }
+  EXPECT_EQ(inj.counts(0, 0).offered, 1u);
+  EXPECT_EQ(inj.counts(0, 2).offered, 1u);
+  EXPECT_EQ(inj.counts(0, 1).offered, 0u);
+  EXPECT_FALSE(f.loses_from(0));
+  EXPECT_TRUE(f.loses_from(1));
+  Fault every = loss_fault(1.0, {1});
+  EXPECT_TRUE(every.loses_from(0) && every.loses_from(63));
 }
 
 // Through the bus: a frame every tick from node 1; node 2 loses all of them in [1 s, 2 s),
@@ -470,6 +493,25 @@ TEST(FaultScenario, ParsesEveryKind) {
   EXPECT_EQ(s.faults[2].babble_frame.id, 0x10u);
   EXPECT_EQ(s.faults[2].babble_frame.dlc, 8u);
   EXPECT_TRUE(parse(with_faults("")).faults.empty());
+  EXPECT_TRUE(s.faults[0].senders.empty());  // every sender
+}
+
+TEST(FaultScenario, FrameLossSenders) {
+  const Scenario s = parse(with_faults(doc(
+      {"[[fault]]", "kind = \"frame_loss\"", "nodes = [2]", "senders = [3, 1]", "loss = 1.0"})));
+  EXPECT_EQ(s.faults[0].senders, (std::vector<std::uint32_t>{1, 3}));
+  const Scenario one = parse(with_faults(
+      doc({"[[fault]]", "kind = \"frame_loss\"", "nodes = 2", "senders = 1", "loss = 0.5"})));
+  EXPECT_EQ(one.faults[0].senders, (std::vector<std::uint32_t>{1}));
+  expect_error(with_faults(doc({"[[fault]]", "kind = \"frame_loss\"", "nodes = [2]",
+                                "senders = [4]", "loss = 1.0"})),
+               "t.toml:10: fault[0].senders:", {"between 1 and swarm.agents (3)", "(got 4)"});
+  expect_error(with_faults(doc({"[[fault]]", "kind = \"frame_loss\"", "nodes = [2]", "senders = []",
+                                "loss = 1.0"})),
+               "t.toml:10: fault[0].senders:", {"names no agent"});
+  expect_error(
+      with_faults(doc({"[[fault]]", "kind = \"tx_silent\"", "nodes = [1]", "senders = [2]"})),
+      "t.toml:10: fault[0].senders:", {"is not a key of a tx_silent fault"});
 }
 
 TEST(FaultScenario, ErrorsNameTheFileLineAndKey) {

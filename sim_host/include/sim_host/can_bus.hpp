@@ -92,9 +92,9 @@ class BusFaults {
   virtual void babbled(std::size_t node, std::uint64_t t_ns) = 0;
   // True when the node's transmission attempt starting at t_ns is destroyed by a bus error.
   virtual bool corrupted(std::size_t sender, std::uint64_t t_ns) = 0;
-  // True when the receiver misses a frame completed at t_ns (lost after its controller:
-  // receive FIFO, driver, software; every other receiver still gets it).
-  virtual bool lost(std::size_t receiver, std::uint64_t t_ns) = 0;
+  // True when the receiver misses a frame of `sender` completed at t_ns (lost after its
+  // controller: receive FIFO, driver, software; every other receiver still gets it).
+  virtual bool lost(std::size_t receiver, std::size_t sender, std::uint64_t t_ns) = 0;
   // True while the node is held off the bus (bus-off imposed by the scenario).
   virtual bool forced_bus_off(std::size_t node, std::uint64_t t_ns) = 0;
   // The earliest time >= t_ns at which the node has a babble frame due (UINT64_MAX: none), so

@@ -46,6 +46,9 @@ struct Fault {
   double p_leave_burst = 0.0;  // burst: bad -> good
   double loss_in_burst = 1.0;  // burst: loss probability in the bad state
   double loss_outside = 0.0;   // burst: loss probability in the good state
+  // The senders whose frames are lost (agent IDs, ascending; empty = every sender): a receiver
+  // deaf to one node only, as behind a connector or a filter that drops that node's IDs.
+  std::vector<std::uint32_t> senders;
 
   // babble
   can::Frame babble_frame{};
@@ -62,6 +65,8 @@ struct Fault {
   Vec2 bias{0.0, 0.0};
 
   bool applies_to(std::size_t agent_index) const;
+  // frame_loss: whether frames sent by the node at `sender_index` are subject to it.
+  bool loses_from(std::size_t sender_index) const;
   bool active_at(double t_s) const { return t_s >= from_s && t_s < until_s; }
 };
 

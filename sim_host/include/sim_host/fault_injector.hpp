@@ -44,7 +44,7 @@ class FaultInjector final : public BusFaults {
   bool babble(std::size_t node, std::uint64_t t_ns, can::Frame& frame) override;
   void babbled(std::size_t node, std::uint64_t t_ns) override;
   bool corrupted(std::size_t sender, std::uint64_t t_ns) override;
-  bool lost(std::size_t receiver, std::uint64_t t_ns) override;
+  bool lost(std::size_t receiver, std::size_t sender, std::uint64_t t_ns) override;
   bool forced_bus_off(std::size_t node, std::uint64_t t_ns) override;
   std::uint64_t restart_ns(std::size_t node, std::uint64_t t_ns) override;
   std::uint64_t next_babble_ns(std::size_t node, std::uint64_t t_ns) override;
