@@ -110,6 +110,7 @@ Status encode(const Heartbeat& m, NodeId sender, std::uint8_t counter, Frame& ou
       .integer(2, static_cast<std::int64_t>(m.mode))
       .integer(3, m.rejected)
       .integer(4, static_cast<std::int64_t>(m.failsafe))
+      .integer(5, m.leader)
       .finish(sender, counter, out);
 }
 
@@ -160,8 +161,9 @@ Status decode(const Frame& f, Message& out) {
                              as<std::uint8_t>(raw(5))};
       break;
     case MessageType::Heartbeat:
-      m.heartbeat = Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)), as<Mode>(raw(2)),
-                              as<std::uint8_t>(raw(3)), as<FailsafeReason>(raw(4))};
+      m.heartbeat =
+          Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)),   as<Mode>(raw(2)),
+                    as<std::uint8_t>(raw(3)),  as<FailsafeReason>(raw(4)), as<NodeId>(raw(5))};
       break;
   }
   out = m;

@@ -40,12 +40,13 @@ void AgentController::step() {
   // An agent that hears nobody cannot tell a lost leader from a lost bus: it elects nobody
   // (electing itself would leave every agent leading itself when the bus comes back).
   const bool silent = bus_silent(now);
-  if (!silent) elect();
+  if (!silent) elect(now);
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
   // Agents unheard past the membership timeout are vehicles in the obstacle picture.
   draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_);
-  safety_.take_whole_correction(swarm_.unheard());
+  // Whole corrections where somebody near may not hear us (SwarmState::unheard, rival_heard).
+  safety_.take_whole_correction(swarm_.unheard() || swarm_.rival_heard());
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
 
   // Detect, plan, safety. Failsafe reasons in their order (can::FailsafeReason); the ID
@@ -92,13 +93,17 @@ void AgentController::step() {
 }
 
 // Leader election on what this step heard (swarm_state.hpp has the rule).
-void AgentController::elect() {
+void AgentController::elect(hal::Tick now) {
   const Membership& members = link_.membership();
+  const NeighbourTable& table = link_.neighbours();
   AgentSet claimants{};
+  AgentSet followers{};  // members whose last Heartbeat names this agent leader: they hear it
   for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
-    claimants[id] = id != cfg_.id && members.member(id) && link_.neighbours().claims_lead(id);
+    const bool other = id != cfg_.id && members.member(id);
+    claimants[id] = other && table.claims_lead(id);
+    followers[id] = other && table.names_leader(id, cfg_.id, now, cfg_.offline_after_ticks);
   }
-  switch (swarm_.elect(members.members(), claimants, cfg_.agent_count, cfg_.id)) {
+  switch (swarm_.elect(members.members(), claimants, cfg_.agent_count, cfg_.id, followers)) {
     case SwarmState::LeaderChange::Elected:
       ++diag_.leader_elections;
       break;

@@ -137,7 +137,8 @@ void Broadcast::send(hal::CanPort& can, const BroadcastInputs& in, const AgentCo
     const std::uint64_t up_s = up_us / 1000000u;
     send_one(can,
              can::Heartbeat{static_cast<std::uint32_t>(up_s < kMaxUptime ? up_s : kMaxUptime),
-                            health, status.mode, saturate8(diag.rejected_total()), status.failsafe},
+                            health, status.mode, saturate8(diag.rejected_total()), status.failsafe,
+                            in.swarm.leader()},
              counters_.heartbeat, cfg.id, diag);
   }
 }

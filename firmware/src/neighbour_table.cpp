@@ -38,9 +38,10 @@ void NeighbourTable::on_motion(can::NodeId id, const can::AgentMotion& m, hal::T
   entries_[id].has_motion = true;
 }
 
-void NeighbourTable::on_heartbeat(can::NodeId id, const can::Heartbeat&, hal::Tick now) {
+void NeighbourTable::on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now) {
   if (!valid_id(id)) return;
   entries_[id].heartbeat_tick = now;
+  entries_[id].named_leader = m.leader;
   entries_[id].has_heartbeat = true;
 }
 

@@ -73,7 +73,8 @@ bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>
 }
 
 SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentSet& claimants,
-                                           std::uint8_t n, can::NodeId self) {
+                                           std::uint8_t n, can::NodeId self,
+                                           const AgentSet& followers) {
   const std::uint8_t top = n > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : n;
   can::NodeId next = leader_;
   LeaderChange change = LeaderChange::None;
@@ -107,6 +108,12 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   }
   rival_ticks_ = rival && rival_ticks_ < 0xFFFFu ? static_cast<std::uint16_t>(rival_ticks_ + 1u)
                                                  : (rival ? rival_ticks_ : std::uint16_t{0});
+  // A member that follows this leader hears it: the rival is the one that does not (a
+  // receiver deaf to this leader alone), and yielding to it would hand the swarm to an agent
+  // the others may not hear either way. Its claim is only counted from when nobody follows.
+  bool followed = false;
+  for (std::uint8_t id = 1; id <= top; ++id) followed = followed || (id != self && followers[id]);
+  if (followed) rival_ticks_ = 0;
   bool yield_unheard = false;
   if (change == LeaderChange::None && rival && rival_ticks_ >= unheard_after_) {
     next = lowest_rival;  // rule 3: nobody hears this leader

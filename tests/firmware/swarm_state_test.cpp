@@ -245,6 +245,30 @@ TEST(LeaderElection, ALeaderThatHearsItsSuccessorClaimForTheTimeoutIsUnheardAndY
   EXPECT_FALSE(m.unheard());
 }
 
+TEST(LeaderElection, ALeaderThatAMemberStillNamesIsHeardAndDoesNotYield) {
+  // Agent 2 is deaf to leader 1 alone: it claims the lead without a break, but 3's Heartbeat
+  // names 1 leader. 1 is heard: it keeps the lead, however long 2 claims, and knows a rival
+  // claims (rival_heard(): whole separation corrections). Once nobody names it (its
+  // transmitter fails as well), the claim counts from then: it yields offline_after later.
+  const AgentConfig cfg = follower(1, 5);
+  SwarmState l(cfg);
+  const AgentSet all = set_of({1, 2, 3, 4, 5});
+  for (int k = 0; k < 3 * cfg.offline_after_ticks; ++k) {
+    ASSERT_EQ(l.elect(all, set_of({2}), 5, 1, set_of({3})), SwarmState::LeaderChange::None) << k;
+    if (k == 0) l.take_over();
+  }
+  EXPECT_TRUE(l.leads(1));
+  EXPECT_FALSE(l.unheard());
+  EXPECT_TRUE(l.rival_heard());
+  for (int k = 1; k < cfg.offline_after_ticks; ++k) {
+    ASSERT_EQ(l.elect(all, set_of({2}), 5, 1, set_of({})), SwarmState::LeaderChange::None) << k;
+  }
+  EXPECT_EQ(l.elect(all, set_of({2}), 5, 1, set_of({})), SwarmState::LeaderChange::Yielded);
+  EXPECT_EQ(l.leader(), 2);
+  EXPECT_TRUE(l.unheard());
+  EXPECT_FALSE(l.rival_heard());  // it follows 2 now
+}
+
 TEST(LeaderElection, ATakeOverStartsAnEpochBeyondItsOwnAndTheRivals) {
   SwarmState s(follower(2, 5));
   s.on_reshape_command(command(4, can::Phase::Reshape), follower(2, 5));

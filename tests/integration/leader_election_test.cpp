@@ -15,6 +15,7 @@
 
 #include "firmware/formation.hpp"
 #include "run_helpers.hpp"
+#include "sim_host/run_recorder.hpp"
 #include "sim_host/world.hpp"
 
 namespace {
@@ -193,6 +194,51 @@ TEST(LeaderLoss, LeaderCrashedInTurnBackIsSucceededAndTheVReformed) {
   expect_survived(f, lost, "fault_leader_crash_turnback");
   EXPECT_EQ(f.final_leader, 2);
   EXPECT_LT(f.longest_phase_s, 60.0);
+}
+
+// A receiver deaf to the leader alone (agent 2 misses every frame of agent 1 from 10 s; the
+// others hear agent 1, agent 1 hears everyone). Agent 2 hears no leader: it elects itself at
+// 13 s and claims the lead. Agent 1 hears that claim without a break, but agents 3 to 5 name
+// it leader in their Heartbeats: it is heard, and it does not yield (before, rule 3 made it
+// yield at 20.8 s, the swarm followed agent 2 and never got through the gap). It leads 3 to
+// 5 through the gap, re-forms them and arrives; it takes whole separation corrections while
+// agent 2 claims (agent 2 does not know where it is). Agent 2 flies the mission as a swarm of
+// one.
+TEST(LeaderLoss, AReceiverDeafToTheLeaderAloneDoesNotUnseatIt) {
+  const auto s = swarm::test::scenario("scenarios/fault_leader_deaf_receiver.toml");
+  int ticks_1_not_leading = 0;
+  int ticks_others_leading = 0;  // agents 3 to 5
+  std::vector<double> final_slot_error(s.agents, -1.0);
+  const nlohmann::json m = swarm::test::fly_without_trace(
+      s, "leader_deaf_receiver", [&](const swarm::sim::Simulation& sim) {
+        if (sim.time_s() > 1.0 && sim.controller(0).status().role != Role::Leader) {
+          ++ticks_1_not_leading;
+        }
+        for (std::size_t i = 2; i < sim.agents(); ++i) {
+          if (sim.controller(i).status().role == Role::Leader) ++ticks_others_leading;
+        }
+        if (sim.tick() + 1 == sim.total_ticks()) {
+          for (std::size_t i = 0; i < sim.agents(); ++i) {
+            final_slot_error[i] = swarm::sim::slot_error_m(sim, i, 0);
+          }
+        }
+        return true;
+      });
+  EXPECT_TRUE(m["safety"]["bounds_kept"].get<bool>()) << m["safety"].dump();
+  EXPECT_EQ(ticks_1_not_leading, 0);
+  EXPECT_EQ(ticks_others_leading, 0);
+  const auto& diag = m["agent_diagnostics"];
+  EXPECT_EQ(diag[0]["leader_yields"].get<int>(), 0);
+  EXPECT_EQ(diag[1]["leader_elections"].get<int>(), 1);  // agent 2 hears no leader from 13 s
+  for (std::size_t i = 2; i < s.agents; ++i) {
+    EXPECT_EQ(diag[i]["leader_elections"].get<int>() + diag[i]["leader_yields"].get<int>(), 0)
+        << "agent " << i + 1;
+    EXPECT_LT(final_slot_error[i], s.slot_tolerance_m) << "agent " << i + 1;
+  }
+  const auto& mission = m["mission"];
+  ASSERT_FALSE(mission["gap_exit_t_s"].is_null()) << mission.dump();
+  ASSERT_FALSE(mission["destination_t_s"].is_null()) << mission.dump();
+  EXPECT_LT(mission["destination_t_s"].get<double>(), 146.54 + 20.0);
 }
 
 }  // namespace

@@ -271,6 +271,8 @@ inline constexpr SignalSpec kHeartbeatSignals[] = {
     {"Rejected", 44, 8, false, false, 1, 0, 0, 255, "", "received frames rejected, saturating"},
     {"Failsafe", 52, 4, false, false, 1, 0, 0, 4, "", "failsafe reason (none unless Mode failsafe)",
      kFailsafeNames, 5},
+    {"Leader", 56, 7, false, false, 1, 0, 0, 127, "",
+     "the swarm's leader by this node's election (its own ID when it leads; 0 = none)"},
 };
 
 template <std::size_t N>

@@ -58,6 +58,9 @@ struct Heartbeat {
   Mode mode = Mode::Standby;
   std::uint8_t rejected = 0;
   FailsafeReason failsafe = FailsafeReason::None;
+  // Whom this node's election names leader: a leader learns from it who hears it (a follower
+  // of the queue names its predecessor in AgentMotion, not the leader).
+  NodeId leader = 0;
 };
 
 // Any decoded message: the header every frame carries, and its typed body.

@@ -73,7 +73,7 @@ class AgentController {
  private:
   // The plan and safety stages of one step with a valid fix; returns what the broadcast
   // must announce.
-  void elect();
+  void elect(hal::Tick now);
   // No other agent heard within state_stale_after_ticks, after one was, unless this agent is
   // the last survivor (docs/ALGORITHM.md "Failsafe": the bus silent).
   bool bus_silent(hal::Tick now);

@@ -91,6 +91,13 @@ class NeighbourTable {
   bool claims_lead(can::NodeId id) const {
     return valid_id(id) && entries_[id].has_motion && entries_[id].motion.role == can::Role::Leader;
   }
+  // The last Heartbeat of `id`, heard within `within` ticks, named `leader` the swarm's leader
+  // (evidence that `id` hears `leader`: leader election's rule 3 reads it).
+  bool names_leader(can::NodeId id, can::NodeId leader, hal::Tick now, std::uint32_t within) const {
+    if (!valid_id(id) || !entries_[id].has_heartbeat) return false;
+    const Entry& e = entries_[id];
+    return e.named_leader == leader && now - e.heartbeat_tick <= within;
+  }
 
  private:
   struct Entry {
@@ -99,6 +106,7 @@ class NeighbourTable {
     hal::Tick pose_tick = 0;
     hal::Tick motion_tick = 0;
     hal::Tick heartbeat_tick = 0;
+    can::NodeId named_leader = 0;  // its last Heartbeat's Leader
     hal::Tick frame_tick = 0;
     bool has_pose = false;
     bool has_motion = false;

@@ -20,8 +20,10 @@
 //   2. else, leader() not a member (unheard for offline_after_ticks): the lowest member ID
 //      succeeds it. This agent is always a member, so there is always a leader.
 //   3. a leader that hears a higher-ID member claim the lead without a break for
-//      offline_after_ticks is not heard (the claimant would have yielded to its first
-//      AgentMotion: rule 1): it yields to the lowest such claimant and follows it, and it
+//      offline_after_ticks, while no member's Heartbeat names it leader, is not heard (the
+//      claimant would have yielded to its first AgentMotion: rule 1; every agent's Heartbeat
+//      names the leader its own election gives): it yields to the lowest such claimant and
+//      follows it, and it
 //      takes the whole of every separation correction from then on (unheard(): nobody else
 //      knows where it is). Back on the bus it says Role::Follower, so nobody yields to it:
 //      the successor keeps the swarm (no second disruption).
@@ -54,12 +56,18 @@ class SwarmState {
   // --- leader election (once per step, after membership) ------------------------------------
   enum class LeaderChange : std::uint8_t { None, Elected, Yielded };
   // `members`: who is heard (Membership); `claimants`: the members other than this agent whose
-  // last AgentMotion claimed the lead. The rule above; what changed.
+  // last AgentMotion claimed the lead; `followers`: those whose Heartbeat of the last
+  // offline_after_ticks names this agent leader (they hear it: rule 3 does not apply while
+  // any does). The rule above; what changed.
   LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
-                     can::NodeId self);
+                     can::NodeId self, const AgentSet& followers = AgentSet{});
   bool take_over_due() const { return take_over_due_; }
   // This agent yielded by rule 3: it has evidence that nobody hears it (kept for the mission).
   bool unheard() const { return unheard_; }
+  // This agent leads and heard a higher-ID member claim the lead at the last election: that
+  // member does not hear it (it would follow it: rule 1), so it cannot take its half of a
+  // separation correction with this agent either.
+  bool rival_heard() const { return rival_heard_; }
   // The successor leader's start (leader planner): another epoch, beyond this agent's and any
   // rival's, in Formation with no decision, so that every follower drops the old leader's
   // episode on the first ReshapeCommand of it. The slot table in force until then is kept: a
