@@ -52,7 +52,7 @@ std::uint8_t draw_held_vehicles(hal::RangeScan& scan, const hal::LocalizationFix
     Point a;
     Point b;
     if (id == self || members.member(id) ||
-        !table.held_segment(id, kLinkLossHoldS, cfg.max_accel_mps2, a, b)) {
+        !table.held_segment(id, cfg.link_loss_hold_s, cfg.max_accel_mps2, a, b)) {
       continue;
     }
     // Discs at most r apart along the segment (its length is bounded by the speed limit:

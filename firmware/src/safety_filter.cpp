@@ -81,8 +81,8 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       const bool reciprocal =
           !whole_correction_ && s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
       near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal};
-    } else if (neighbours.held(id, Point{fix.x_m, fix.y_m}, kLinkLossHoldS, cfg.max_accel_mps2,
-                               last)) {
+    } else if (neighbours.held(id, Point{fix.x_m, fix.y_m}, cfg.link_loss_hold_s,
+                               cfg.max_accel_mps2, last)) {
       // An agent gone silent is held where it may have come to a stop, for good, at rest and
       // not reacting (what a vehicle's link-loss failsafe does: fly the last setpoint for its
       // hold time, brake and hover): on the segment from its last pose along its last

@@ -51,6 +51,7 @@ void write_fields(Writer& w, const fw::AgentConfig& c) {
   w.f32(c.same_gap_along_m);
   w.f32(c.neighbour_reach_m);
   w.f32(c.queue_arrived_m);
+  w.f32(c.link_loss_hold_s);
   w.u16(c.state_period_ticks);
   w.u16(c.heartbeat_period_ticks);
   w.u16(c.offline_after_ticks);
@@ -99,6 +100,7 @@ bool read_fields(Reader& r, fw::AgentConfig& c) {
   c.same_gap_along_m = r.f32();
   c.neighbour_reach_m = r.f32();
   c.queue_arrived_m = r.f32();
+  c.link_loss_hold_s = r.f32();
   c.state_period_ticks = r.u16();
   c.heartbeat_period_ticks = r.u16();
   c.offline_after_ticks = r.u16();

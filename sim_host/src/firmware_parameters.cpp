@@ -43,6 +43,7 @@ const std::array kParameters = {
     SWARM_REAL(same_gap_along_m, 0, false, 1000),
     SWARM_REAL(neighbour_reach_m, 0, false, 200),
     SWARM_REAL(queue_arrived_m, 0, false, 100),
+    SWARM_REAL(link_loss_hold_s, 0, true, 60),
     SWARM_COUNT(registration_work_per_step, 1, 10000000),
     SWARM_COUNT(slot_frames_per_tick, 1, 16),
     SWARM_COUNT(slot_repeats, 1, 255),

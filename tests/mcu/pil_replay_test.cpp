@@ -257,6 +257,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   c.same_gap_along_m = 14.0f;
   c.neighbour_reach_m = 28.0f;
   c.queue_arrived_m = 1.25f;
+  c.link_loss_hold_s = 0.75f;
   c.state_period_ticks = 6;
   c.heartbeat_period_ticks = 51;
   c.offline_after_ticks = 152;
@@ -308,6 +309,7 @@ TEST(TraceFormat, EveryAgentConfigFieldRoundTrips) {
   EXPECT_EQ(d.same_gap_along_m, c.same_gap_along_m);
   EXPECT_EQ(d.neighbour_reach_m, c.neighbour_reach_m);
   EXPECT_EQ(d.queue_arrived_m, c.queue_arrived_m);
+  EXPECT_EQ(d.link_loss_hold_s, c.link_loss_hold_s);
   EXPECT_EQ(d.state_period_ticks, c.state_period_ticks);
   EXPECT_EQ(d.heartbeat_period_ticks, c.heartbeat_period_ticks);
   EXPECT_EQ(d.offline_after_ticks, c.offline_after_ticks);
@@ -328,7 +330,7 @@ TEST(TraceFormat, AgentConfigHasNoFieldTheTraceDoesNotCarry) {
   // changes the struct's size: add it to write_fields() and read_fields(), raise
   // kAgentConfigVersion
   // (and to EveryAgentConfigFieldRoundTrips above), then update this number.
-  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 248u)
+  EXPECT_EQ(sizeof(swarm::fw::AgentConfig), 252u)
       << "swarm::fw::AgentConfig changed: the PIL trace must carry the new field";
 }
 

@@ -52,6 +52,7 @@ TEST(FirmwareParameters, AbsentKeysGiveAgentConfigDefaults) {
   EXPECT_EQ(c.same_gap_along_m, d.same_gap_along_m);
   EXPECT_EQ(c.neighbour_reach_m, d.neighbour_reach_m);
   EXPECT_EQ(c.queue_arrived_m, d.queue_arrived_m);
+  EXPECT_EQ(c.link_loss_hold_s, d.link_loss_hold_s);
   EXPECT_EQ(c.registration_work_per_step, d.registration_work_per_step);
   EXPECT_EQ(c.slot_frames_per_tick, d.slot_frames_per_tick);
   EXPECT_EQ(c.slot_repeats, d.slot_repeats);
@@ -84,6 +85,7 @@ std::vector<double> tuning(const fw::AgentConfig& c) {
           c.same_gap_along_m,
           c.neighbour_reach_m,
           c.queue_arrived_m,
+          c.link_loss_hold_s,
           static_cast<double>(c.registration_work_per_step),
           static_cast<double>(c.slot_frames_per_tick),
           static_cast<double>(c.slot_repeats),

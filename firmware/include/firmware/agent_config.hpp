@@ -65,6 +65,12 @@ struct AgentConfig {
   float same_gap_along_m = 15.0f;   // ... across the axis, and within this along it
   float neighbour_reach_m = 30.0f;  // the separation layer considers neighbours this close
   float queue_arrived_m = 1.5f;     // a follower this close to its queue place is in Queue mode
+  // How long a silent agent's vehicle may fly on its last velocity before it brakes
+  // (held_vehicles.hpp): a state period or two of frames lost after its last pose, plus the
+  // autopilot's link-loss hold (PX4's COM_OF_LOSS_T: 1 s by default; the simulator's crash
+  // fault: 0.5 s). Set it to the autopilot's: shorter than the real hold, the survivors keep
+  // clear of where the vehicle is not.
+  float link_loss_hold_s = 1.0f;
 
   // Rates as periods in controller ticks (Crazyflie-style decimation of one tick counter).
   std::uint16_t state_period_ticks = 5;        // AgentPose + AgentMotion, 10 Hz at 50 Hz

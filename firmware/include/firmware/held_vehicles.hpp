@@ -24,11 +24,6 @@
 
 namespace swarm::fw {
 
-// How long a silent agent's vehicle may have flown on its last velocity before braking: a
-// state period or two of frames lost after its last pose, plus the autopilot's link-loss
-// hold (PX4's COM_OF_LOSS_T: 1 s by default; the simulator's crash fault: 0.5 s).
-inline constexpr float kLinkLossHoldS = 1.0f;
-
 float held_vehicle_radius_m(const AgentConfig& cfg);
 
 // Draws every held vehicle into `scan` (a beam keeps the nearer of its return and the disc).

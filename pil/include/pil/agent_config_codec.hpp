@@ -20,7 +20,7 @@ namespace swarm::pil {
 
 // 1: the fields of trace format 5 (AgentConfig with the V slot reference and the [firmware]
 //    tuning parameters), now with the block's own version and length.
-inline constexpr std::uint16_t kAgentConfigVersion = 1;
+inline constexpr std::uint16_t kAgentConfigVersion = 2;  // 2: link_loss_hold_s
 
 void write_agent_config(Writer& w, const fw::AgentConfig& c);
 // False on another block version, a length that does not match the fields, or a malformed
