@@ -741,7 +741,7 @@ class NoFaults final : public BusFaults {
   bool babble(std::size_t, std::uint64_t, can::Frame&) override { return false; }
   void babbled(std::size_t, std::uint64_t) override {}
   bool corrupted(std::size_t, std::uint64_t) override { return false; }
-  bool lost(std::size_t, std::uint64_t) override { return false; }
+  bool lost(std::size_t, std::size_t, std::uint64_t) override { return false; }
   bool forced_bus_off(std::size_t, std::uint64_t) override { return false; }
   std::uint64_t next_babble_ns(std::size_t, std::uint64_t) override { return UINT64_MAX; }
   std::uint64_t restart_ns(std::size_t, std::uint64_t) override { return 0; }
