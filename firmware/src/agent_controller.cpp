@@ -206,6 +206,7 @@ void AgentController::follow(const SensorFrame& in, const NeighbourView& others)
   if (cfg_.algorithm == Algorithm::Dfrpsr && swarm_.phase() != can::Phase::Formation &&
       swarm_.decision().reshape_case == can::ReshapeCase::Gap && swarm_.has_gap_centre()) {
     reported_.note(swarm_.gap_centre(), cfg_);
+    diag_.reported_passages_dropped = reported_.overwritten;
     reported_.mark(detection_, in.fix, cfg_);
   }
   fly(in, others, p.request, p.mode);

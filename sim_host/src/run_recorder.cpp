@@ -384,6 +384,10 @@ nlohmann::json RunRecorder::finish(const Simulation& sim, RunEnd end, const std:
     if (sim.agent(i).diagnostics().rx_fd_without_key != 0) {
       a["rx_fd_without_key"] = sim.agent(i).diagnostics().rx_fd_without_key;
     }
+    // Only when a follower dropped one (never in a shipped scenario).
+    if (sim.agent(i).diagnostics().reported_passages_dropped != 0) {
+      a["reported_passages_dropped"] = sim.agent(i).diagnostics().reported_passages_dropped;
+    }
     a["id"] = i + 1;
     a["path_length_m"] = round_to(path_length_[i], 1e-6);
     a["final_position_m"] = {round_to(v.position.x, 1e-6), round_to(v.position.y, 1e-6)};

@@ -47,6 +47,9 @@ struct Diagnostics {
   std::uint32_t rx_unauthentic = 0;
   std::uint32_t tx_unsealed = 0;
   std::uint32_t rx_fd_without_key = 0;
+  // Passages a follower dropped from its ReportedPassages (gap_passage.hpp) because more than
+  // its capacity were reported in one episode: the oldest is then no longer kept committed.
+  std::uint32_t reported_passages_dropped = 0;
   std::uint32_t rejected_total() const {
     std::uint32_t n = rx_own_id + rx_foreign_id + rx_repeated + rx_unauthentic + rx_fd_without_key;
     for (std::uint32_t r : rx_rejected) n += r;
