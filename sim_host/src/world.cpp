@@ -42,23 +42,35 @@ Vec2 limit_norm(Vec2 v, double max_norm) {
 // between the two edges by rounding.
 constexpr double kEdgeSlack = 1e-12;
 
-// Distance along the ray o + t d (|d| = 1, t >= 0) to the segment a + u e (0 <= u <= 1),
-// +infinity when the ray misses it.
-double ray_hit(Vec2 o, Vec2 d, Vec2 a, Vec2 e) {
-  const Vec2 w = a - o;
-  const double denom = cross(d, e);
-  if (denom != 0.0) {
-    const double t = cross(w, e) / denom;
-    const double u = cross(w, d) / denom;
-    if (t >= 0.0 && u >= -kEdgeSlack && u <= 1.0 + kEdgeSlack) return t > 0.0 ? t : 0.0;  // not -0
-    return kInf;
+// One edge seen from one ray origin o: what the ray test needs of them that does not depend
+// on the ray's direction, computed once for all the beams a scan tests against the edge.
+struct EdgeFromOrigin {
+  EdgeFromOrigin(Vec2 o, Vec2 a, Vec2 edge) : w(a - o), e(edge), we(cross(w, e)) {}
+  // Distance along the ray o + t d (|d| = 1, t >= 0) to the segment a + u e (0 <= u <= 1),
+  // +infinity when the ray misses it.
+  double hit(Vec2 d) const {
+    const double denom = cross(d, e);
+    if (denom != 0.0) {
+      const double t = we / denom;
+      const double u = cross(w, d) / denom;
+      if (t >= 0.0 && u >= -kEdgeSlack && u <= 1.0 + kEdgeSlack)
+        return t > 0.0 ? t : 0.0;  // not -0
+      return kInf;
+    }
+    // Parallel: a hit only when collinear, at the nearer end of the segment (0 if o is on it).
+    if (cross(w, d) != 0.0) return kInf;
+    const double ta = dot(w, d);
+    const double tb = dot(w + e, d);
+    if (std::max(ta, tb) < 0.0) return kInf;
+    return std::max(std::min(ta, tb), 0.0);
   }
-  // Parallel: a hit only when collinear, at the nearer end of the segment (0 if o is on it).
-  if (cross(w, d) != 0.0) return kInf;
-  const double ta = dot(w, d);
-  const double tb = dot(w + e, d);
-  if (std::max(ta, tb) < 0.0) return kInf;
-  return std::max(std::min(ta, tb), 0.0);
+  Vec2 w;     // a - o
+  Vec2 e;     // the edge's second vertex minus its first
+  double we;  // cross(w, e)
+};
+
+double ray_hit(Vec2 o, Vec2 d, Vec2 a, Vec2 e) {
+  return EdgeFromOrigin(o, a, e).hit(d);
 }
 
 }  // namespace
@@ -210,8 +222,8 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
     }
     return cache.dir[j];
   };
-  const auto test_beam = [&](std::size_t j, const Edge& edge) {
-    range[j] = std::min(range[j], ray_hit(o, beam_dir(j), edge.a, edge.e));
+  const auto test_beam = [&](std::size_t j, const EdgeFromOrigin& edge) {
+    range[j] = std::min(range[j], edge.hit(beam_dir(j)));
   };
 
   const double beam0 = v.heading_rad + kFirstBeamRad;  // bearing of beam 0
@@ -225,12 +237,13 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
         range.fill(max_range);
         in_reach = true;
       }
-      const Vec2 pa = edge.a - o;
+      const EdgeFromOrigin seen(o, edge.a, edge.e);
+      const Vec2 pa = seen.w;
       const Vec2 pb = pa + edge.e;
       const double c = cross(pa, pb);
       // Nearly on the edge's line (or on a vertex): the subtended angle is ill-conditioned.
       if (std::abs(c) <= 1e-9 * norm(pa) * norm(pb)) {
-        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, edge);
+        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, seen);
         continue;
       }
       // The edge subtends less than pi, counter-clockwise from `from` to `to`.
@@ -242,13 +255,13 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
       const auto j0 = static_cast<long>(std::floor(rel / kBeamStepRad)) - 1;
       const auto j1 = static_cast<long>(std::ceil((rel + span) / kBeamStepRad)) + 1;
       if (j1 - j0 + 1 >= n_beams) {
-        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, edge);
+        for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, seen);
         continue;
       }
       // Beams j0 .. j1 modulo a full turn, in that order, wrapped once instead of per beam.
       auto j = static_cast<std::size_t>(((j0 % n_beams) + n_beams) % n_beams);
       for (long beam = j0; beam <= j1; ++beam) {
-        test_beam(j, edge);
+        test_beam(j, seen);
         j = j + 1 == kBeams ? 0 : j + 1;
       }
     }
