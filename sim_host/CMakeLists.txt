@@ -36,11 +36,10 @@ add_dependencies(sim_host swarm_version)
 target_include_directories(sim_host PRIVATE ${SWARM_VERSION_DIR})
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 find_package(Threads REQUIRED)
 target_link_libraries(sim_host PUBLIC firmware hal_sim can_protocol nlohmann_json::nlohmann_json
   Threads::Threads
-  PRIVATE candump_format cli_text tomlplusplus::tomlplusplus OpenSSL::Crypto)
+  PRIVATE candump_format cli_text tomlplusplus::tomlplusplus)
 swarm_host(sim_host)
 
 find_package(CLI11 REQUIRED)

@@ -27,6 +27,11 @@ target_link_libraries(streaming_stats_test PRIVATE sim_host)
 swarm_gtest(scenario_override_test unit scenario_override_test.cpp)
 target_link_libraries(scenario_override_test PRIVATE sim_host)
 
+# SHA-256 on the SHA instructions and portable, against FIPS 180-4 and OpenSSL's libcrypto
+swarm_gtest(sha256_test unit sha256_test.cpp)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+target_link_libraries(sha256_test PRIVATE sim_host OpenSSL::Crypto)
+
 # Run outputs: SHA-256, run identity, manifest, stale files, interrupted runs
 swarm_gtest(run_outputs_test unit run_outputs_test.cpp)
 target_link_libraries(run_outputs_test PRIVATE sim_host)
