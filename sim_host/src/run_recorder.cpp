@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -155,14 +156,25 @@ void RunRecorder::sample(const Simulation& sim) {
     a.min_separation_m = 1e300;
     a.min_separation_with = 0;
     a.separation_violations = 0;
+    // The square root only for a pair that may be the closest yet or inside the bound: sqrt
+    // is monotonic, so a square above the closest's square cannot give a smaller distance,
+    // and one above the bound's square (with a margin far beyond rounding) cannot break it.
+    // The distances compared are distance()'s, bit for bit, in the same order.
+    const double bound = sim.scenario().separation_m;
+    const double bound_sq = bound * bound * (1.0 + 1e-9);
+    double closest_sq = std::numeric_limits<double>::infinity();
     for (std::size_t j = i + 1; j < n; ++j) {
       if (crashed && sim.crashed(j)) continue;  // two wrecks are nobody's separation
-      const double d = distance(v.position, w.vehicle(j).position);
+      const Vec2 delta = v.position - w.vehicle(j).position;
+      const double d_sq = dot(delta, delta);
+      if (d_sq > closest_sq && d_sq > bound_sq) continue;
+      const double d = std::sqrt(d_sq);  // = distance(v.position, w.vehicle(j).position)
       if (d < a.min_separation_m) {
         a.min_separation_m = d;
         a.min_separation_with = j;
+        closest_sq = d_sq;
       }
-      if (d < sim.scenario().separation_m) ++a.separation_violations;
+      if (d < bound) ++a.separation_violations;
     }
     // Agent i's own series: its path, its slot error statistics, its mission figures.
     path_length_[i] += distance(v.position, last_position_[i]);
