@@ -12,6 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace swarm::sim {
 
@@ -32,36 +33,42 @@ inline char* format_fixed(char* first, char* last, double v, int precision) {
   const double margin = y * 0x1p-50 + 0x1p-1074;
   if (std::fabs(frac - 0.5) <= margin) return exact();
   std::uint64_t n = truncated + (frac > 0.5 ? 1u : 0u);
-  // Digits from the right, two at a time: `precision` of them after the point, at least one
-  // before it.
+  // The characters from the right, into a buffer laid out as the result (then one copy):
+  // `precision` digits, the point, at least one digit before it, the sign; digits two at a
+  // time where they can be.
   static constexpr char kPairs[] =
       "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
       "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
       "8081828384858687888990919293949596979899";
-  char digits[24];
-  int count = 0;
-  while (n >= 100u) {
-    const auto pair = static_cast<unsigned>(n % 100u);
+  char text[32];  // y < 2^52: 16 integer digits at most, 9 decimals, point and sign
+  char* const end = text + sizeof text;
+  char* p = end;
+  const auto pair = [&p](std::uint64_t two_digits) {
+    p -= 2;
+    std::memcpy(p, kPairs + 2u * two_digits, 2);
+  };
+  if ((precision & 1) != 0) {
+    *--p = static_cast<char>('0' + n % 10u);
+    n /= 10u;
+  }
+  for (int k = precision / 2; k > 0; --k) {
+    pair(n % 100u);
     n /= 100u;
-    digits[count++] = kPairs[2u * pair + 1u];
-    digits[count++] = kPairs[2u * pair];
+  }
+  if (precision > 0) *--p = '.';
+  while (n >= 100u) {
+    pair(n % 100u);
+    n /= 100u;
   }
   if (n >= 10u) {
-    digits[count++] = kPairs[2u * n + 1u];
-    digits[count++] = kPairs[2u * n];
+    pair(n);
   } else {
-    digits[count++] = static_cast<char>('0' + n);
+    *--p = static_cast<char>('0' + n);
   }
-  while (count < precision + 1) digits[count++] = '0';
-  char* out = first;
-  if (std::signbit(v)) *out++ = '-';
-  int i = count - 1;
-  for (; i >= precision; --i) *out++ = digits[i];
-  if (precision > 0) {
-    *out++ = '.';
-    for (; i >= 0; --i) *out++ = digits[i];
-  }
-  return out;
+  if (std::signbit(v)) *--p = '-';
+  const auto length = static_cast<std::size_t>(end - p);
+  std::memcpy(first, p, length);
+  return first + length;
 }
 
 }  // namespace swarm::sim
