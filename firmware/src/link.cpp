@@ -38,7 +38,7 @@ Shape current_shape(const hal::LocalizationFix& fix, const NeighbourView& others
       continue;
     }
     NeighbourState s;
-    if (others.state(id, s)) shape.set(id, s.position.x, s.position.y);
+    if (others.locate(id, s)) shape.set(id, s.position.x, s.position.y);
   }
   return shape;
 }

@@ -75,10 +75,11 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
     if (id == self) continue;
     NeighbourState s;
     Point last;
-    if (neighbours.state(id, s)) {
+    if (neighbours.locate(id, s)) {
       const Point off{s.position.x - fix.x_m, s.position.y - fix.y_m};
       const float d = fm::hypot(off.x, off.y);
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
+      neighbours.describe(id, s);  // the rest of its state only for the few within reach
       const bool reciprocal =
           !whole_correction_ && s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
       const bool flying = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;

@@ -32,12 +32,17 @@ struct NeighbourView {
   bool state(can::NodeId id, NeighbourState& out) const {
     return table.state(id, now, stale_after, dt_s, out);
   }
+  // NeighbourTable::locate and describe at this view's tick: state() in two halves.
+  bool locate(can::NodeId id, NeighbourState& out) const {
+    return table.locate(id, now, stale_after, dt_s, out);
+  }
+  void describe(can::NodeId id, NeighbourState& out) const { table.describe(id, out); }
   // An agent whose state is stale now (silent, crashed, or its frames lost) but that was seen
   // within `within` ticks: where it was last seen. The safety filter keeps clear of it there
   // (safety_filter.cpp).
   bool lost(can::NodeId id, std::uint32_t within, Point& where) const {
     NeighbourState s;
-    return !table.state(id, now, stale_after, dt_s, s) &&
+    return !table.locate(id, now, stale_after, dt_s, s) &&
            table.last_position(id, now, within, where);
   }
   // An agent heard once whose state is stale now: the point nearest `me` of where it may be
@@ -47,7 +52,7 @@ struct NeighbourView {
     NeighbourState s;
     Point a;
     Point b;
-    if (table.state(id, now, stale_after, dt_s, s) ||
+    if (table.locate(id, now, stale_after, dt_s, s) ||
         !table.held_segment(id, hold_s, brake_mps2, a, b)) {
       return false;
     }

@@ -53,6 +53,14 @@ class NeighbourTable {
   // with the tick length dt_s. False if unknown or stale.
   bool state(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
              NeighbourState& out) const;
+  // The two halves of state(), for callers that need only where a neighbour is (CShape) or
+  // first cull by distance (the safety filter: most of 64 are beyond its reach): locate()
+  // fills position and age_s and says whether state() would succeed; describe() then fills
+  // the rest (velocity, heading, mode, leader, slot) for an `id` that locate() found. The
+  // same numbers as state(), which is the two in a row.
+  bool locate(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
+              NeighbourState& out) const;
+  void describe(can::NodeId id, NeighbourState& out) const;
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
   // Some frame of `id` accepted within `timeout` ticks.
   bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
