@@ -77,28 +77,6 @@ std::uint8_t NeighbourTable::online_count(hal::Tick now, std::uint16_t offline_a
   return n;
 }
 
-bool NeighbourTable::locate(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
-                            NeighbourState& out) const {
-  if (!valid_id(id)) return false;
-  const Entry& e = entries_[id];
-  if (!e.has_pose || !e.has_motion) return false;
-  if (now - e.pose_tick > stale_after || now - e.motion_tick > stale_after) return false;
-  // A frame received at tick k left its sender at tick k-1 at the latest: age counts from there.
-  const float age_s = static_cast<float>(now - e.pose_tick + 1u) * dt_s;
-  out.age_s = age_s;
-  out.position = {e.pose.x_m + e.motion.vx_mps * age_s, e.pose.y_m + e.motion.vy_mps * age_s};
-  return true;
-}
-
-void NeighbourTable::describe(can::NodeId id, NeighbourState& out) const {
-  const Entry& e = entries_[id];
-  out.velocity = {e.motion.vx_mps, e.motion.vy_mps};
-  out.heading_rad = e.pose.heading_deg * fm::kRadPerDeg;
-  out.mode = e.motion.mode;
-  out.leader = e.motion.leader;
-  out.slot = e.motion.slot;
-}
-
 bool NeighbourTable::state(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
                            NeighbourState& out) const {
   if (!locate(id, now, stale_after, dt_s, out)) return false;

@@ -9,6 +9,7 @@
 #include "can_protocol/sequence.hpp"
 #include "firmware/agent_config.hpp"
 #include "firmware/capacities.hpp"
+#include "firmware/fmath.hpp"
 #include "hal/clock.hpp"
 
 namespace swarm::fw {
@@ -59,8 +60,26 @@ class NeighbourTable {
   // the rest (velocity, heading, mode, leader, slot) for an `id` that locate() found. The
   // same numbers as state(), which is the two in a row.
   bool locate(can::NodeId id, hal::Tick now, std::uint16_t stale_after, float dt_s,
-              NeighbourState& out) const;
-  void describe(can::NodeId id, NeighbourState& out) const;
+              NeighbourState& out) const {
+    if (!valid_id(id)) return false;
+    const Entry& e = entries_[id];
+    if (!e.has_pose || !e.has_motion) return false;
+    if (now - e.pose_tick > stale_after || now - e.motion_tick > stale_after) return false;
+    // A frame received at tick k left its sender at tick k-1 at the latest: age counts from
+    // there.
+    const float age_s = static_cast<float>(now - e.pose_tick + 1u) * dt_s;
+    out.age_s = age_s;
+    out.position = {e.pose.x_m + e.motion.vx_mps * age_s, e.pose.y_m + e.motion.vy_mps * age_s};
+    return true;
+  }
+  void describe(can::NodeId id, NeighbourState& out) const {
+    const Entry& e = entries_[id];
+    out.velocity = {e.motion.vx_mps, e.motion.vy_mps};
+    out.heading_rad = e.pose.heading_deg * fm::kRadPerDeg;
+    out.mode = e.motion.mode;
+    out.leader = e.motion.leader;
+    out.slot = e.motion.slot;
+  }
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
   // Some frame of `id` accepted within `timeout` ticks.
   bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
