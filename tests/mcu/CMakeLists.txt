@@ -39,22 +39,21 @@ set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a st
 # Issue 13's target, stated per agent in the reports as met or not (not a failure).
 set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
 # Regression bounds: the worst step of every metered agent, the measured worst plus 3 %
-# (docs/MCU.md "Step budget"; measured at h/fast5: 155 760 at N = 5 and 201 040 at N = 64, both
+# (docs/MCU.md "Step budget"; measured at h/step6: 155 560 at N = 5 and 197 280 at N = 64, both
 # the leader): a change that makes a step heavier fails here, long before it reaches the
 # budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 160500
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 160300
     CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 207100
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 203200
     CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
-# provisioned with it): measured at h/wire3 176 600 (N = 5) and 222 000 (N = 64), both the
-# leader. N = 5: that plus 3 %. N = 64: the 10 % target itself (224 000 instructions at CPI
-# 1.5), since the measurement plus 3 % would be above it: the test fails when the keyed budget
-# is broken at the firmware's maximum (docs/MCU.md "Keyed frames").
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 181900
+# provisioned with it): measured at h/step6 158 920 (N = 5) and 199 160 (N = 64), both the
+# leader; each that plus 3 % (below the 10 % target, 224 000 instructions at CPI 1.5)
+# (docs/MCU.md "Keyed frames").
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 163700
     CACHE STRING "Largest instructions of any step, reference scenario keyed (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 224000
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 205200
     CACHE STRING "Largest instructions of any step, reference scenario keyed at the maximum N")
 # A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
 # measured at h/wire3 961 (seal), 936 (open), 881 (a rejected open); the bound is the largest
