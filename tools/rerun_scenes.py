@@ -9,6 +9,10 @@ campaign's own flags (tools/campaign/results.py), against the campaign's results
 Scenes are numbers (the DFRPSR run of each, --algorithm to change) or run ids; @FILE reads
 them from a file, one a line. Prints one line per run (flags, min separation and clearance)
 and the tally: successes, and against results.csv the scenes gained and lost.
+
+Exit status: 0 every run completed (a failed mission is a result, not an error), 1 some run did
+not complete (crashed, timed out, rejected: its status is printed), 2 usage, campaign or list
+error, or no such swarm_sim.
 """
 
 import argparse
@@ -56,21 +60,34 @@ def main() -> int:
     p.add_argument("--algorithm", default="dfrpsr")
     p.add_argument("--against", help="a results.csv of the same campaign")
     args = p.parse_args()
-    camp = spec.load(args.campaign)
-    ids = run_ids(args)
+    if not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
+        print(f"rerun_scenes.py: --sim {args.sim}: not an executable file", file=sys.stderr)
+        return 2
+    try:
+        camp = spec.load(args.campaign)
+        ids = run_ids(args)
+        for rid in ids:
+            planner.parse_run_id(camp, rid)
+    except (OSError, ValueError, spec.CampaignError) as e:
+        print(f"rerun_scenes.py: {e}", file=sys.stderr)
+        return 2
     before = {}
     if args.against:
         with open(args.against, encoding="utf-8") as f:
             before = {r["run"]: r["success"] == "true" for r in csv.DictReader(f)}
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
         done = dict(ex.map(lambda r: fly(camp, r, args.sim, args.out), ids))
-    ok = gained = lost = 0
+    ok = gained = lost = incomplete = 0
     min_sep = min_clr = float("inf")
     for rid in ids:
         rec = done[rid]
         fl = results.flags(rec)
         m = rec.get("metrics") or {}
         good = results.success(rec)
+        if rec.get("status") != simulator.COMPLETED:
+            incomplete += 1
+            print(f"{rid} did not complete: {rec.get('status')} {rec.get('message') or ''}")
+            continue
         ok += good
         was = before.get(rid)
         gained += bool(good and was is False)
@@ -82,8 +99,9 @@ def main() -> int:
         print(f"{rid} {'success' if good else ' '.join(fl)}{was_s} sep {sep} clr {clr} "
               f"exit {m.get('time_through_gap_s')} dest {m.get('destination_t_s')}")
     print(f"{ok}/{len(ids)} succeed; against {args.against or '-'}: gained {gained}, lost {lost}; "
-          f"lowest separation {min_sep:.3f} m, clearance {min_clr:.3f} m")
-    return 0
+          f"lowest separation {min_sep:.3f} m, clearance {min_clr:.3f} m"
+          + (f"; {incomplete} did not complete" if incomplete else ""))
+    return 1 if incomplete else 0
 
 
 if __name__ == "__main__":

@@ -47,3 +47,11 @@ add_test(NAME campaign.fault_scenes_valid
                  --check --sim $<TARGET_FILE:swarm_sim>)
 set_tests_properties(campaign.fault_scenes_valid PROPERTIES LABELS campaign
                      PASS_REGULAR_EXPRESSION "swarm_sim accepts 60 of 60")
+
+# tools/rerun_scenes.py (a list of a campaign's scenes reflown and tallied): two scenes of
+# data/small.toml, the tally against a results.csv, its exit statuses on bad input.
+add_test(NAME campaign.rerun_scenes
+         COMMAND ${SWARM_SYSTEM_PYTHON} ${_campaign_dir}/rerun_scenes_test.py
+                 --root ${PROJECT_SOURCE_DIR} --sim $<TARGET_FILE:swarm_sim>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/rerun_scenes)
+set_tests_properties(campaign.rerun_scenes PROPERTIES LABELS campaign TIMEOUT 300)
