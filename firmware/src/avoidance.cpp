@@ -122,15 +122,13 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   }
   out.active = true;
   const int steps = static_cast<int>(p.max_deviation_rad / p.step_rad);
-  auto free_at = [&](float sign, int k, bool past_yielding = false) {
-    const float a = base + sign * static_cast<float>(k) * p.step_rad;
-    return corridor_free(r, obstacle_points, past_yielding ? yielding_end : obstacle_points,
-                         fm::cos(a), fm::sin(a), length, obstacle_length, p.corridor_half_width_m);
-  };
   auto try_direction = [&](float sign, int k, bool past_yielding = false) {
-    if (!free_at(sign, k, past_yielding)) return false;
     const float a = base + sign * static_cast<float>(k) * p.step_rad;
     const float dx = fm::cos(a), dy = fm::sin(a);
+    if (!corridor_free(r, obstacle_points, past_yielding ? yielding_end : obstacle_points, dx, dy,
+                       length, obstacle_length, p.corridor_half_width_m)) {
+      return false;
+    }
     state.side = static_cast<std::int8_t>(sign > 0.0f ? 1 : -1);
     out.velocity = {dx * speed + push.x, dy * speed + push.y};
     return true;
@@ -185,28 +183,6 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
       for (int k = 1; k <= steps; ++k) {
         if (try_direction(side, k, true)) return out;
       }
-    }
-    // Along a long face the desired way (to a point beyond the face) swings round behind us as
-    // we go: past max_deviation the side closed and the leader flipped, swept back along the
-    // face, and flipped again at the same spot (fault campaign scene 178: 80 s between y = 7
-    // and 21 m). The leader keeps its side as far as the way back while the other side is
-    // open; with both closed within max_deviation it is a dead end (turn_back, below).
-    if (p.may_turn_back) {
-      // The obstacles alone close the side within the search (agents closing it are left to the
-      // rules above and below); past it, the way on is free and the other side open.
-      bool closed_by_obstacles = true;
-      for (int k = 1; k <= steps && closed_by_obstacles; ++k) {
-        const float a = base + side * static_cast<float>(k) * p.step_rad;
-        closed_by_obstacles = !corridor_free(r, obstacle_points, r.n, fm::cos(a), fm::sin(a),
-                                             length, obstacle_length, p.corridor_half_width_m);
-      }
-      int keep = 0;
-      for (int k = steps + 1; k <= back_steps && closed_by_obstacles && keep == 0; ++k) {
-        keep = free_at(side, k) ? k : 0;
-      }
-      bool other_open = false;
-      for (int k = 1; k <= steps && keep != 0 && !other_open; ++k) other_open = free_at(-side, k);
-      if (other_open && try_direction(side, keep)) return out;
     }
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(-side, k)) return out;

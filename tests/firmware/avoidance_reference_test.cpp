@@ -154,33 +154,6 @@ AvoidResult reference_avoid(const hal::RangeScan& scan, float heading_rad, Point
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(side, k)) return out;
     }
-    // The leader keeps its side past max_deviation, as far as the way back, when the obstacles
-    // alone close it and the other side is open (docs/ALGORITHM.md, h/lost6).
-    if (p.may_turn_back) {
-      ReferenceReturns obstacles_only = r;
-      obstacles_only.n = obstacle_points;
-      bool closed = true;
-      for (int k = 1; k <= steps && closed; ++k) {
-        const float a = base + side * static_cast<float>(k) * p.step_rad;
-        closed = !reference_corridor_free(obstacles_only, obstacle_points, fm::cos(a), fm::sin(a),
-                                          length, obstacle_length, p.corridor_half_width_m);
-      }
-      int keep = 0;
-      for (int k = steps + 1; k <= back_steps && closed && keep == 0; ++k) {
-        const float a = base + side * static_cast<float>(k) * p.step_rad;
-        keep = reference_corridor_free(r, obstacle_points, fm::cos(a), fm::sin(a), length,
-                                       obstacle_length, p.corridor_half_width_m)
-                   ? k
-                   : 0;
-      }
-      bool other_open = false;
-      for (int k = 1; k <= steps && keep != 0 && !other_open; ++k) {
-        const float a = base - side * static_cast<float>(k) * p.step_rad;
-        other_open = reference_corridor_free(r, obstacle_points, fm::cos(a), fm::sin(a), length,
-                                             obstacle_length, p.corridor_half_width_m);
-      }
-      if (other_open && try_direction(side, keep)) return out;
-    }
     for (int k = 1; k <= steps; ++k) {
       if (try_direction(-side, k)) return out;
     }

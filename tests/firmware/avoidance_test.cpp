@@ -171,55 +171,6 @@ TEST(Avoidance, FollowersAlongTheFaceDoNotTurnTheLeaderBack) {
   EXPECT_GT(start.velocity.y, 1.0f);
 }
 
-// The leader far along a long face, going round it on the left (counter-clockwise): the face
-// 2.7 m to its right along its way (+x), and the point it wants to reach beyond the face and
-// behind it, 160 deg from that way. Within 150 deg of the desired way the left side is closed
-// (every direction leads into the face); only the way along the face, 155 deg off, is free.
-// The right side, back along the face, is open. Before the rule the leader took it, and swept
-// the face to and fro, flipping at the same spot each time (campaign scene 178, 80 s between
-// y = 7 and 21 m). It now keeps its side as far as the way back; a follower does not.
-TEST(Avoidance, TheLeaderKeepsItsSideAlongAFaceWhileTheWayRoundSwingsBehindIt) {
-  RangeScan s = empty_scan();
-  for (std::size_t i = 0; i < kRangeBeams; ++i) {
-    const float b = (kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg) * 0.0174532925f;
-    if (std::sin(b) < -1.0e-3f) s.range_m[i] = std::min(kMaxRange, -2.7f / std::sin(b));
-  }
-  const float a = -160.0f * 0.0174532925f;
-  const Point desired{1.9f * std::cos(a), 1.9f * std::sin(a)};
-  AvoidParams leader;
-  leader.may_turn_back = true;
-  leader.keep_side_past_agents = true;
-  AvoidState st;
-  st.side = 1;
-  const AvoidResult r = avoid_obstacles(s, 0.0f, desired, leader, st);
-  EXPECT_FALSE(r.blocked);
-  EXPECT_EQ(st.side, 1);
-  EXPECT_GT(r.velocity.x, 1.5f) << "on along the face, the way it was going";
-  EXPECT_FALSE(st.dead_end) << "going round a face is not backing out of a dead end";
-
-  // A follower keeps the 150 deg search: the left side is closed, back along the face.
-  AvoidState follower;
-  follower.side = 1;
-  const AvoidResult back = avoid_obstacles(s, 0.0f, desired, AvoidParams{}, follower);
-  EXPECT_EQ(follower.side, -1);
-  EXPECT_LT(back.velocity.x, -1.5f);
-
-  // With a wall on the left too and one ahead, both sides are closed within 150 deg: a dead
-  // end, left the way the leader came with the memory of where it was blocked, as before.
-  RangeScan box = s;
-  for (std::size_t i = 0; i < kRangeBeams; ++i) {
-    const float b = (kFirstBeamDeg + static_cast<float>(i) * kBeamStepDeg) * 0.0174532925f;
-    if (std::sin(b) > 1.0e-3f) box.range_m[i] = std::min(box.range_m[i], 2.7f / std::sin(b));
-    if (std::cos(b) > 1.0e-3f) box.range_m[i] = std::min(box.range_m[i], 3.0f / std::cos(b));
-  }
-  AvoidState dead;
-  dead.side = 1;
-  const AvoidResult out = avoid_obstacles(box, 0.0f, {1.9f, 0.0f}, leader, dead);
-  EXPECT_FALSE(out.blocked);
-  EXPECT_TRUE(dead.dead_end);
-  EXPECT_LT(out.velocity.x, -1.5f) << "out the way it came";
-}
-
 TEST(Avoidance, CloseReturnPushesAway) {
   RangeScan s = empty_scan();
   hit(s, 90.0f, 0.0f, 1.0f);  // one return 1 m to the left
