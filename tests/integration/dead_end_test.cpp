@@ -10,7 +10,6 @@
 //   165.5 s.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
 
 #include "run_helpers.hpp"
@@ -18,19 +17,11 @@
 namespace {
 
 void expect_the_successor_arrives(const std::string& scene, double duration_s) {
-  auto s = swarm::test::scenario("tests/integration/data/faults_" + scene + ".toml");
-  s.duration_s = duration_s;
-  const auto m = swarm::test::fly_without_trace(s, "dead_end_" + scene);
+  const auto m = swarm::test::fly_campaign_scene(scene, duration_s, "dead_end");
   const auto& mission = m["mission"];
   const auto& safety = m["safety"];
-  std::printf("%s: gap exit %s s, destination %s s, min separation %.3f m, min clearance %.3f m\n",
-              scene.c_str(), mission["gap_exit_t_s"].dump().c_str(),
-              mission["destination_t_s"].dump().c_str(), safety["min_separation_m"].get<double>(),
-              safety["min_clearance_m"].get<double>());
   ASSERT_FALSE(safety["crashed_agents"].empty());
-  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
-  EXPECT_EQ(safety["separation_violation_ticks"].get<int>(), 0);
-  EXPECT_EQ(safety["clearance_violation_ticks"].get<int>(), 0);
+  swarm::test::expect_bounds_kept(safety);
   EXPECT_FALSE(mission["destination_t_s"].is_null()) << "the successor never reached it";
 }
 

@@ -14,7 +14,6 @@
 // Each run is cut a few seconds past the destination it now reaches.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
 
 #include "run_helpers.hpp"
@@ -22,18 +21,10 @@
 namespace {
 
 void expect_round_the_face(const std::string& scene, double duration_s) {
-  auto s = swarm::test::scenario("tests/integration/data/faults_" + scene + ".toml");
-  s.duration_s = duration_s;
-  const auto m = swarm::test::fly_without_trace(s, "face_side_" + scene);
+  const auto m = swarm::test::fly_campaign_scene(scene, duration_s, "face_side");
   const auto& mission = m["mission"];
   const auto& safety = m["safety"];
-  std::printf("%s: gap exit %s s, destination %s s, min separation %.3f m, min clearance %.3f m\n",
-              scene.c_str(), mission["gap_exit_t_s"].dump().c_str(),
-              mission["destination_t_s"].dump().c_str(), safety["min_separation_m"].get<double>(),
-              safety["min_clearance_m"].get<double>());
-  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
-  EXPECT_EQ(safety["separation_violation_ticks"].get<int>(), 0);
-  EXPECT_EQ(safety["clearance_violation_ticks"].get<int>(), 0);
+  swarm::test::expect_bounds_kept(safety);
   EXPECT_FALSE(mission["gap_exit_t_s"].is_null()) << "some agent never got past the blocks";
   EXPECT_FALSE(mission["destination_t_s"].is_null()) << "the leader never reached it";
 }

@@ -9,7 +9,6 @@
 // no gap exit, every bound kept. Now every agent is out (s00498 at 104.7 s, s00046 at 99.9 s).
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
 
 #include "run_helpers.hpp"
@@ -17,18 +16,11 @@
 namespace {
 
 void expect_the_queue_out_of_the_first_passage(const std::string& scene, double duration_s) {
-  auto s = swarm::test::scenario("tests/integration/data/faults_" + scene + ".toml");
-  s.duration_s = duration_s;
-  const auto m = swarm::test::fly_without_trace(s, "reported_passages_" + scene);
+  const auto m = swarm::test::fly_campaign_scene(scene, duration_s, "reported_passages");
   const auto& mission = m["mission"];
   const auto& safety = m["safety"];
-  std::printf("%s: gap exit %s s, min separation %.3f m, min clearance %.3f m\n", scene.c_str(),
-              mission["gap_exit_t_s"].dump().c_str(), safety["min_separation_m"].get<double>(),
-              safety["min_clearance_m"].get<double>());
   EXPECT_TRUE(safety["crashed_agents"].empty());
-  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
-  EXPECT_EQ(safety["separation_violation_ticks"].get<int>(), 0);
-  EXPECT_EQ(safety["clearance_violation_ticks"].get<int>(), 0);
+  swarm::test::expect_bounds_kept(safety);
   ASSERT_FALSE(mission["gap_exit_t_s"].is_null()) << "some agent never left the first passage";
   EXPECT_LT(mission["gap_exit_t_s"].get<double>(), duration_s);
 }

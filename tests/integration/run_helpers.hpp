@@ -1,5 +1,8 @@
 #pragma once
 // Shared by the integration tests: scenario paths, output folders and file comparison.
+#include <gtest/gtest.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -30,6 +33,30 @@ inline nlohmann::json fly_without_trace(const sim::Scenario& s, const std::strin
   out.out_dir = out_dir(name);
   out.trace = false;
   return sim::run_scenario(s, {}, out, observer);
+}
+
+// A fault-campaign scene as the campaign tool wrote it (tests/integration/data/
+// faults_<scene>.toml), cut to `duration_s` and flown without trace under out_dir(prefix_scene);
+// its outcome printed in one line, for the log of a failing run.
+inline nlohmann::json fly_campaign_scene(const std::string& scene, double duration_s,
+                                         const std::string& prefix) {
+  auto s = scenario("tests/integration/data/faults_" + scene + ".toml");
+  s.duration_s = duration_s;
+  auto m = fly_without_trace(s, prefix + "_" + scene);
+  const auto& mission = m["mission"];
+  const auto& safety = m["safety"];
+  std::printf("%s: gap exit %s s, destination %s s, min separation %.3f m, min clearance %.3f m\n",
+              scene.c_str(), mission["gap_exit_t_s"].dump().c_str(),
+              mission["destination_t_s"].dump().c_str(), safety["min_separation_m"].get<double>(),
+              safety["min_clearance_m"].get<double>());
+  return m;
+}
+
+// Both bounds kept over the whole run: the flag and each bound's count of violating ticks.
+inline void expect_bounds_kept(const nlohmann::json& safety) {
+  EXPECT_TRUE(safety["bounds_kept"].get<bool>()) << safety.dump();
+  EXPECT_EQ(safety["separation_violation_ticks"].get<int>(), 0);
+  EXPECT_EQ(safety["clearance_violation_ticks"].get<int>(), 0);
 }
 
 inline std::string slurp(const std::string& path) {
