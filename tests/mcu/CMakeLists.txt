@@ -38,36 +38,38 @@ set(SWARM_MCU_BUDGET_CPI 1.5 CACHE STRING "Assumed cycles per instruction on the
 set(SWARM_MCU_BUDGET_FRACTION 0.2 CACHE STRING "Share of the control period a step may use")
 # Issue 13's target, stated per agent in the reports as met or not (not a failure).
 set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the reports test against")
-# Regression bounds: the worst step of every metered agent, the measured worst plus 3 %
+# Regression bounds are plain variables, not cache entries, so that a bound changed here reaches
+# every build tree, including one configured before the change (a cache entry keeps its first
+# value). The worst step of every metered agent, the measured worst plus 3 %
 # (docs/MCU.md "Step budget"; measured at h/step6: 155 560 at N = 5 and 197 280 at N = 64, both
 # the leader): a change that makes a step heavier fails here, long before it reaches the
 # budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 160300
-    CACHE STRING "Largest instructions of any step, reference scenario (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 203200
-    CACHE STRING "Largest instructions of any step, reference scenario at the maximum N")
+# Largest instructions of any step, reference scenario (N = 5).
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 160300)
+# Largest instructions of any step, reference scenario at the maximum N.
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 203200)
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
 # provisioned with it): measured at h/step6 158 920 (N = 5) and 199 160 (N = 64), both the
 # leader; each that plus 3 % (below the 10 % target, 224 000 instructions at CPI 1.5)
 # (docs/MCU.md "Keyed frames").
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 163700
-    CACHE STRING "Largest instructions of any step, reference scenario keyed (N = 5)")
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 205200
-    CACHE STRING "Largest instructions of any step, reference scenario keyed at the maximum N")
+# Largest instructions of any step, reference scenario keyed (N = 5).
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 163700)
+# Largest instructions of any step, reference scenario keyed at the maximum N.
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 205200)
 # A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
 # measured at h/wire3 961 (seal), 936 (open), 881 (a rejected open); the bound is the largest
 # plus 3 %.
-set(SWARM_MCU_FRAME_MAX_INSTRUCTIONS 990
-    CACHE STRING "Largest instructions of one keyed frame's seal or open on the Cortex-M4F")
+# Largest instructions of one keyed frame's seal or open on the Cortex-M4F.
+set(SWARM_MCU_FRAME_MAX_INSTRUCTIONS 990)
 # The registration's cost model on the M4F (docs/MCU.md): no piece of work may cost more than
 # this many instructions per work unit, and no control step's share more than this many
 # instructions (measured at h/fast: at most 135 920 for 63 points, in 11 000-unit shares; the
 # bound is that plus 3 %).
-set(SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS 16
-    CACHE STRING "Largest instructions per registration work unit, any stage")
-set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 140000
-    CACHE STRING "Largest instructions of one control step's registration share")
+# Largest instructions per registration work unit, any stage.
+set(SWARM_MCU_WORK_UNIT_MAX_INSTRUCTIONS 16)
+# Largest instructions of one control step's registration share.
+set(SWARM_MCU_REGISTRATION_STEP_MAX_INSTRUCTIONS 140000)
 # The reference part's memories (STM32F405/407: 1 MiB flash, 128 KiB SRAM plus 64 KiB CCM).
 set(SWARM_MCU_PART_FLASH 1048576 CACHE STRING "Flash of the reference part, bytes")
 set(SWARM_MCU_PART_RAM 131072 CACHE STRING "Main SRAM of the reference part, bytes")
