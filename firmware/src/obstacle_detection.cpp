@@ -16,6 +16,25 @@ using beams::kBeams;
 using beams::measure_gap;
 using beams::minus;
 
+bool on_obstacle(const DetectedObstacle& o, std::size_t i) {
+  return (i + kBeams - o.first_beam) % kBeams <= (o.last_beam + kBeams - o.first_beam) % kBeams;
+}
+
+// True when we stand between the two sides of a gap, closer to both together than `width`:
+// a beam on the right side and the beam opposite it on the left side return within that much
+// together, whatever our heading. Then we are inside the narrow passage already (how ever we
+// got there), and closing it would close both ways out of it.
+bool inside_passage(const hal::RangeScan& scan, const DetectedObstacle& right,
+                    const DetectedObstacle& left, float width) {
+  const std::size_t span = (right.last_beam + kBeams - right.first_beam) % kBeams;
+  for (std::size_t c = 0; c <= span; ++c) {
+    const std::size_t i = (right.first_beam + c) % kBeams;
+    const std::size_t j = (i + kBeams / 2) % kBeams;
+    if (on_obstacle(left, j) && scan.range_m[i] + scan.range_m[j] < width) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 bool walls_beside(const hal::RangeScan& scan, float reach) {
@@ -214,9 +233,16 @@ void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist
   auto clamp_beam = [&](std::size_t i, float t) {
     if (t > 0.0f && t < scan.range_m[i]) scan.range_m[i] = t;
   };
+  // Which gaps stay open is decided on the scan as read, before any gap's beams change.
+  std::array<bool, kMaxObstacles> open{};
   for (std::uint8_t k = 0; k < d.gap_count; ++k) {
     const Gap& g = d.gaps[k];
-    if (g.width_m >= safe_dist_m || g.committed) continue;
+    open[k] = g.width_m >= safe_dist_m || g.committed ||
+              inside_passage(scan, d.obstacles[g.right], d.obstacles[g.left], safe_dist_m);
+  }
+  for (std::uint8_t k = 0; k < d.gap_count; ++k) {
+    const Gap& g = d.gaps[k];
+    if (open[k]) continue;
     const DetectedObstacle& r = d.obstacles[g.right];
     const DetectedObstacle& l = d.obstacles[g.left];
     // Both chords' ends from the scan as it was (before this gap's beams change).

@@ -509,6 +509,39 @@ TEST(GapWidth, ANarrowGapIsClosedForAvoidanceAWideOneIsNot) {
   EXPECT_EQ(s.range_m, before.range_m);
 }
 
+// An agent already inside a passage narrower than Safe_dist (however it came there: fault
+// campaign scene 907's follower, in a 5.6 m passage in a 17 m deep wall, was shut in by the
+// passage's far end closed before it and hovered there for 415 s) is not shut in: the gap whose
+// two sides it stands between stays open, whatever its heading, and avoidance finds the way
+// on along the passage. Seen from in front of its mouth the same gap is still closed.
+TEST(GapWidth, APassageWeStandInsideIsLeftOpen) {
+  for (double w : {4.6, 5.0, 5.8}) {
+    const GapPair c = blocks(w, 17.0, 0.0, 0.0);
+    int narrow_seen = 0;
+    for (double heading : {0.0, 0.15, -0.3, 1.2, 2.6}) {
+      hal::RangeScan s;
+      const Detection d = detect_from({c.right, c.left}, {8.0, 0.2}, heading, 6.0f, &s);
+      for (std::uint8_t k = 0; k < d.gap_count; ++k) narrow_seen += d.gaps[k].width_m < 6.0f;
+      const hal::RangeScan before = s;
+      close_narrow_gaps(s, d, 6.0f);
+      EXPECT_EQ(s.range_m, before.range_m) << w << " m passage, heading " << heading;
+      const float h = static_cast<float>(heading);
+      const Point along{1.5f, 0.0f};  // the way on, world frame: out through the far end
+      AvoidState st;
+      const AvoidResult a = avoid_obstacles(s, h, along, AvoidParams{}, st);
+      EXPECT_FALSE(a.blocked) << w << " m passage, heading " << heading;
+      EXPECT_GT(a.velocity.x, 1.0f) << w << " m passage, heading " << heading;
+    }
+    EXPECT_GT(narrow_seen, 0) << w << ": no narrow gap seen from inside: the rule is not tried";
+    hal::RangeScan s;
+    const Detection d = detect_from({c.right, c.left}, {-2.5, 0.0}, 0.0, 6.0f, &s);
+    ASSERT_TRUE(d.has_gap) << w;
+    const hal::RangeScan before = s;
+    close_narrow_gaps(s, d, 6.0f);
+    EXPECT_NE(s.range_m, before.range_m) << w << ": 2.5 m before the mouth it is still closed";
+  }
+}
+
 // The passage the leader is in (or reports to its queue) is committed: close_narrow_gaps leaves
 // it open whatever this look reads; the narrow gaps beside it are still closed.
 TEST(GapWidth, ACommittedGapIsLeftOpen) {

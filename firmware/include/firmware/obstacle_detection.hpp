@@ -89,8 +89,10 @@ void choose_gap(Detection& d, float safe_dist_m);
 // never into the gap. Each beam from the right side's far end to the left side's reads no
 // farther than the chord between those two far ends (the front of the two as one, where they
 // span less than a half-turn) and, between the mouth edges, than the chord across the mouth
-// (the narrow end of a passage we are in). A committed gap is left open. `d` must be the
-// detection of this scan.
+// (the narrow end of a passage we are in). A committed gap is left open, and so is a gap
+// whose two sides we already stand between, closer together across us than `safe_dist_m`
+// (inside the narrow passage: closed, it shuts both ways out, and the agent hovers there for
+// good; fault campaign scene 907). `d` must be the detection of this scan.
 void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist_m);
 
 // True when a return lies beside us (60..120 degrees to either side) closer than `reach`: the
