@@ -78,28 +78,35 @@ void Navigation::step(const Detection& detection, float own_heading_rad, const S
     if (decide) adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
     obs_flag_ = false;
   } else {
-    update_tshape(leader, slots, cfg);
+    // Update TShape: what it is made of; its points when read (tshape()).
+    tshape_leader_ = leader;
+    tshape_v_ = cfg.v;
+    tshape_agents_ = cfg.agent_count;
+    tshape_due_ = true;
   }
-  cshape_ = current;
-  if (psr_ && turn_back) turn_back_check(cfg, counted);
+  // Update CShape: `current`, which the check below reads.
+  if (psr_ && turn_back) turn_back_check(current, slots, cfg, counted);
 }
 
-void Navigation::update_tshape(const SwarmPose& leader, const SlotTable& slots,
-                               const AgentConfig& cfg) {
+void Navigation::settle_tshape(const SlotTable& slots) {
+  if (!tshape_due_) return;
+  tshape_due_ = false;
   tshape_.clear();
-  if (!leader.known) return;
-  const BodyToWorld to_world(leader.leader_heading_rad);
-  const VLegs legs(cfg.v);
-  for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
-    const Point p = to_world.at(leader.leader_position, slot_offset(slots.slot_of(id), legs));
+  if (!tshape_leader_.known) return;
+  const BodyToWorld to_world(tshape_leader_.leader_heading_rad);
+  const VLegs legs(tshape_v_);
+  for (std::uint8_t id = 1; id <= tshape_agents_ && id <= kMaxAgents; ++id) {
+    const Point p =
+        to_world.at(tshape_leader_.leader_position, slot_offset(slots.slot_of(id), legs));
     tshape_.set(id, p.x, p.y);
   }
 }
 
-void Navigation::turn_back_check(const AgentConfig& cfg, const AgentSet* counted) {
+void Navigation::turn_back_check(const Shape& current, const SlotTable& slots,
+                                 const AgentConfig& cfg, const AgentSet* counted) {
   // Algorithm 4's exit: TShape == CShape, within the slot tolerance for every agent (every
   // member of the episode, when the caller says who is).
-  const float dev = max_deviation(cshape_, tshape_, cfg.agent_count, counted);
+  const float dev = max_deviation(current, tshape(slots), cfg.agent_count, counted);
   if (dev >= 0.0f && dev <= cfg.slot_tolerance_m) finish();
 }
 

@@ -41,10 +41,9 @@ void SwarmState::on_reshape_command(const can::ReshapeCommand& m, const AgentCon
 
 void SwarmState::on_slot_assignment(const can::SlotAssignment& m, const AgentConfig& cfg) {
   if (leads(cfg.id) || m.epoch != epoch_ || m.agent_count != cfg.agent_count) return;
-  if (collector_.add(m.epoch, m.agent, m.slot, m.agent_count) &&
-      slots_.assign(collector_.slots(), collector_.count(), leader_)) {
-    assignment_applied_ = true;
-  }
+  if (!collector_.add(m.epoch, m.agent, m.slot, m.agent_count)) return;
+  before_slots_change();
+  if (slots_.assign(collector_.slots(), collector_.count(), leader_)) assignment_applied_ = true;
 }
 
 void SwarmState::on_gap_report(const can::GapReport& m) {
@@ -67,6 +66,7 @@ void SwarmState::continue_episode() {
 
 bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of,
                                   std::uint8_t n) {
+  before_slots_change();
   const bool ok = slots_.assign(slot_of, n, leader_);
   assignment_applied_ = true;
   return ok;
@@ -131,6 +131,7 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   }
   if (change != LeaderChange::None && next != leader_) {
     if (change == LeaderChange::Yielded && leader_ == self) {
+      before_slots_change();
       slots_ = followed_slots_;  // back to the table it followed (take_over())
       if (slots_.slot_of(next) != 1) {
         // The table it followed had this agent in slot 1: the successor takes slot 1 and

@@ -38,11 +38,11 @@ TEST(Navigation, TShapeIsTheVAroundTheLeader) {
   const AgentConfig c = config(3);
   nav.step(Detection{}, 0.0f, SwarmPose{{100.0f, 50.0f}, 0.0f, true}, Shape{}, slots(3), c, true,
            true);
-  ASSERT_TRUE(nav.tshape().known[0] && nav.tshape().known[2]);
-  EXPECT_FLOAT_EQ(nav.tshape().points(0, 0), 100.0f);
+  ASSERT_TRUE(nav.tshape(slots(3)).known[0] && nav.tshape(slots(3)).known[2]);
+  EXPECT_FLOAT_EQ(nav.tshape(slots(3)).points(0, 0), 100.0f);
   const Offset o3 = slot_offset(3, c.v);
-  EXPECT_FLOAT_EQ(nav.tshape().points(0, 2), 100.0f + o3.forward_m);
-  EXPECT_FLOAT_EQ(nav.tshape().points(1, 2), 50.0f + o3.left_m);
+  EXPECT_FLOAT_EQ(nav.tshape(slots(3)).points(0, 2), 100.0f + o3.forward_m);
+  EXPECT_FLOAT_EQ(nav.tshape(slots(3)).points(1, 2), 50.0f + o3.left_m);
   EXPECT_FALSE(nav.psr());
 }
 
@@ -51,7 +51,7 @@ TEST(Navigation, PsrLifeCycle) {
   const AgentConfig c = config(3);
   const SwarmPose leader{{0.0f, 0.0f}, 0.0f, true};
   nav.step(Detection{}, 0.0f, leader, Shape{}, slots(3), c, true, true);
-  const Shape target = nav.tshape();
+  const Shape target = nav.tshape(slots(3));
 
   // ObsFlag -> Reshape&Avoidance, PSR <- true, ObsFlag reset within the pass.
   nav.step(gap_detection(), 0.0f, leader, Shape{}, slots(3), c, true, true);
@@ -81,11 +81,11 @@ TEST(Navigation, MissingAgentKeepsPsr) {
   const SwarmPose leader{{0.0f, 0.0f}, 0.0f, true};
   nav.step(gap_detection(), 0.0f, leader, Shape{}, slots(3), c, true, true);
   nav.step(Detection{}, 0.0f, leader, Shape{}, slots(3), c, true, true);
-  Shape partial = nav.tshape();
+  Shape partial = nav.tshape(slots(3));
   partial.known[2] = false;
   nav.step(Detection{}, 0.0f, leader, partial, slots(3), c, true, true);
   EXPECT_TRUE(nav.psr());
-  EXPECT_LT(max_deviation(partial, nav.tshape(), 3), 0.0f);
+  EXPECT_LT(max_deviation(partial, nav.tshape(slots(3)), 3), 0.0f);
 }
 
 TEST(Navigation, AdoptedCommandStartsReshapeBeforeOwnDetection) {

@@ -4,7 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <initializer_list>
+#include <numeric>
+#include <random>
+
+#include "firmware/body_frame.hpp"
+#include "firmware/formation.hpp"
 
 using namespace swarm;
 using namespace swarm::fw;
@@ -330,4 +336,86 @@ TEST(LeaderElection, AYieldingSuccessorGoesBackToTheTableItFollowed) {
   EXPECT_EQ(s.slots().slot_of(2), 2);
   EXPECT_EQ(s.slots().slot_of(3), 3);
   EXPECT_EQ(s.queue_slots().slot_of(2), 2);
+}
+
+// TShape is worked out when read (Navigation::tshape()): against the brute-force form it
+// replaces, every slot's point worked out on every pass without an obstacle from the table of
+// that pass, over random passes, obstacles, unknown leaders, tables and reads.
+namespace {
+
+Shape eager_tshape(const SwarmPose& leader, const SlotTable& slots, const AgentConfig& cfg) {
+  Shape t;
+  if (!leader.known) return t;
+  const BodyToWorld to_world(leader.leader_heading_rad);
+  for (std::uint8_t id = 1; id <= cfg.agent_count; ++id) {
+    const Point p = to_world.at(leader.leader_position, slot_offset(slots.slot_of(id), cfg.v));
+    t.set(id, p.x, p.y);
+  }
+  return t;
+}
+
+void expect_same_points(const Shape& got, const Shape& want, std::uint8_t n, int pass) {
+  for (std::uint8_t i = 0; i < n; ++i) {
+    ASSERT_EQ(got.known[i], want.known[i]) << "pass " << pass << " agent " << i + 1;
+    if (!want.known[i]) continue;
+    ASSERT_EQ(got.points(0, i), want.points(0, i)) << "pass " << pass << " agent " << i + 1;
+    ASSERT_EQ(got.points(1, i), want.points(1, i)) << "pass " << pass << " agent " << i + 1;
+  }
+}
+
+}  // namespace
+
+TEST(SwarmState, TShapeWorkedOutWhenReadIsTheShapeOfTheLastPassWithoutAnObstacle) {
+  for (const std::uint8_t n : {std::uint8_t{5}, std::uint8_t{kMaxAgents}}) {
+    AgentConfig cfg = follower(1, n);
+    cfg.v = VShape{7.5f, 0.55f};
+    SwarmState s(cfg);
+    SlotTable table;  // the oracle's copy of the table in force
+    table.reset(n);
+    Shape want;  // nothing known before the first pass
+    std::mt19937 rng(20261217u + n);
+    std::uniform_real_distribution<float> coord(-500.0f, 500.0f);
+    std::uniform_real_distribution<float> heading(-3.1f, 3.1f);
+    std::uniform_int_distribution<int> percent(0, 99);
+    for (int pass = 0; pass < 3000; ++pass) {
+      if (percent(rng) < 10) {
+        // Another table, now and then no permutation (refused: the table stays).
+        std::array<std::uint8_t, kMaxAgents + 1> slot_of{};
+        std::iota(slot_of.begin() + 1, slot_of.begin() + 1 + n, std::uint8_t{1});
+        std::shuffle(slot_of.begin() + 2, slot_of.begin() + 1 + n, rng);
+        if (percent(rng) < 20) slot_of[n] = slot_of[n - 1];
+        s.apply_assignment(slot_of, n);
+        table.assign(slot_of, n, 1);
+        ASSERT_EQ(s.slots().slot_of(n), table.slot_of(n));
+      }
+      Detection d;
+      d.obs_flag = percent(rng) < 30;  // a pass that keeps the TShape of an earlier one
+      const SwarmPose leader{{coord(rng), coord(rng)}, heading(rng), percent(rng) < 90};
+      s.navigate(d, 0.0f, leader, Shape{}, cfg, false, false);
+      if (!d.obs_flag) want = eager_tshape(leader, table, cfg);
+      if (percent(rng) < 25) expect_same_points(s.tshape(), want, n, pass);
+    }
+    expect_same_points(s.tshape(), want, n, -1);
+  }
+}
+
+// The same across the election's change of table: a leader that yields goes back to the table
+// it followed after the pass, whose TShape is still the table of the pass.
+TEST(LeaderElection, TheTShapeOfAPassBeforeAYieldIsOnTheTableOfThatPass) {
+  const AgentConfig c = follower(2, 3);
+  SwarmState s(c);
+  s.elect(set_of({2, 3}), set_of({}), 3, 2);
+  s.take_over();
+  std::array<std::uint8_t, kMaxAgents + 1> table{};
+  table[1] = 3;
+  table[2] = 1;
+  table[3] = 2;
+  ASSERT_TRUE(s.apply_assignment(table, 3));
+  const SlotTable before = s.slots();
+  const SwarmPose leader{{40.0f, -12.0f}, 0.7f, true};
+  s.navigate(Detection{}, 0.0f, leader, Shape{}, c, false, false);
+  for (int k = 0; k < c.state_stale_after_ticks; ++k) s.elect(set_of({1, 2, 3}), set_of({1}), 3, 2);
+  ASSERT_EQ(s.leader(), 1);
+  ASSERT_NE(s.slots().slot_of(2), before.slot_of(2));
+  expect_same_points(s.tshape(), eager_tshape(leader, before, c), 3, 0);
 }

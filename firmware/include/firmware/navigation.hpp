@@ -41,11 +41,23 @@ class Navigation {
 
   // One pass of Algorithm 1's loop body. `decide`: this agent makes the Reshape&Avoidance
   // decision from its own detection (the leader); `turn_back`: Turn-Back has its slots and
-  // PSR may clear once CShape matches TShape (for the agents in `counted`, when given: the
-  // episode's members; else every agent).
+  // PSR may clear once CShape (`current`, this pass's) matches TShape (for the agents in
+  // `counted`, when given: the episode's members; else every agent).
   void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
             const Shape& current, const SlotTable& slots, const AgentConfig& cfg, bool decide,
             bool turn_back, const AgentSet* counted = nullptr);
+
+  // TShape: the V's slots (`slots`) around the leader's pose of the last pass without an
+  // obstacle. A pass keeps only what TShape is made of (pose, V, agent count); its points are
+  // worked out when read, since only the leader's Turn-Back check reads them (a follower would
+  // work out kMaxAgents points a step for nothing). `slots` must be the table of that pass:
+  // the owner of the table calls settle_tshape() before it changes it (SwarmState).
+  const Shape& tshape(const SlotTable& slots) {
+    settle_tshape(slots);
+    return tshape_;
+  }
+  // TShape's points from `slots` now, if a pass left them to be worked out.
+  void settle_tshape(const SlotTable& slots);
 
   // A reshape decided elsewhere (the leader's ReshapeCommand): the follower's entry into
   // Reshape&Avoidance before its own sensor sees the obstacle.
@@ -56,19 +68,21 @@ class Navigation {
   bool obs_flag() const { return obs_flag_; }
   bool psr() const { return psr_; }
   const ReshapeDecision& decision() const { return decision_; }
-  const Shape& tshape() const { return tshape_; }
-  const Shape& cshape() const { return cshape_; }
   std::uint32_t reshape_count() const { return reshape_count_; }
 
  private:
-  void update_tshape(const SwarmPose& leader, const SlotTable& slots, const AgentConfig& cfg);
-  void turn_back_check(const AgentConfig& cfg, const AgentSet* counted);
+  void turn_back_check(const Shape& current, const SlotTable& slots, const AgentConfig& cfg,
+                       const AgentSet* counted);
 
   bool obs_flag_ = false;
   bool psr_ = false;
   ReshapeDecision decision_{};
+  // What the last pass without an obstacle made TShape of (tshape()).
+  SwarmPose tshape_leader_{};
+  VShape tshape_v_{};
+  std::uint8_t tshape_agents_ = 0;
+  bool tshape_due_ = false;  // tshape_ not yet worked out from them
   Shape tshape_{};
-  Shape cshape_{};
   std::uint32_t reshape_count_ = 0;
 };
 

@@ -122,6 +122,8 @@ class SwarmState {
   // The table when the episode began: the queue's order (followers).
   const SlotTable& queue_slots() const { return queue_slots_; }
   const Navigation& navigation() const { return nav_; }
+  // Navigation's TShape on this state's slot table (worked out when first read).
+  const Shape& tshape() { return nav_.tshape(slots_); }
   const ReshapeDecision& decision() const { return nav_.decision(); }
   // The leader's GapReport (followers).
   bool has_gap_centre() const { return has_gap_centre_; }
@@ -131,6 +133,10 @@ class SwarmState {
   std::uint32_t passage() const { return passage_; }
 
  private:
+  // Before every change of slots_: the TShape a pass left to be worked out is worked out on
+  // the table of that pass (Navigation::tshape()).
+  void before_slots_change() { nav_.settle_tshape(slots_); }
+
   can::NodeId leader_;
   can::Phase phase_ = can::Phase::Formation;
   std::uint8_t epoch_ = 0;
