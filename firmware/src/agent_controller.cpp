@@ -96,12 +96,22 @@ void AgentController::step() {
 void AgentController::elect(hal::Tick now) {
   const Membership& members = link_.membership();
   const NeighbourTable& table = link_.neighbours();
+  // In locals: the sets' stores (bytes) could alias cfg_ and would reload it each ID.
+  const can::NodeId self = cfg_.id;
+  const std::uint8_t top =
+      cfg_.agent_count > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : cfg_.agent_count;
   AgentSet claimants{};
-  AgentSet followers{};  // members whose last Heartbeat names this agent leader: they hear it
-  for (std::uint8_t id = 1; id <= cfg_.agent_count && id <= kMaxAgents; ++id) {
-    const bool other = id != cfg_.id && members.member(id);
-    claimants[id] = other && table.claims_lead(id);
-    followers[id] = other && table.names_leader(id, cfg_.id, now, cfg_.offline_after_ticks);
+  for (std::uint8_t id = 1; id <= top; ++id) {
+    claimants[id] = id != self && members.member(id) && table.claims_lead(id);
+  }
+  // Members whose last Heartbeat names this agent leader: they hear it. Only a leader's
+  // election reads them (rule 3); a follower's leaves the set empty.
+  AgentSet followers{};
+  if (swarm_.leads(self)) {
+    const std::uint16_t within = cfg_.offline_after_ticks;
+    for (std::uint8_t id = 1; id <= top; ++id) {
+      followers[id] = id != self && members.member(id) && table.names_leader(id, self, now, within);
+    }
   }
   switch (swarm_.elect(members.members(), claimants, cfg_.agent_count, cfg_.id, followers)) {
     case SwarmState::LeaderChange::Elected:

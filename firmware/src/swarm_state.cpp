@@ -111,9 +111,15 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   // A member that follows this leader hears it: the rival is the one that does not (a
   // receiver deaf to this leader alone), and yielding to it would hand the swarm to an agent
   // the others may not hear either way. Its claim is only counted from when nobody follows.
-  bool followed = false;
-  for (std::uint8_t id = 1; id <= top; ++id) followed = followed || (id != self && followers[id]);
-  if (followed) rival_ticks_ = 0;
+  // (Without a rival the count is 0 already: who follows matters only with one.)
+  if (rival) {
+    for (std::uint8_t id = 1; id <= top; ++id) {
+      if (id != self && followers[id]) {
+        rival_ticks_ = 0;
+        break;
+      }
+    }
+  }
   bool yield_unheard = false;
   if (change == LeaderChange::None && rival && rival_ticks_ >= unheard_after_) {
     next = lowest_rival;  // rule 3: nobody hears this leader
