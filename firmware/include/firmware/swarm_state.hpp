@@ -33,8 +33,8 @@
 // around itself by Turn-Back's registration.
 //
 // Memory between steps: all of it: two slot tables and the SlotAssignment collector (about
-// 6 * kMaxAgents bytes), Navigation (its two shapes, 18 * kMaxAgents bytes), a few flags;
-// 1588 bytes at kMaxAgents = 64 (docs/ARCHITECTURE.md).
+// 6 * kMaxAgents bytes), Navigation (its TShape, 9 * kMaxAgents bytes), a few flags;
+// 1196 bytes at kMaxAgents = 64 on x86-64 (docs/ARCHITECTURE.md).
 #include <cstdint>
 
 #include "can_protocol/messages.hpp"
