@@ -41,10 +41,9 @@ void SwarmState::on_reshape_command(const can::ReshapeCommand& m, const AgentCon
 
 void SwarmState::on_slot_assignment(const can::SlotAssignment& m, const AgentConfig& cfg) {
   if (leads(cfg.id) || m.epoch != epoch_ || m.agent_count != cfg.agent_count) return;
-  if (collector_.add(m.epoch, m.agent, m.slot, m.agent_count) &&
-      slots_.assign(collector_.slots(), collector_.count(), leader_)) {
-    assignment_applied_ = true;
-  }
+  if (!collector_.add(m.epoch, m.agent, m.slot, m.agent_count)) return;
+  before_slots_change();
+  if (slots_.assign(collector_.slots(), collector_.count(), leader_)) assignment_applied_ = true;
 }
 
 void SwarmState::on_gap_report(const can::GapReport& m) {
@@ -67,6 +66,7 @@ void SwarmState::continue_episode() {
 
 bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>& slot_of,
                                   std::uint8_t n) {
+  before_slots_change();
   const bool ok = slots_.assign(slot_of, n, leader_);
   assignment_applied_ = true;
   return ok;
@@ -111,9 +111,15 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   // A member that follows this leader hears it: the rival is the one that does not (a
   // receiver deaf to this leader alone), and yielding to it would hand the swarm to an agent
   // the others may not hear either way. Its claim is only counted from when nobody follows.
-  bool followed = false;
-  for (std::uint8_t id = 1; id <= top; ++id) followed = followed || (id != self && followers[id]);
-  if (followed) rival_ticks_ = 0;
+  // (Without a rival the count is 0 already: who follows matters only with one.)
+  if (rival) {
+    for (std::uint8_t id = 1; id <= top; ++id) {
+      if (id != self && followers[id]) {
+        rival_ticks_ = 0;
+        break;
+      }
+    }
+  }
   bool yield_unheard = false;
   if (change == LeaderChange::None && rival && rival_ticks_ >= unheard_after_) {
     next = lowest_rival;  // rule 3: nobody hears this leader
@@ -131,6 +137,7 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   }
   if (change != LeaderChange::None && next != leader_) {
     if (change == LeaderChange::Yielded && leader_ == self) {
+      before_slots_change();
       slots_ = followed_slots_;  // back to the table it followed (take_over())
       if (slots_.slot_of(next) != 1) {
         // The table it followed had this agent in slot 1: the successor takes slot 1 and
