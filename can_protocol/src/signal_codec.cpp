@@ -1,5 +1,7 @@
 #include "can_protocol/signal_codec.hpp"
 
+#include <utility>
+
 #include "can_protocol/crc8.hpp"
 
 namespace swarm::can {
@@ -100,6 +102,61 @@ constexpr bool layouts_agree() {
 }
 static_assert(layouts_agree(), "unpack's layout table disagrees with the message set");
 
+// One message's signals with its layout as constants: shifts and masks become immediates, and
+// a range check that no value of the field can fail (the raw range spans the whole field, as
+// for most signals) is left out. unpack() picks the message's instance from kUnpackers; the
+// checks and values are the loop's over FieldLayout, signal by signal.
+constexpr bool spans_field(const FieldLayout& s) {
+  if ((s.mask >> 63u) != 0) return false;  // a 64-bit field: keep the check
+  const std::int64_t lo = s.sign_bit != 0 ? -static_cast<std::int64_t>(s.sign_bit) : 0;
+  const std::int64_t hi = s.sign_bit != 0 ? static_cast<std::int64_t>(s.sign_bit) - 1
+                                          : static_cast<std::int64_t>(s.mask);
+  return s.raw_min <= lo && s.raw_max >= hi;
+}
+
+template <std::size_t K, std::size_t I>
+[[gnu::always_inline]] inline std::int64_t field_value(std::uint64_t word) {
+  constexpr FieldLayout s = kLayouts.message[K].fields[I];
+  std::uint64_t bits = (word >> s.shift) & s.mask;
+  if constexpr (s.sign_bit != 0) {
+    if ((bits & s.sign_bit) != 0) bits |= s.sign_fill;
+  }
+  return static_cast<std::int64_t>(bits);
+}
+
+template <std::size_t K, std::size_t I>
+[[gnu::always_inline]] inline bool field_in_range(std::int64_t v) {
+  constexpr FieldLayout s = kLayouts.message[K].fields[I];
+  if constexpr (spans_field(s)) {
+    return true;
+  } else {
+    return v >= s.raw_min && v <= s.raw_max;
+  }
+}
+
+template <std::size_t K, std::size_t... I>
+Status unpack_fields(std::uint64_t word, RawSignals& raw, std::index_sequence<I...>) {
+  const std::int64_t v[] = {field_value<K, I>(word)...};
+  if (!(field_in_range<K, I>(v[I]) && ...)) return Status::OutOfRange;
+  RawSignals r{};
+  ((r[I] = v[I]), ...);
+  raw = r;
+  return Status::Ok;
+}
+
+template <std::size_t K>
+Status unpack_message(std::uint64_t word, RawSignals& raw) {
+  return unpack_fields<K>(word, raw, std::make_index_sequence<kLayouts.message[K].count>{});
+}
+
+using Unpacker = Status (*)(std::uint64_t, RawSignals&);
+template <std::size_t... K>
+constexpr std::array<Unpacker, sizeof...(K)> make_unpackers(std::index_sequence<K...>) {
+  return {&unpack_message<K>...};
+}
+constexpr std::array<Unpacker, kMessageCount> kUnpackers =
+    make_unpackers(std::make_index_sequence<kMessageCount>{});
+
 // Round half away from zero: ours, so host and target agree bit for bit.
 std::int64_t round_to_int(float v) {
   return v >= 0.0f ? static_cast<std::int64_t>(v + 0.5f) : -static_cast<std::int64_t>(-v + 0.5f);
@@ -181,22 +238,11 @@ Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
   if (!reserved_bits_clear(f.id)) return Status::ReservedBits;
   const std::uint8_t k = kLayouts.by_type[type_code_of(f.id)];
   if (k == 0 || kLayouts.message[k - 1u].id_base != (f.id & ~kNodeIdMask)) return Status::UnknownId;
-  const MessageLayout& m = kLayouts.message[k - 1u];
   if (f.dlc != kDlc) return Status::WrongDlc;
   if (f.data[0] != frame_crc(f.id, f.data)) return Status::BadCrc;
-  const std::uint64_t word = load_le(f.data);
-  RawSignals r{};
-  for (std::uint8_t i = 0; i < m.count; ++i) {
-    const FieldLayout& s = m.fields[i];
-    std::uint64_t bits = (word >> s.shift) & s.mask;
-    if ((bits & s.sign_bit) != 0) bits |= s.sign_fill;
-    const auto v = static_cast<std::int64_t>(bits);
-    if (v < s.raw_min || v > s.raw_max) return Status::OutOfRange;
-    r[i] = v;
-  }
-  spec = &kMessages[k - 1u];
-  raw = r;
-  return Status::Ok;
+  const Status st = kUnpackers[k - 1u](load_le(f.data), raw);
+  if (st == Status::Ok) spec = &kMessages[k - 1u];
+  return st;
 }
 
 }  // namespace swarm::can
