@@ -37,6 +37,17 @@ T as(std::int64_t raw) {
   return static_cast<T>(raw);
 }
 
+// The payload signals of message T in their units, with each signal's scale and offset a
+// constant (decode() runs for every frame heard) rather than loaded through the spec.
+template <MessageType T>
+struct Physical {
+  const RawSignals& r;
+  float operator()(std::uint8_t i) const {
+    constexpr const MessageSpec* spec = find_spec(T);
+    return to_physical(spec->signals[P(i)], r[P(i)]);
+  }
+};
+
 }  // namespace
 
 Status encode(const Sync& m, NodeId sender, std::uint8_t counter, Frame& out) {
@@ -119,8 +130,6 @@ Status decode(const Frame& f, Message& out) {
   RawSignals r{};
   const Status st = unpack(f, spec, r);
   if (st != Status::Ok) return st;
-  const SignalSpec* s = spec->signals;
-  auto real = [&](std::uint8_t i) { return to_physical(s[P(i)], r[P(i)]); };
   auto raw = [&](std::uint8_t i) { return r[P(i)]; };
 
   Message m;
@@ -131,7 +140,8 @@ Status decode(const Frame& f, Message& out) {
     case MessageType::Sync:
       m.sync = Sync{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1))};
       break;
-    case MessageType::ReshapeCommand:
+    case MessageType::ReshapeCommand: {
+      const Physical<MessageType::ReshapeCommand> real{r};
       m.reshape = ReshapeCommand{as<std::uint8_t>(raw(0)),
                                  as<ReshapeCase>(raw(1)),
                                  as<Merge>(raw(2)),
@@ -139,20 +149,28 @@ Status decode(const Frame& f, Message& out) {
                                  real(4),
                                  real(5)};
       break;
-    case MessageType::ObstacleReport:
+    }
+    case MessageType::ObstacleReport: {
+      const Physical<MessageType::ObstacleReport> real{r};
       m.obstacle = ObstacleReport{as<std::uint8_t>(raw(0)), real(1), real(2), real(3), real(4)};
       break;
-    case MessageType::GapReport:
+    }
+    case MessageType::GapReport: {
+      const Physical<MessageType::GapReport> real{r};
       m.gap = GapReport{real(0), real(1), real(2)};
       break;
+    }
     case MessageType::SlotAssignment:
       m.slot = SlotAssignment{as<std::uint8_t>(raw(0)), as<NodeId>(raw(1)),
                               as<std::uint8_t>(raw(2)), as<std::uint8_t>(raw(3))};
       break;
-    case MessageType::AgentPose:
+    case MessageType::AgentPose: {
+      const Physical<MessageType::AgentPose> real{r};
       m.pose = AgentPose{real(0), real(1), real(2)};
       break;
-    case MessageType::AgentMotion:
+    }
+    case MessageType::AgentMotion: {
+      const Physical<MessageType::AgentMotion> real{r};
       m.motion = AgentMotion{real(0),
                              real(1),
                              as<Mode>(raw(2)),
@@ -160,6 +178,7 @@ Status decode(const Frame& f, Message& out) {
                              as<NodeId>(raw(4)),
                              as<std::uint8_t>(raw(5))};
       break;
+    }
     case MessageType::Heartbeat:
       m.heartbeat =
           Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)),   as<Mode>(raw(2)),
