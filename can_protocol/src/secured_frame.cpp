@@ -59,7 +59,7 @@ Authenticity authenticate(const Cmac& mac, const SecuredFrame& frame, std::uint3
   classic.id = frame.id & kExtendedIdMask;
   classic.dlc = kMaxDlc;
   classic.extended = true;
-  for (std::size_t i = 0; i < kMaxDlc; ++i) classic.data[i] = frame.data[i];
+  copy_classic_bytes(frame.data.data(), classic.data);
   return Authenticity::Authentic;
 }
 

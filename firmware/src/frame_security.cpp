@@ -55,7 +55,7 @@ can::Frame classic_of(const can::WireFrame& in) {
   c.id = in.id & can::kExtendedIdMask;
   c.dlc = can::kMaxDlc;
   c.extended = true;
-  for (std::size_t i = 0; i < can::kMaxDlc; ++i) c.data[i] = in.data[i];
+  can::copy_classic_bytes(in.data.data(), c.data);
   return c;
 }
 

@@ -3,6 +3,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 namespace swarm::can {
 
@@ -22,6 +23,17 @@ struct Frame {
 namespace swarm::can {
 
 inline constexpr std::uint8_t kMaxFdBytes = 64;
+
+// A classic frame's 8 data bytes from `from`: one block copy at run time (the byte loop stays
+// eight loads and stores; the receive path copies every frame heard), the loop in a constant
+// expression.
+constexpr void copy_classic_bytes(const std::uint8_t* from, std::array<std::uint8_t, kMaxDlc>& to) {
+  if (std::is_constant_evaluated()) {
+    for (std::size_t i = 0; i < kMaxDlc; ++i) to[i] = from[i];
+  } else {
+    __builtin_memcpy(to.data(), from, kMaxDlc);
+  }
+}
 
 // A frame as a CAN FD controller hands it over: classic (fd false) or CAN FD (fd true, up to
 // 64 bytes). What hal::CanPort carries. The secured swarm frames are CAN FD with 12 bytes
@@ -46,7 +58,7 @@ struct WireFrame {
     f.id = id;
     f.dlc = len;
     f.extended = extended;
-    for (std::size_t i = 0; i < kMaxDlc; ++i) f.data[i] = data[i];
+    copy_classic_bytes(data.data(), f.data);
     return f;
   }
   // Bytes on the wire: a classic DLC above 8 still carries 8.
