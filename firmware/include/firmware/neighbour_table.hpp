@@ -38,15 +38,54 @@ class NeighbourTable {
     kStreamCount
   };
 
-  // Counter check for a frame from `id` on `stream`; false for a stale repeat.
+  // Counter check for a frame from `id` on `stream`; false for a stale repeat. This and the
+  // writers below run for every frame heard: defined here, so the link inlines them.
   bool accept_sequence(can::NodeId id, Stream stream, std::uint8_t counter, std::uint32_t& lost,
-                       std::uint32_t& resyncs);
+                       std::uint32_t& resyncs) {
+    if (!valid_id(id) || stream >= kStreamCount) return false;
+    std::uint8_t missed = 0;
+    switch (entries_[id].sequence[stream].check(counter, missed)) {
+      case can::Sequence::Repeated:
+        return false;
+      case can::Sequence::Lost:
+        lost += missed;
+        return true;
+      case can::Sequence::Resync:
+        ++resyncs;
+        return true;
+      case can::Sequence::First:
+      case can::Sequence::Fresh:
+        return true;
+    }
+    return true;
+  }
 
-  void on_pose(can::NodeId id, const can::AgentPose& m, hal::Tick now);
-  void on_motion(can::NodeId id, const can::AgentMotion& m, hal::Tick now);
-  void on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now);
+  void on_pose(can::NodeId id, const can::AgentPose& m, hal::Tick now) {
+    if (!valid_id(id)) return;
+    entries_[id].pose = m;
+    entries_[id].pose_tick = now;
+    entries_[id].has_pose = true;
+  }
+  void on_motion(can::NodeId id, const can::AgentMotion& m, hal::Tick now) {
+    if (!valid_id(id)) return;
+    entries_[id].motion = m;
+    entries_[id].motion_tick = now;
+    entries_[id].has_motion = true;
+  }
+  void on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now) {
+    if (!valid_id(id)) return;
+    entries_[id].heartbeat_tick = now;
+    entries_[id].named_leader = m.leader;
+    entries_[id].has_heartbeat = true;
+  }
   // Any accepted frame of `id` (membership: a node is in the swarm while it is heard).
-  void on_frame(can::NodeId id, hal::Tick now);
+  void on_frame(can::NodeId id, hal::Tick now) {
+    if (!valid_id(id)) return;
+    entries_[id].frame_tick = now;
+    entries_[id].has_frame = true;
+    any_frame_tick_ = now;
+    has_any_frame_ = true;
+  }
 
   // Heartbeat seen within offline_after ticks.
   bool online(can::NodeId id, hal::Tick now, std::uint16_t offline_after) const;
@@ -81,8 +120,13 @@ class NeighbourTable {
     out.slot = e.motion.slot;
   }
   std::uint8_t online_count(hal::Tick now, std::uint16_t offline_after) const;
-  // Some frame of `id` accepted within `timeout` ticks.
-  bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const;
+  // Some frame of `id` accepted within `timeout` ticks (membership asks it of every ID each
+  // step: defined here to be inlined).
+  bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout) const {
+    if (!valid_id(id)) return false;
+    const Entry& e = entries_[id];
+    return e.has_frame && now - e.frame_tick < timeout;
+  }
   // Any sender heard within `timeout` ticks (the link stage's bus-silent check): O(1), from
   // the latest on_frame of anyone.
   bool heard_any(hal::Tick now, std::uint16_t timeout) const {
