@@ -83,16 +83,22 @@ constexpr Layouts make_layouts() {
 
 constexpr Layouts kLayouts = make_layouts();
 
+// The index into kMessages of the message an identifier names, + 1; 0 for none.
+constexpr std::uint8_t message_of_id(std::uint32_t id) {
+  const std::uint8_t k = kLayouts.by_type[type_code_of(id)];
+  return k != 0 && kLayouts.message[k - 1u].id_base == (id & ~kNodeIdMask) ? k : 0;
+}
+
 // The lookup by type code finds what find_spec_by_id() finds: the first message whose
-// identifier with sender 0 matches, once the reserved bits are known clear.
+// identifier with sender 0 matches. (With reserved bits, or bits above the 29, set, neither
+// finds one: id_base has them clear; tests/can_protocol checks spec_of_id on such identifiers.)
 constexpr bool layouts_agree() {
   for (std::uint32_t code = 0; code < 256; ++code) {
     for (std::uint32_t priority = 0; priority < 8; ++priority) {
       const std::uint32_t id = (priority << kPriorityShift) | (code << kTypeShift);
       const MessageSpec* want = find_spec_by_id(id);
-      const std::uint8_t k = kLayouts.by_type[code];
-      const MessageSpec* got =
-          k != 0 && kLayouts.message[k - 1u].id_base == id ? &kMessages[k - 1u] : nullptr;
+      const std::uint8_t k = message_of_id(id);
+      const MessageSpec* got = k != 0 ? &kMessages[k - 1u] : nullptr;
       if (want != got) return false;
     }
   }
@@ -231,13 +237,18 @@ Status pack(const MessageSpec& m, NodeId sender, std::uint8_t counter, const Raw
   return Status::Ok;
 }
 
+const MessageSpec* spec_of_id(std::uint32_t id) {
+  const std::uint8_t k = message_of_id(id);
+  return k != 0 ? &kMessages[k - 1u] : nullptr;
+}
+
 Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
   spec = nullptr;
   if (!f.extended) return Status::NotExtended;
   if ((f.id & ~kExtendedIdMask) != 0) return Status::UnknownId;
   if (!reserved_bits_clear(f.id)) return Status::ReservedBits;
-  const std::uint8_t k = kLayouts.by_type[type_code_of(f.id)];
-  if (k == 0 || kLayouts.message[k - 1u].id_base != (f.id & ~kNodeIdMask)) return Status::UnknownId;
+  const std::uint8_t k = message_of_id(f.id);
+  if (k == 0) return Status::UnknownId;
   if (f.dlc != kDlc) return Status::WrongDlc;
   if (f.data[0] != frame_crc(f.id, f.data)) return Status::BadCrc;
   const Status st = kUnpackers[k - 1u](load_le(f.data), raw);

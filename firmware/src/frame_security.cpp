@@ -1,5 +1,7 @@
 #include "firmware/frame_security.hpp"
 
+#include "can_protocol/signal_codec.hpp"
+
 namespace swarm::fw {
 
 const char* to_string(SealResult r) {
@@ -104,7 +106,7 @@ SealResult FrameSecurity::seal(const can::Frame& classic, std::uint32_t tick, ca
 
 OpenResult FrameSecurity::open(const can::WireFrame& in, std::uint32_t tick, can::Frame& classic) {
   if (!in.extended || in.id > can::kExtendedIdMask) return count(OpenResult::UnknownMessage);
-  const can::MessageSpec* spec = can::find_spec_by_id(in.id);
+  const can::MessageSpec* spec = can::spec_of_id(in.id);
   if (spec == nullptr) return count(OpenResult::UnknownMessage);
   if (!spec->secured()) {
     if (in.fd) return count(OpenResult::WrongFormat);
@@ -114,7 +116,8 @@ OpenResult FrameSecurity::open(const can::WireFrame& in, std::uint32_t tick, can
   }
   if (!in.fd) return count(OpenResult::WrongFormat);
   if (in.len != can::kSecuredDataBytes) return count(OpenResult::WrongLength);
-  const auto k = static_cast<std::size_t>(secured_index(spec->type));
+  const auto k =
+      static_cast<std::size_t>(kSecuredIndices[static_cast<std::size_t>(spec - can::kMessages)]);
   const can::NodeId sender = can::sender_of(in.id);
   if (sender == own_id_) return count(own_id_frame(in, tick));
   if (sender < 1 || sender > agent_count_) return count(OpenResult::UnknownSender);

@@ -203,6 +203,27 @@ TEST(Identifier, FindSpec) {
   EXPECT_EQ(find_spec_by_id(make_id(0, MessageType::Heartbeat, 1)), nullptr);
 }
 
+// The receive path's one-lookup identification against the walk over the message set, on
+// every type code, priority and sender, with each reserved bit and each bit above the 29 set.
+TEST(Identifier, SpecOfIdFindsWhatTheWalkFinds) {
+  std::vector<std::uint32_t> extra = {0};
+  for (unsigned b = kReservedShift; b < 18; ++b) extra.push_back(1u << b);
+  for (unsigned b = 29; b < 32; ++b) extra.push_back(1u << b);
+  std::size_t found = 0;
+  for (std::uint32_t code = 0; code < 256; ++code) {
+    for (std::uint32_t priority = 0; priority < 8; ++priority) {
+      for (std::uint32_t node : {0u, 1u, 64u, 127u}) {
+        for (std::uint32_t x : extra) {
+          const std::uint32_t id = (priority << kPriorityShift) | (code << kTypeShift) | node | x;
+          ASSERT_EQ(spec_of_id(id), find_spec_by_id(id)) << std::hex << id;
+          if (spec_of_id(id) != nullptr) ++found;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(found, 4u * kMessageCount);  // each message at its priority, reserved bits clear
+}
+
 TEST(BusTiming, ClosedFormsOfDavisEtAl) {
   for (std::uint8_t s = 0; s <= 8; ++s) {
     EXPECT_EQ(worst_case_frame_bits(false, s), 55u + 10u * s) << int{s};

@@ -24,6 +24,10 @@ constexpr float to_physical(const SignalSpec& s, std::int64_t raw) {
 Status pack(const MessageSpec& m, NodeId sender, std::uint8_t counter, const RawSignals& raw,
             Frame& out);
 
+// find_spec_by_id() in one lookup by the identifier's type code instead of a walk over the
+// set (every frame received is identified): the same spec or nullptr for every identifier.
+const MessageSpec* spec_of_id(std::uint32_t id);
+
 // Identifies, checks DLC, CRC and every signal's range; fills every raw value.
 Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw);
 

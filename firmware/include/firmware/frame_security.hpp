@@ -46,6 +46,15 @@ constexpr int secured_index(can::MessageType type) {
   return -1;
 }
 
+// secured_index() of every message, by its place in the table (what open() looks up per frame).
+constexpr std::array<int, can::kMessageCount> make_secured_indices() {
+  std::array<int, can::kMessageCount> out{};
+  for (std::size_t k = 0; k < can::kMessageCount; ++k)
+    out[k] = secured_index(can::kMessages[k].type);
+  return out;
+}
+inline constexpr std::array<int, can::kMessageCount> kSecuredIndices = make_secured_indices();
+
 enum class SealResult : std::uint8_t {
   Secured,         // `out` is the 12-byte CAN FD frame
   Unsecured,       // an E2E-only message: `out` is the classic frame unchanged
