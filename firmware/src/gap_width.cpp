@@ -3,17 +3,6 @@
 namespace swarm::fw::beams {
 namespace {
 
-// Beams counter-clockwise from `first`, `count` of them (all with returns): one side of a gap.
-struct Side {
-  std::size_t first = 0;
-  std::size_t count = 0;
-  std::size_t at(std::size_t k) const { return (first + k) % kBeams; }
-};
-
-Side side_of(const DetectedObstacle& o) {
-  return {o.first_beam, (o.last_beam + kBeams - o.first_beam) % kBeams + 1u};
-}
-
 // One side of a gap as a few straight runs: every return of the side, and every chord between
 // two consecutive returns, lies within `tolerance` of one of the runs' segments. A face of an
 // obstacle is one run, whatever the number of beams on it: the distance between two sides is

@@ -15,10 +15,8 @@ using beams::cross;
 using beams::kBeams;
 using beams::measure_gap;
 using beams::minus;
-
-bool on_obstacle(const DetectedObstacle& o, std::size_t i) {
-  return (i + kBeams - o.first_beam) % kBeams <= (o.last_beam + kBeams - o.first_beam) % kBeams;
-}
+using beams::Side;
+using beams::side_of;
 
 // True when we stand between the two sides of a gap, closer to both together than `width`:
 // a beam on the right side and the beam opposite it on the left side return within that much
@@ -26,11 +24,11 @@ bool on_obstacle(const DetectedObstacle& o, std::size_t i) {
 // got there), and closing it would close both ways out of it.
 bool inside_passage(const hal::RangeScan& scan, const DetectedObstacle& right,
                     const DetectedObstacle& left, float width) {
-  const std::size_t span = (right.last_beam + kBeams - right.first_beam) % kBeams;
-  for (std::size_t c = 0; c <= span; ++c) {
-    const std::size_t i = (right.first_beam + c) % kBeams;
+  const Side r = side_of(right), l = side_of(left);
+  for (std::size_t c = 0; c < r.count; ++c) {
+    const std::size_t i = r.at(c);
     const std::size_t j = (i + kBeams / 2) % kBeams;
-    if (on_obstacle(left, j) && scan.range_m[i] + scan.range_m[j] < width) return true;
+    if (l.holds(j) && scan.range_m[i] + scan.range_m[j] < width) return true;
   }
   return false;
 }
