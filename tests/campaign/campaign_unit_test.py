@@ -548,6 +548,42 @@ class Analysis(unittest.TestCase):
         self.assertEqual(sum(r["sense_avoid"]["n"] for r in rows), 60)
         self.assertLess(rows[0]["sense_avoid"]["rate"], rows[-1]["sense_avoid"]["rate"])
 
+    def test_runs_where_every_agent_crashes_are_counted_apart(self):
+        """no_survivor() against a by-hand walk over every agent, and the survivable rate."""
+        import itertools
+        from campaign import report
+        kinds = [("crash", 1), ("crash", 2), ("crash", [1, 3]), ("crash", "all"),
+                 ("frame_loss", "all"), ("crash", [2, 3])]
+        combos = [c for k in range(3) for c in itertools.product(range(len(kinds)), repeat=k)]
+        for n in (1, 2, 3):
+            for combo in combos:
+                params, crashed = {"swarm.agents": n}, set()
+                for i, c in enumerate(combo):
+                    kind, nodes = kinds[c]
+                    present = (c + i) % 3 != 0
+                    params.update({f"fault[{i}].kind": kind, f"fault[{i}].nodes": nodes,
+                                   f"fault[{i}].present": present})
+                    if kind == "crash" and present:
+                        crashed |= set(range(1, n + 1)) if nodes == "all" else \
+                            set(nodes if isinstance(nodes, list) else [nodes])
+                want = all(a in crashed for a in range(1, n + 1))
+                self.assertEqual(report.no_survivor(params), want, (n, combo, params))
+        self.assertFalse(report.no_survivor({"fault[0].kind": "crash", "fault[0].nodes": 1}))
+        plan, recs, truth = self.fabricate()
+        for r in plan["runs"]:
+            if r["scene"] < 3:
+                r["params"].update({"swarm.agents": 1, "fault[0].kind": "crash",
+                                    "fault[0].nodes": 1, "fault[0].present": True})
+        s = report.analyse(plan, recs)
+        for alg in ("dfrpsr", "sense_avoid"):
+            rows = [t for t in truth if t[1] == alg and t[0] >= 3]
+            sv = s["survivable"][alg]
+            self.assertEqual(sv["no_survivor"], 3)
+            self.assertEqual((sv["success"]["k"], sv["success"]["n"]),
+                             (sum(t[4] for t in rows), len(rows)))
+        md = report.document(s, plan, []).markdown()
+        self.assertIn("every agent crashes", md)
+
     def test_a_simulator_that_cannot_start_is_a_crashed_run(self):
         """A binary that is gone or being relinked (a build during a campaign) fails its run,
         recorded with the reason, instead of ending the tool with a traceback."""

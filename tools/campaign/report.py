@@ -55,6 +55,25 @@ def counted(rec: Optional[dict]) -> bool:
     return rec is not None and rec.get("status") in (simulator.COMPLETED, simulator.CRASHED)
 
 
+def no_survivor(params: dict) -> bool:
+    """Every agent crashes (`crash` faults whose nodes cover 1 .. swarm.agents): no mission is
+    possible, whatever the algorithm. Read from the run's sampled values; False when the
+    swarm's size or a crash fault's nodes are not among them."""
+    n = params.get("swarm.agents")
+    if not isinstance(n, int):
+        return False
+    crashed: set[int] = set()
+    i = 0
+    while f"fault[{i}].kind" in params:
+        if params[f"fault[{i}].kind"] == "crash" and params.get(f"fault[{i}].present", True):
+            nodes = params.get(f"fault[{i}].nodes")
+            if nodes == "all":
+                return True
+            crashed.update(nodes if isinstance(nodes, list) else [nodes])
+        i += 1
+    return all(a in crashed for a in range(1, n + 1))
+
+
 def _rate(k: int, n: int) -> dict[str, Any]:
     lo, hi = stats.wilson(k, n)
     return {"k": k, "n": n, "rate": (k / n) if n else None, "lo": lo, "hi": hi}
@@ -84,6 +103,14 @@ def analyse(plan: dict, recs: dict[str, dict]) -> dict[str, Any]:
         xs = [rec for _, rec in by_alg[a] if counted(rec)]
         rates[a] = {c: _rate(sum(met(rec, c) for rec in xs), len(xs)) for c, _ in CRITERIA}
     out["rates"] = rates
+    # Runs no algorithm can win (every agent crashed), and success in the others.
+    survivable = {}
+    for a in algorithms:
+        xs = [rec for r, rec in by_alg[a] if counted(rec)]
+        ys = [rec for r, rec in by_alg[a] if counted(rec) and not no_survivor(r["params"])]
+        survivable[a] = {"no_survivor": len(xs) - len(ys),
+                         "success": _rate(sum(met(rec, "success") for rec in ys), len(ys))}
+    out["survivable"] = survivable
 
     # Paired: the same scene and replicate, flown by DFRPSR and by sense & avoid.
     if "dfrpsr" in algorithms and "sense_avoid" in algorithms:
@@ -505,6 +532,13 @@ def document(s: dict, plan: dict, figs: list[str], failures_in_full: bool = True
         "destination and no tick breaks `safety.separation_m` or `safety.clearance_m`.")
     d.table(["criterion"] + [alg_name(a) for a in algs],
             [[text] + [_pct(s["rates"][a][cr]) for a in algs] for cr, text in CRITERIA])
+    sv = s.get("survivable", {})
+    if any(sv[a]["no_survivor"] for a in sv):
+        d.p("Runs in which every agent crashes (`crash` faults on every ID up to "
+            "`swarm.agents`), so that no algorithm can reach the destination: " +
+            ", ".join(f"{alg_name(a)} {sv[a]['no_survivor']}" for a in algs) +
+            ". Success in the other runs: " +
+            ", ".join(f"{alg_name(a)} {_pct(sv[a]['success'])}" for a in algs) + ".")
     if "rates.png" in figs:
         d.img("rates.png", "success rates with 95 % Wilson intervals")
 
