@@ -1,6 +1,9 @@
 #include "can_protocol/messages.hpp"
 
+#include <utility>
+
 #include "can_protocol/signal_codec.hpp"
+#include "field_layout.hpp"
 
 namespace swarm::can {
 namespace {
@@ -32,19 +35,33 @@ class Packer {
   Status status_ = Status::Ok;
 };
 
-template <typename T>
-T as(std::int64_t raw) {
+template <typename T, typename Raw>
+T as(Raw raw) {
   return static_cast<T>(raw);
 }
 
-// The payload signals of message T in their units, with each signal's scale and offset a
-// constant (decode() runs for every frame heard) rather than loaded through the spec.
+// Message T's payload signals straight from its frame's word (field_layout.hpp), each
+// signal's position, scale and offset a constant: decode() runs for every frame heard.
 template <MessageType T>
-struct Physical {
-  const RawSignals& r;
-  float operator()(std::uint8_t i) const {
-    constexpr const MessageSpec* spec = find_spec(T);
-    return to_physical(spec->signals[P(i)], r[P(i)]);
+struct Payload {
+  static constexpr std::size_t K = layout::index_of(T);
+  std::uint64_t word;
+
+  template <std::uint8_t I>
+  auto raw() const {
+    return layout::field_value<K, P(I)>(word);
+  }
+  template <std::uint8_t I>
+  float real() const {
+    return to_physical(kMessages[K].signals[P(I)], raw<I>());
+  }
+  // Every signal of the frame (counter and payload) within its range.
+  bool in_range() const { return in_range(std::make_index_sequence<kMessages[K].signal_count>{}); }
+
+ private:
+  template <std::size_t... I>
+  bool in_range(std::index_sequence<I...>) const {
+    return (layout::field_in_range<K, I>(layout::field_value<K, I>(word)) && ...);
   }
 };
 
@@ -126,64 +143,79 @@ Status encode(const Heartbeat& m, NodeId sender, std::uint8_t counter, Frame& ou
 }
 
 Status decode(const Frame& f, Message& out) {
-  const MessageSpec* spec = nullptr;
-  RawSignals r{};
-  const Status st = unpack(f, spec, r);
+  std::size_t k = 0;
+  std::uint64_t word = 0;
+  const Status st = layout::identify(f, k, word);
   if (st != Status::Ok) return st;
-  auto raw = [&](std::uint8_t i) { return r[P(i)]; };
-
+  // Checked before anything is written: a frame that does not decode leaves `out` as it was.
   Message m;
-  m.type = spec->type;
+  m.type = kMessages[k].type;
   m.sender = sender_of(f.id);
-  m.counter = static_cast<std::uint8_t>(r[kCounterSignal]);
-  switch (spec->type) {
-    case MessageType::Sync:
-      m.sync = Sync{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1))};
+  m.counter = static_cast<std::uint8_t>((word >> kCounterSignalSpec.start_bit) &
+                                        layout::mask_of(kCounterSignalSpec.length));
+  switch (m.type) {
+    case MessageType::Sync: {
+      const Payload<MessageType::Sync> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.sync = Sync{as<std::uint32_t>(p.raw<0>()), as<std::uint8_t>(p.raw<1>())};
       break;
+    }
     case MessageType::ReshapeCommand: {
-      const Physical<MessageType::ReshapeCommand> real{r};
-      m.reshape = ReshapeCommand{as<std::uint8_t>(raw(0)),
-                                 as<ReshapeCase>(raw(1)),
-                                 as<Merge>(raw(2)),
-                                 as<Phase>(raw(3)),
-                                 real(4),
-                                 real(5)};
+      const Payload<MessageType::ReshapeCommand> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.reshape = ReshapeCommand{as<std::uint8_t>(p.raw<0>()),
+                                 as<ReshapeCase>(p.raw<1>()),
+                                 as<Merge>(p.raw<2>()),
+                                 as<Phase>(p.raw<3>()),
+                                 p.real<4>(),
+                                 p.real<5>()};
       break;
     }
     case MessageType::ObstacleReport: {
-      const Physical<MessageType::ObstacleReport> real{r};
-      m.obstacle = ObstacleReport{as<std::uint8_t>(raw(0)), real(1), real(2), real(3), real(4)};
+      const Payload<MessageType::ObstacleReport> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.obstacle = ObstacleReport{as<std::uint8_t>(p.raw<0>()), p.real<1>(), p.real<2>(),
+                                  p.real<3>(), p.real<4>()};
       break;
     }
     case MessageType::GapReport: {
-      const Physical<MessageType::GapReport> real{r};
-      m.gap = GapReport{real(0), real(1), real(2)};
+      const Payload<MessageType::GapReport> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.gap = GapReport{p.real<0>(), p.real<1>(), p.real<2>()};
       break;
     }
-    case MessageType::SlotAssignment:
-      m.slot = SlotAssignment{as<std::uint8_t>(raw(0)), as<NodeId>(raw(1)),
-                              as<std::uint8_t>(raw(2)), as<std::uint8_t>(raw(3))};
+    case MessageType::SlotAssignment: {
+      const Payload<MessageType::SlotAssignment> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.slot = SlotAssignment{as<std::uint8_t>(p.raw<0>()), as<NodeId>(p.raw<1>()),
+                              as<std::uint8_t>(p.raw<2>()), as<std::uint8_t>(p.raw<3>())};
       break;
+    }
     case MessageType::AgentPose: {
-      const Physical<MessageType::AgentPose> real{r};
-      m.pose = AgentPose{real(0), real(1), real(2)};
+      const Payload<MessageType::AgentPose> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.pose = AgentPose{p.real<0>(), p.real<1>(), p.real<2>()};
       break;
     }
     case MessageType::AgentMotion: {
-      const Physical<MessageType::AgentMotion> real{r};
-      m.motion = AgentMotion{real(0),
-                             real(1),
-                             as<Mode>(raw(2)),
-                             as<Role>(raw(3)),
-                             as<NodeId>(raw(4)),
-                             as<std::uint8_t>(raw(5))};
+      const Payload<MessageType::AgentMotion> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.motion = AgentMotion{p.real<0>(),
+                             p.real<1>(),
+                             as<Mode>(p.raw<2>()),
+                             as<Role>(p.raw<3>()),
+                             as<NodeId>(p.raw<4>()),
+                             as<std::uint8_t>(p.raw<5>())};
       break;
     }
-    case MessageType::Heartbeat:
-      m.heartbeat =
-          Heartbeat{as<std::uint32_t>(raw(0)), as<std::uint8_t>(raw(1)),   as<Mode>(raw(2)),
-                    as<std::uint8_t>(raw(3)),  as<FailsafeReason>(raw(4)), as<NodeId>(raw(5))};
+    case MessageType::Heartbeat: {
+      const Payload<MessageType::Heartbeat> p{word};
+      if (!p.in_range()) return Status::OutOfRange;
+      m.heartbeat = Heartbeat{as<std::uint32_t>(p.raw<0>()),  as<std::uint8_t>(p.raw<1>()),
+                              as<Mode>(p.raw<2>()),           as<std::uint8_t>(p.raw<3>()),
+                              as<FailsafeReason>(p.raw<4>()), as<NodeId>(p.raw<5>())};
       break;
+    }
   }
   out = m;
   return Status::Ok;

@@ -3,13 +3,15 @@
 #include <utility>
 
 #include "can_protocol/crc8.hpp"
+#include "field_layout.hpp"
 
 namespace swarm::can {
+using layout::field_in_range;
+using layout::field_value;
+using layout::kLayouts;
+using layout::mask_of;
+using layout::message_of_id;
 namespace {
-
-constexpr std::uint64_t mask_of(std::uint8_t length) {
-  return length >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << length) - 1u);
-}
 
 // Written out byte by byte, so that the compiler sees one little-endian 8-byte load (the
 // loop form stayed eight loads, shifts and ORs at -O2; unpack() runs for every frame heard).
@@ -27,66 +29,6 @@ void store_le(std::uint64_t v, std::array<std::uint8_t, kMaxDlc>& d) {
 
 bool raw_in_range(const SignalSpec& s, std::int64_t raw) {
   return raw >= s.raw_min() && raw <= s.raw_max();
-}
-
-// What unpack() needs of each message, laid out at compile time from the message set (the one
-// source of truth): per signal the shift, mask, sign fill and raw range of extract() and
-// raw_in_range(), in 32 bytes instead of the spec's hundred (the receive path unpacks every
-// frame of every neighbour); and the message by its type code, so that finding it is one load
-// instead of a walk over the set.
-struct FieldLayout {
-  std::uint64_t mask = 0;
-  std::uint64_t sign_fill = 0;  // ORed in when the sign bit (`sign_bit`) is set; 0 unsigned
-  std::uint64_t sign_bit = 0;
-  std::int64_t raw_min = 0, raw_max = 0;
-  std::uint8_t shift = 0;
-};
-
-struct MessageLayout {
-  std::uint32_t id_base = 0;  // the identifier with sender 0
-  std::uint8_t count = 0;
-  FieldLayout fields[kMaxSignals]{};
-};
-
-constexpr FieldLayout field_layout(const SignalSpec& s) {
-  FieldLayout f;
-  f.mask = mask_of(s.length);
-  f.shift = s.start_bit;
-  if (s.is_signed && s.length < 64) {
-    f.sign_bit = std::uint64_t{1} << (s.length - 1u);
-    f.sign_fill = ~f.mask;
-  }
-  f.raw_min = s.raw_min();
-  f.raw_max = s.raw_max();
-  return f;
-}
-
-struct Layouts {
-  MessageLayout message[kMessageCount]{};
-  std::uint8_t by_type[256]{};  // type code -> index into message + 1; 0 for none
-};
-
-constexpr Layouts make_layouts() {
-  Layouts l;
-  for (std::size_t k = 0; k < kMessageCount; ++k) {
-    const MessageSpec& m = kMessages[k];
-    MessageLayout& ml = l.message[k];
-    ml.id_base = m.id_for(0);
-    ml.count = m.signal_count;
-    for (std::uint8_t i = 0; i < m.signal_count && i < kMaxSignals; ++i)
-      ml.fields[i] = field_layout(m.signals[i]);
-    const std::uint8_t code = static_cast<std::uint8_t>(m.type);
-    if (l.by_type[code] == 0) l.by_type[code] = static_cast<std::uint8_t>(k + 1u);
-  }
-  return l;
-}
-
-constexpr Layouts kLayouts = make_layouts();
-
-// The index into kMessages of the message an identifier names, + 1; 0 for none.
-constexpr std::uint8_t message_of_id(std::uint32_t id) {
-  const std::uint8_t k = kLayouts.by_type[type_code_of(id)];
-  return k != 0 && kLayouts.message[k - 1u].id_base == (id & ~kNodeIdMask) ? k : 0;
 }
 
 // The lookup by type code finds what find_spec_by_id() finds: the first message whose
@@ -108,44 +50,12 @@ constexpr bool layouts_agree() {
 }
 static_assert(layouts_agree(), "unpack's layout table disagrees with the message set");
 
-// One message's signals with its layout as constants: shifts and masks become immediates, and
-// a range check that no value of the field can fail (the raw range spans the whole field, as
-// for most signals) is left out. unpack() picks the message's instance from kUnpackers; the
-// checks and values are the loop's over FieldLayout, signal by signal.
-constexpr bool spans_field(const FieldLayout& s) {
-  if ((s.mask >> 63u) != 0) return false;  // a 64-bit field: keep the check
-  const std::int64_t lo = s.sign_bit != 0 ? -static_cast<std::int64_t>(s.sign_bit) : 0;
-  const std::int64_t hi = s.sign_bit != 0 ? static_cast<std::int64_t>(s.sign_bit) - 1
-                                          : static_cast<std::int64_t>(s.mask);
-  return s.raw_min <= lo && s.raw_max >= hi;
-}
-
-template <std::size_t K, std::size_t I>
-[[gnu::always_inline]] inline std::int64_t field_value(std::uint64_t word) {
-  constexpr FieldLayout s = kLayouts.message[K].fields[I];
-  std::uint64_t bits = (word >> s.shift) & s.mask;
-  if constexpr (s.sign_bit != 0) {
-    if ((bits & s.sign_bit) != 0) bits |= s.sign_fill;
-  }
-  return static_cast<std::int64_t>(bits);
-}
-
-template <std::size_t K, std::size_t I>
-[[gnu::always_inline]] inline bool field_in_range(std::int64_t v) {
-  constexpr FieldLayout s = kLayouts.message[K].fields[I];
-  if constexpr (spans_field(s)) {
-    return true;
-  } else {
-    return v >= s.raw_min && v <= s.raw_max;
-  }
-}
-
+// Message K's raw values: unpack() picks the message's instance from kUnpackers.
 template <std::size_t K, std::size_t... I>
 Status unpack_fields(std::uint64_t word, RawSignals& raw, std::index_sequence<I...>) {
-  const std::int64_t v[] = {field_value<K, I>(word)...};
-  if (!(field_in_range<K, I>(v[I]) && ...)) return Status::OutOfRange;
+  if (!(field_in_range<K, I>(field_value<K, I>(word)) && ...)) return Status::OutOfRange;
   RawSignals r{};
-  ((r[I] = v[I]), ...);
+  ((r[I] = field_value<K, I>(word)), ...);
   raw = r;
   return Status::Ok;
 }
@@ -242,8 +152,7 @@ const MessageSpec* spec_of_id(std::uint32_t id) {
   return k != 0 ? &kMessages[k - 1u] : nullptr;
 }
 
-Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
-  spec = nullptr;
+Status layout::identify(const Frame& f, std::size_t& index, std::uint64_t& word) {
   if (!f.extended) return Status::NotExtended;
   if ((f.id & ~kExtendedIdMask) != 0) return Status::UnknownId;
   if (!reserved_bits_clear(f.id)) return Status::ReservedBits;
@@ -251,8 +160,19 @@ Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
   if (k == 0) return Status::UnknownId;
   if (f.dlc != kDlc) return Status::WrongDlc;
   if (f.data[0] != frame_crc(f.id, f.data)) return Status::BadCrc;
-  const Status st = kUnpackers[k - 1u](load_le(f.data), raw);
-  if (st == Status::Ok) spec = &kMessages[k - 1u];
+  index = k - 1u;
+  word = load_le(f.data);
+  return Status::Ok;
+}
+
+Status unpack(const Frame& f, const MessageSpec*& spec, RawSignals& raw) {
+  spec = nullptr;
+  std::size_t k = 0;
+  std::uint64_t word = 0;
+  Status st = layout::identify(f, k, word);
+  if (st != Status::Ok) return st;
+  st = kUnpackers[k](word, raw);
+  if (st == Status::Ok) spec = &kMessages[k];
   return st;
 }
 

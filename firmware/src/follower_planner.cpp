@@ -53,8 +53,7 @@ FollowerPlan FollowerPlanner::plan(const hal::LocalizationFix& fix, const Detect
   } else {
     leader.known = false;
   }
-  swarm.navigate(detection, fix.heading_rad, leader,
-                 current_shape(fix, others, cfg.id, cfg.agent_count), cfg, false, false);
+  swarm.navigate(detection, fix.heading_rad, leader, cfg);
   if (emerged_passage_ != swarm.passage()) {  // another passage: not out of it yet
     emerged_passage_ = swarm.passage();
     emerged_ = false;

@@ -73,6 +73,13 @@ void Navigation::finish() {
 void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
                       const Shape& current, const SlotTable& slots, const AgentConfig& cfg,
                       bool decide, bool turn_back, const AgentSet* counted) {
+  step(detection, own_heading_rad, leader, cfg, decide);
+  // Update CShape: `current`, which the check below reads.
+  if (psr_ && turn_back) turn_back_check(current, slots, cfg, counted);
+}
+
+void Navigation::step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+                      const AgentConfig& cfg, bool decide) {
   obs_flag_ = detection.obs_flag;
   if (obs_flag_) {
     if (decide) adopt(reshape_and_avoidance(detection, own_heading_rad, cfg.safe_dist_m));
@@ -84,8 +91,6 @@ void Navigation::step(const Detection& detection, float own_heading_rad, const S
     tshape_agents_ = cfg.agent_count;
     tshape_due_ = true;
   }
-  // Update CShape: `current`, which the check below reads.
-  if (psr_ && turn_back) turn_back_check(current, slots, cfg, counted);
 }
 
 void Navigation::settle_tshape(const SlotTable& slots) {

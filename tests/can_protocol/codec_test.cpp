@@ -272,6 +272,129 @@ TEST(SignalCodec, PackUnpackRandomRawValues) {
   }
 }
 
+// The signals of a frame read bit by bit from the spec, in 64 bits, with nothing of the
+// codec's layout table: the oracle of unpack() and decode(), which read them as constants
+// (in 32 bits where the field fits).
+struct Reference {
+  Status status = Status::Ok;
+  std::int64_t raw[kMaxSignals]{};
+};
+
+Reference reference_signals(const MessageSpec& m, std::uint64_t word) {
+  Reference r;
+  for (std::uint8_t i = 0; i < m.signal_count; ++i) {
+    const SignalSpec& s = m.signals[i];
+    std::uint64_t bits = 0;
+    for (std::uint8_t b = 0; b < s.length; ++b) bits |= ((word >> (s.start_bit + b)) & 1u) << b;
+    std::int64_t v = static_cast<std::int64_t>(bits);
+    if (s.is_signed && s.length < 64 && ((bits >> (s.length - 1u)) & 1u) != 0)
+      v -= static_cast<std::int64_t>(std::uint64_t{1} << s.length);
+    if (v < s.raw_min() || v > s.raw_max()) r.status = Status::OutOfRange;
+    r.raw[i] = v;
+  }
+  return r;
+}
+
+float reference_real(const MessageSpec& m, const Reference& r, std::uint8_t payload) {
+  const SignalSpec& s = m.signals[2 + payload];
+  return static_cast<float>(r.raw[2 + payload]) * s.scale_f() + s.offset_f();
+}
+
+// Random words (most with some signal out of range, the rest within) under a valid CRC:
+// unpack's raw values and decode's typed message are the reference's, bit for bit.
+TEST(SignalCodec, UnpackAndDecodeReadEverySignalAsTheSpecSays) {
+  std::mt19937_64 rng(20261217);
+  for (const MessageSpec& m : kMessages) {
+    SCOPED_TRACE(m.name);
+    int in_range = 0;
+    for (int n = 0; n < 20000; ++n) {
+      std::uint64_t word = rng();
+      if (n % 2 == 0) {  // every payload signal within its range
+        for (std::uint8_t i = 2; i < m.signal_count; ++i) {
+          const SignalSpec& s = m.signals[i];
+          std::uniform_int_distribution<std::int64_t> d(s.raw_min(), s.raw_max());
+          word = test::put(word, s, n == 0 ? s.raw_min() : n == 2 ? s.raw_max() : d(rng));
+        }
+      }
+      const auto node = static_cast<NodeId>(rng() % 128);
+      const Frame f = test::forge(m.id_for(node), word);
+      const Reference want = reference_signals(m, test::word_of(f));
+      const MessageSpec* spec = nullptr;
+      RawSignals raw{};
+      ASSERT_EQ(unpack(f, spec, raw), want.status);
+      Message msg;
+      msg.sender = 200;  // untouched unless decoded
+      ASSERT_EQ(decode(f, msg), want.status);
+      if (want.status != Status::Ok) {
+        EXPECT_EQ(msg.sender, 200);
+        continue;
+      }
+      ++in_range;
+      ASSERT_EQ(spec, &m);
+      for (std::uint8_t i = 0; i < m.signal_count; ++i) ASSERT_EQ(raw[i], want.raw[i]) << i;
+      ASSERT_EQ(msg.type, m.type);
+      ASSERT_EQ(msg.sender, node);
+      ASSERT_EQ(msg.counter, want.raw[kCounterSignal]);
+      auto real = [&](std::uint8_t i) { return reference_real(m, want, i); };
+      auto raw_of = [&](std::uint8_t i) { return want.raw[2 + i]; };
+      switch (m.type) {
+        case MessageType::Sync:
+          ASSERT_EQ(msg.sync.tick, raw_of(0));
+          ASSERT_EQ(msg.sync.step_ms, raw_of(1));
+          break;
+        case MessageType::ReshapeCommand:
+          ASSERT_EQ(msg.reshape.epoch, raw_of(0));
+          ASSERT_EQ(static_cast<int>(msg.reshape.reshape_case), raw_of(1));
+          ASSERT_EQ(static_cast<int>(msg.reshape.merge), raw_of(2));
+          ASSERT_EQ(static_cast<int>(msg.reshape.phase), raw_of(3));
+          ASSERT_EQ(msg.reshape.spacing_m, real(4));
+          ASSERT_EQ(msg.reshape.heading_deg, real(5));
+          break;
+        case MessageType::ObstacleReport:
+          ASSERT_EQ(msg.obstacle.count, raw_of(0));
+          ASSERT_EQ(msg.obstacle.distance_m, real(1));
+          ASSERT_EQ(msg.obstacle.left_edge_deg, real(2));
+          ASSERT_EQ(msg.obstacle.right_edge_deg, real(3));
+          ASSERT_EQ(msg.obstacle.obs_angle_deg, real(4));
+          break;
+        case MessageType::GapReport:
+          ASSERT_EQ(msg.gap.centre_x_m, real(0));
+          ASSERT_EQ(msg.gap.centre_y_m, real(1));
+          ASSERT_EQ(msg.gap.width_m, real(2));
+          break;
+        case MessageType::SlotAssignment:
+          ASSERT_EQ(msg.slot.epoch, raw_of(0));
+          ASSERT_EQ(msg.slot.agent, raw_of(1));
+          ASSERT_EQ(msg.slot.slot, raw_of(2));
+          ASSERT_EQ(msg.slot.agent_count, raw_of(3));
+          break;
+        case MessageType::AgentPose:
+          ASSERT_EQ(msg.pose.x_m, real(0));
+          ASSERT_EQ(msg.pose.y_m, real(1));
+          ASSERT_EQ(msg.pose.heading_deg, real(2));
+          break;
+        case MessageType::AgentMotion:
+          ASSERT_EQ(msg.motion.vx_mps, real(0));
+          ASSERT_EQ(msg.motion.vy_mps, real(1));
+          ASSERT_EQ(static_cast<int>(msg.motion.mode), raw_of(2));
+          ASSERT_EQ(static_cast<int>(msg.motion.role), raw_of(3));
+          ASSERT_EQ(msg.motion.leader, raw_of(4));
+          ASSERT_EQ(msg.motion.slot, raw_of(5));
+          break;
+        case MessageType::Heartbeat:
+          ASSERT_EQ(msg.heartbeat.uptime_s, raw_of(0));
+          ASSERT_EQ(msg.heartbeat.health, raw_of(1));
+          ASSERT_EQ(static_cast<int>(msg.heartbeat.mode), raw_of(2));
+          ASSERT_EQ(msg.heartbeat.rejected, raw_of(3));
+          ASSERT_EQ(static_cast<int>(msg.heartbeat.failsafe), raw_of(4));
+          ASSERT_EQ(msg.heartbeat.leader, raw_of(5));
+          break;
+      }
+    }
+    EXPECT_GE(in_range, 10000);  // the in-range half, at least
+  }
+}
+
 TEST(SignalCodec, PackLeavesUnusedBitsZero) {
   for (const MessageSpec& m : kMessages) {
     RawSignals raw{};

@@ -16,7 +16,10 @@ using RawSignals = std::array<std::int64_t, kMaxSignals>;
 // Physical value -> raw, rejecting NaN and values outside the signal's range
 // (angles marked `wraps` are reduced modulo their span first).
 Status to_raw(const SignalSpec& s, float physical, std::int64_t& raw);
-constexpr float to_physical(const SignalSpec& s, std::int64_t raw) {
+// Raw's integer type only picks the conversion: a raw value that fits in 32 bits gives the same
+// float from std::int32_t as from std::int64_t (one instruction on a 32-bit FPU, not a call).
+template <typename Raw>
+constexpr float to_physical(const SignalSpec& s, Raw raw) {
   return static_cast<float>(raw) * s.scale_f() + s.offset_f();
 }
 

@@ -46,6 +46,11 @@ class Navigation {
   void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
             const Shape& current, const SlotTable& slots, const AgentConfig& cfg, bool decide,
             bool turn_back, const AgentSet* counted = nullptr);
+  // The same pass without Turn-Back's check, so without CShape: for an agent that never ends
+  // Turn-Back (a follower: the leader declares the formation regained), which would otherwise
+  // locate every neighbour each step for a shape nobody reads.
+  void step(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+            const AgentConfig& cfg, bool decide);
 
   // TShape: the V's slots (`slots`) around the leader's pose of the last pass without an
   // obstacle. A pass keeps only what TShape is made of (pose, V, agent count); its points are

@@ -113,6 +113,12 @@ class SwarmState {
                 const AgentSet* counted = nullptr) {
     nav_.step(detection, own_heading_rad, leader, current, slots_, cfg, decide, turn_back, counted);
   }
+  // A follower's pass: it decides nothing itself and never ends Turn-Back, so it needs no
+  // CShape (the same as navigate() with decide and turn_back false, whatever `current`).
+  void navigate(const Detection& detection, float own_heading_rad, const SwarmPose& leader,
+                const AgentConfig& cfg) {
+    nav_.step(detection, own_heading_rad, leader, cfg, false);
+  }
 
   // --- reading -----------------------------------------------------------------------------
   can::Phase phase() const { return phase_; }
