@@ -86,9 +86,31 @@ FollowerPlan FollowerPlanner::plan(const hal::LocalizationFix& fix, const Detect
   const bool turn_back = phase == can::Phase::TurnBack && swarm.assignment_applied();
   if (gap_episode && emerged && turn_back) emerged_ = true;
   emerged = emerged || (gap_episode && emerged_);
+  // Stuck behind a wreck (StuckInQueue): out of the queue for the episode.
+  if (stuck_.epoch != swarm.epoch() || phase == can::Phase::Formation) {
+    stuck_ = StuckInQueue{};
+    stuck_.anchor = {fix.x_m, fix.y_m};
+    stuck_.epoch = swarm.epoch();
+  }
+  bool wider_search = false;
+  if (queue && !emerged && !stuck_.out) {
+    if (fm::hypot(fix.x_m - stuck_.anchor.x, fix.y_m - stuck_.anchor.y) >
+        StuckInQueue::kProgressM) {
+      stuck_.anchor = {fix.x_m, fix.y_m};
+      stuck_.steps = 0;
+    } else if (stuck_.steps < StuckInQueue::kAfterSteps) {
+      ++stuck_.steps;
+    }
+    stuck_.out = members.left() > 0 && stuck_.steps >= StuckInQueue::kAfterSteps;
+  }
   if (dfrpsr && turn_back && emerged) {
     aim = fly_turn_back_slot(fix, others, swarm, cfg);
     mode = can::Mode::TurnBack;
+  } else if (queue && stuck_.out) {
+    aim = turn_back ? fly_turn_back_slot(fix, others, swarm, cfg)
+                    : fly_v_slot(fix, others, swarm, cfg);
+    mode = can::Mode::Reshape;
+    wider_search = true;
   } else if (queue) {
     aim = fly_queue(fix, others, members, swarm, cfg);
     mode = aim.ok && fm::hypot(aim.target.x - fix.x_m, aim.target.y - fix.y_m) < cfg.queue_arrived_m
@@ -106,7 +128,7 @@ FollowerPlan FollowerPlanner::plan(const hal::LocalizationFix& fix, const Detect
   }
   had_reference_ = true;
   out.ok = true;
-  out.request = VelocityRequest{aim.velocity, aim.heading_rad, false};
+  out.request = VelocityRequest{aim.velocity, aim.heading_rad, false, wider_search};
   out.target = aim.target;
   out.leader = aim.leader;
   out.mode = mode;

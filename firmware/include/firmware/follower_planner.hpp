@@ -6,7 +6,8 @@
 //
 // Memory between steps: whether a leader state was ever available, whether this passage is
 // behind it (and the passage it was judged in) and the temporary leader's path in the queue
-// (QueueTrail, 40 points: 324 bytes); 332 bytes.
+// (QueueTrail, 40 points: 324 bytes), and the queue's progress (StuckInQueue, 16 bytes); 348
+// bytes.
 #include <array>
 #include <cstdint>
 
@@ -28,6 +29,22 @@ struct QueueTrail {
   std::uint8_t count = 0;  // points stored
   can::NodeId of = 0;      // the temporary leader it is the path of
   std::uint8_t epoch = 0;
+};
+
+// A follower stuck in the queue behind a crashed vehicle (docs/ALGORITHM.md "Stuck behind a
+// wreck"): once a member has left the swarm (a held vehicle in the obstacle picture), a
+// follower that has not moved kProgressM from where it was for kAfterSteps control steps while
+// in the queue leaves the queue for the rest of the episode. It flies its own slot instead (the
+// V slot, its Turn-Back slot once assigned), as the sense & avoid baseline does, with the
+// leader's wider search (a dead end may be left the way it came, and is remembered), until it
+// is out of the passage and turns back as any other; the next episode it queues again.
+struct StuckInQueue {
+  static constexpr std::uint16_t kAfterSteps = 500;  // 10 s at 50 Hz
+  static constexpr float kProgressM = 2.0f;
+  Point anchor;             // where it last made progress
+  std::uint16_t steps = 0;  // steps since then, in the queue
+  bool out = false;         // left the queue in this episode
+  std::uint8_t epoch = 0;   // the episode `out` is of
 };
 
 struct FollowerPlan {
@@ -66,6 +83,7 @@ class FollowerPlanner {
   bool emerged_ = false;               // out of this passage once, in Turn-Back
   std::uint32_t emerged_passage_ = 0;  // the passage (SwarmState::passage) emerged_ is of
   QueueTrail trail_;                   // the temporary leader's path (in the queue)
+  StuckInQueue stuck_;                 // the queue's progress behind a crashed vehicle
 };
 
 }  // namespace swarm::fw
