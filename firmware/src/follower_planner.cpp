@@ -101,12 +101,12 @@ FollowerPlan FollowerPlanner::plan(const hal::LocalizationFix& fix, const Detect
     } else if (stuck_.steps < StuckInQueue::kAfterSteps) {
       ++stuck_.steps;
     }
-    stuck_.out = members.left() > 0 && stuck_.steps >= StuckInQueue::kAfterSteps;
+    stuck_.out = members.left() > 0 && turn_back && stuck_.steps >= StuckInQueue::kAfterSteps;
   }
   if (dfrpsr && turn_back && emerged) {
     aim = fly_turn_back_slot(fix, others, swarm, cfg);
     mode = can::Mode::TurnBack;
-  } else if (queue && stuck_.out) {
+  } else if (queue && stuck_.out) {  // the V slot if the leader went back to Reshape since
     aim = turn_back ? fly_turn_back_slot(fix, others, swarm, cfg)
                     : fly_v_slot(fix, others, swarm, cfg);
     mode = can::Mode::Reshape;
