@@ -14,6 +14,7 @@ swarm_gtest(integration_test integration
   face_side_test.cpp
   separation_test.cpp
   reported_passages_test.cpp
+  stuck_in_queue_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host candump_format)
 target_compile_definitions(integration_test PRIVATE
