@@ -69,6 +69,28 @@ struct EdgeFromOrigin {
   double we;  // cross(w, e)
 };
 
+// The part of segment w + u e (0 <= u <= 1, seen from the origin) within `reach` of the
+// origin, as its two ends; the whole segment when it lies within reach or when rounding
+// leaves the crossing of its line with the circle in doubt (testing more beams is safe).
+struct ChordInReach {
+  Vec2 a, b;
+};
+ChordInReach chord_in_reach(Vec2 w, Vec2 e, double reach) {
+  const Vec2 end = w + e;
+  const double r2 = reach * reach;
+  if (dot(w, w) <= r2 && dot(end, end) <= r2) return {w, end};
+  // |w + u e|^2 = reach^2: ee u^2 + 2 we u + (ww - reach^2) = 0.
+  const double ee = dot(e, e);
+  const double we = dot(w, e);
+  const double disc = we * we - ee * (dot(w, w) - r2);
+  if (!(ee > 0.0) || !(disc > 0.0)) return {w, end};
+  const double root = std::sqrt(disc);
+  const double lo = std::max((-we - root) / ee, 0.0);
+  const double hi = std::min((-we + root) / ee, 1.0);
+  if (!(lo < hi)) return {w, end};
+  return {w + lo * e, w + hi * e};
+}
+
 double ray_hit(Vec2 o, Vec2 d, Vec2 a, Vec2 e) {
   return EdgeFromOrigin(o, a, e).hit(d);
 }
@@ -198,7 +220,8 @@ double World::cast_ray(Vec2 origin, double angle_rad, double max_range) const {
 
 // Gives exactly what cast_ray() gives for each beam, faster: obstacles whose bounding circle
 // is out of range are skipped, and each remaining edge is tested only against the beams
-// inside the angle it subtends (plus one beam either side), with the same ray test and the
+// inside the angle its part within range subtends (plus one beam either side), with the same
+// ray test and the
 // same beam directions as cast_ray(). A beam's direction is computed only when needed.
 void World::scan(std::size_t i, hal::RangeScan& out) {
   const VehicleState& v = vehicles_[i];
@@ -227,6 +250,10 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
   };
 
   const double beam0 = v.heading_rad + kFirstBeamRad;  // bearing of beam 0
+  // The edge's part within this distance bounds the beams tested against it: a little beyond
+  // max range, so that no rounding in where the part ends can drop a beam that hits within
+  // range (and the beam either side of the part's angle is tested too, below).
+  const double reach = max_range * (1.0 + 1e-6);
   const auto n_beams = static_cast<long>(kBeams);
   for (const ObstacleBounds& b : bounds_) {
     if (distance(o, b.centre) - b.radius > max_range) continue;
@@ -238,8 +265,11 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
         in_reach = true;
       }
       const EdgeFromOrigin seen(o, edge.a, edge.e);
-      const Vec2 pa = seen.w;
-      const Vec2 pb = pa + edge.e;
+      // The beams to test are those towards the part of the edge within reach: the rest
+      // would hit beyond max range (a long face seen from near its middle).
+      const ChordInReach in_reach_part = chord_in_reach(seen.w, edge.e, reach);
+      const Vec2 pa = in_reach_part.a;
+      const Vec2 pb = in_reach_part.b;
       const double c = cross(pa, pb);
       // Nearly on the edge's line (or on a vertex): the subtended angle is ill-conditioned.
       if (std::abs(c) <= 1e-9 * norm(pa) * norm(pb)) {

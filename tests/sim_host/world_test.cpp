@@ -312,6 +312,48 @@ TEST(WorldScan, MatchesCastRayForEveryBeam) {
   EXPECT_EQ(scan.range_m[kAhead], 0.0f);
 }
 
+// Long faces reaching far out of range (the scan tests only the beams towards their part within
+// range): every beam still bit for bit what cast_ray() gives, seen from all round them, from
+// just inside and just outside max range of a face, and from inside an obstacle.
+TEST(WorldScan, FacesPartlyInRangeMatchCastRayForEveryBeam) {
+  Scenario s = base_scenario(1);
+  s.sensor_range_m = 22.0;
+  s.obstacles = {square(-60.0, 15.0, 60.0, 17.0),
+                 {"diagonal", {{-40.0, -50.0}, {-38.0, -51.0}, {30.0, 30.0}}},
+                 square(-25.0, -60.0, 25.0, -35.0),
+                 {"concave", {{20.0, -20.0}, {60.0, -20.0}, {60.0, 20.0}, {24.0, -16.0}}}};
+  std::size_t seen_in_part = 0;  // beams with a return from a face partly in range
+  const auto check = [&](Vec2 at, double heading_deg) {
+    s.start = at;
+    s.heading_deg = heading_deg;
+    World w(s);
+    hal::RangeScan scan;
+    w.scan(0, scan);
+    const VehicleState& v = w.vehicle(0);
+    for (std::size_t j = 0; j < hal::kRangeBeams; ++j) {
+      const double expect =
+          w.cast_ray(v.position, World::beam_bearing_rad(v.heading_rad, j), s.sensor_range_m);
+      ASSERT_EQ(scan.range_m[j], static_cast<float>(expect))
+          << "at (" << at.x << ", " << at.y << ") heading " << heading_deg << " beam " << j;
+      if (expect < s.sensor_range_m) ++seen_in_part;
+    }
+  };
+  for (double x = -45.0; x <= 45.0; x += 6.7) {
+    for (double y = -40.0; y <= 40.0; y += 5.3) {
+      check({x, y}, 13.0 * x + 7.0 * y);
+      if (testing::Test::HasFatalFailure()) return;
+    }
+  }
+  // Max range from the wall's face y = 15, just either side, and a face's end just in range.
+  for (const double d : {21.999999, 22.0, 22.000001, 21.5, 0.0}) {
+    check({3.0, 15.0 - d}, 90.0);
+    check({60.0 + d * 0.6, 15.0 - d * 0.8}, 33.0);
+    if (testing::Test::HasFatalFailure()) return;
+  }
+  check({0.0, 16.0}, 0.0);  // inside the wall
+  EXPECT_GT(seen_in_part, 10000u);
+}
+
 // --- noise ------------------------------------------------------------------------------
 
 TEST(WorldNoise, IdealSensorsReportTheTruth) {
