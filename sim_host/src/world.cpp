@@ -282,8 +282,10 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
       const double start = std::atan2(from.y, from.x);
       const double span = wrap_two_pi(std::atan2(to.y, to.x) - start);
       const double rel = wrap_two_pi(start - beam0);
-      const auto j0 = static_cast<long>(std::floor(rel / kBeamStepRad)) - 1;
-      const auto j1 = static_cast<long>(std::ceil((rel + span) / kBeamStepRad)) + 1;
+      // From the beam at or before the start to the one at or after the end: a beam a whole
+      // step outside the angle cannot reach the edge (rounding is some 1e-15 rad).
+      const auto j0 = static_cast<long>(std::floor(rel / kBeamStepRad));
+      const auto j1 = static_cast<long>(std::ceil((rel + span) / kBeamStepRad));
       if (j1 - j0 + 1 >= n_beams) {
         for (std::size_t j = 0; j < kBeams; ++j) test_beam(j, seen);
         continue;
