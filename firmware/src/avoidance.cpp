@@ -73,7 +73,8 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
     if (range > keep_within) continue;
     const float b = heading_rad + (hal::kFirstBeamDeg + static_cast<float>(i) * hal::kBeamStepDeg) *
                                       fm::kRadPerDeg;
-    r.add({range * fm::cos(b), range * fm::sin(b)});
+    const fm::CosSin u = fm::cos_sin(b);
+    r.add({range * u.cos, range * u.sin});
   }
   const std::size_t obstacle_points = r.n;
   for (std::size_t i = 0; i < n_others && i < kMaxAgents; ++i) r.add(others[i]);
@@ -124,7 +125,8 @@ AvoidResult avoid_obstacles(const hal::RangeScan& scan, float heading_rad, Point
   const int steps = static_cast<int>(p.max_deviation_rad / p.step_rad);
   auto try_direction = [&](float sign, int k, bool past_yielding = false) {
     const float a = base + sign * static_cast<float>(k) * p.step_rad;
-    const float dx = fm::cos(a), dy = fm::sin(a);
+    const fm::CosSin u = fm::cos_sin(a);
+    const float dx = u.cos, dy = u.sin;
     if (!corridor_free(r, obstacle_points, past_yielding ? yielding_end : obstacle_points, dx, dy,
                        length, obstacle_length, p.corridor_half_width_m)) {
       return false;

@@ -18,7 +18,8 @@ constexpr float beam_bearing(std::size_t i) {
 
 inline Point beam_point(const hal::RangeScan& scan, std::size_t i) {
   const float b = beam_bearing(i);
-  return {scan.range_m[i] * fm::cos(b), scan.range_m[i] * fm::sin(b)};
+  const fm::CosSin u = fm::cos_sin(b);
+  return {scan.range_m[i] * u.cos, scan.range_m[i] * u.sin};
 }
 
 // The first beam from `from` on whose return is nearer than `limit` (a beam without a return

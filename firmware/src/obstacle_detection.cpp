@@ -220,7 +220,8 @@ void close_narrow_gaps(hal::RangeScan& scan, const Detection& d, float safe_dist
   // Distance along beam i to the chord [a, b], or a negative value when it does not cross it.
   auto along_beam = [](std::size_t i, Point a, Point b) {
     const float bearing = beam_bearing(i);
-    const Point u{fm::cos(bearing), fm::sin(bearing)};
+    const fm::CosSin cs = fm::cos_sin(bearing);
+    const Point u{cs.cos, cs.sin};
     const Point m = minus(b, a);
     const float den = cross(u, m);  // the beam t * u meets a + s * m
     if (fm::abs(den) < 1.0e-9f) return -1.0f;

@@ -61,15 +61,19 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   Point v = limit(request.velocity, cfg.max_speed_mps);
   // Never through a gap narrower than Safe_dist, in any case: avoidance sees it closed.
   if (cfg.algorithm == Algorithm::Dfrpsr) close_narrow_gaps(scan, detection, cfg.safe_dist_m);
+  // Plain floats, so that the 64 entries are not cleared every step (only n_near are read).
+  struct Vec {
+    float x, y;
+  };
   struct Near {
-    Point offset;
-    Point velocity;
+    Vec offset;
+    Vec velocity;
     float distance;
     float age_s;
     bool reciprocal;  // it runs this layer too (not hovering in standby or failsafe)
     bool yields;      // heard and flying (not held, standby or failsafe): it makes way
   };
-  std::array<Near, kMaxAgents> near{};
+  std::array<Near, kMaxAgents> near;
   std::size_t n_near = 0;
   for (std::uint8_t id = 1; id <= cfg.agent_count && id <= kMaxAgents; ++id) {
     if (id == self) continue;
@@ -83,7 +87,8 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       const bool reciprocal =
           !whole_correction_ && s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
       const bool flying = s.mode != can::Mode::Standby && s.mode != can::Mode::Failsafe;
-      near[n_near++] = {off, s.velocity, d, s.age_s, reciprocal, flying};
+      near[n_near++] = {{off.x, off.y}, {s.velocity.x, s.velocity.y}, d, s.age_s, reciprocal,
+                        flying};
     } else if (neighbours.held(id, Point{fix.x_m, fix.y_m}, cfg.link_loss_hold_s,
                                cfg.max_accel_mps2, last)) {
       // An agent gone silent is held where it may have come to a stop, for good, at rest and
@@ -99,7 +104,7 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
       const Point off{last.x - fix.x_m, last.y - fix.y_m};
       const float d = fm::hypot(off.x, off.y);
       if (d >= cfg.neighbour_reach_m || d <= 1.0e-3f) continue;
-      near[n_near++] = {off, Point{0.0f, 0.0f}, d, 0.0f, false, false};
+      near[n_near++] = {{off.x, off.y}, {0.0f, 0.0f}, d, 0.0f, false, false};
     }
   }
   // Neighbours close by are obstacles to avoidance's corridor, so a dodge never aims at one.
@@ -109,7 +114,7 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   for (int pass = 0; pass < 2; ++pass) {
     for (std::size_t i = 0; i < n_near; ++i) {
       if (near[i].distance < 2.0f * cfg.separation_m && near[i].yields == (pass == 0)) {
-        close[n_close++] = near[i].offset;
+        close[n_close++] = {near[i].offset.x, near[i].offset.y};
       }
     }
     if (pass == 0) n_yielding = n_close;

@@ -104,6 +104,30 @@ constexpr float cos(float a) {
   }
 }
 
+// cos(a) and sin(a) from one reduction: the same bits as the two calls, for the many beams and
+// directions that need both.
+struct CosSin {
+  float cos = 0.0f;
+  float sin = 0.0f;
+};
+constexpr CosSin cos_sin(float a) {
+  std::int32_t q = 0;
+  float r = 0.0f;
+  detail::quadrant(a, q, r);
+  const float c = detail::cos_kernel(r);
+  const float s = detail::sin_kernel(r);
+  switch (q & 3) {
+    case 0:
+      return {c, s};
+    case 1:
+      return {-s, c};
+    case 2:
+      return {-c, -s};
+    default:
+      return {s, -c};
+  }
+}
+
 // atan(x) for 0 <= x <= 1, via atan(x) = pi/4 + atan((x-1)/(x+1)) above tan(pi/8).
 inline float atan_unit(float x) {
   constexpr float kTanPi8 = 0.414213562373095f;
