@@ -51,6 +51,27 @@ TEST(Fmath, SinCosFoldedAtCompileTimeAreTheRunTimeBits) {
   }
 }
 
+// cos_sin is the two calls in one: the same bits, in every quadrant, beyond +-pi, at the
+// quadrant boundaries and for the degenerate inputs wrap_pi answers.
+TEST(Fmath, CosSinIsCosAndSinBitForBit) {
+  const auto same = [](float a) {
+    const fm::CosSin cs = fm::cos_sin(a);
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(cs.cos), std::bit_cast<std::uint32_t>(fm::cos(a))) << a;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(cs.sin), std::bit_cast<std::uint32_t>(fm::sin(a))) << a;
+  };
+  for (float a = -40.0f; a < 40.0f; a += 0.00731f) same(a);
+  for (int q = -8; q <= 8; ++q) {
+    const float b = static_cast<float>(q) * fm::kHalfPi;
+    same(b);
+    same(std::nextafter(b, -100.0f));
+    same(std::nextafter(b, 100.0f));
+  }
+  same(0.0f);
+  same(-0.0f);
+  same(1.0e6f);
+  same(std::nanf(""));
+}
+
 TEST(Fmath, Atan2AllQuadrantsAndAxes) {
   double worst = 0;
   for (int i = -300; i <= 300; ++i) {
