@@ -61,11 +61,6 @@ can::Frame classic_of(const can::WireFrame& in) {
   return c;
 }
 
-// The freshness slot of a secured message, by its place in the message table.
-std::size_t secured_slot(const can::MessageSpec* spec) {
-  return static_cast<std::size_t>(kSecuredIndices[static_cast<std::size_t>(spec - can::kMessages)]);
-}
-
 can::SecuredFrame secured_of(const can::WireFrame& in) {
   can::SecuredFrame s;
   s.id = in.id & can::kExtendedIdMask;
@@ -83,9 +78,10 @@ FrameSecurity::FrameSecurity(const can::AesKey& key, can::NodeId own_id, std::ui
 
 SealResult FrameSecurity::seal(const can::Frame& classic, std::uint32_t tick, can::WireFrame& out) {
   if (!classic.extended || classic.dlc != can::kMaxDlc) return count(SealResult::WrongLength);
-  if (classic.id > can::kExtendedIdMask) return count(SealResult::UnknownMessage);
-  const can::MessageSpec* spec = can::spec_of_id(classic.id);
-  if (spec == nullptr) return count(SealResult::UnknownMessage);
+  const can::MessageSpec* spec = can::find_spec_by_id(classic.id);
+  if (spec == nullptr || classic.id > can::kExtendedIdMask) {
+    return count(SealResult::UnknownMessage);
+  }
   if (!spec->secured()) {
     out = can::WireFrame{};
     out.id = classic.id;
@@ -94,7 +90,7 @@ SealResult FrameSecurity::seal(const can::Frame& classic, std::uint32_t tick, ca
     return count(SealResult::Unsecured);
   }
   if (can::sender_of(classic.id) != own_id_) return count(SealResult::NotOwnId);
-  const auto k = secured_slot(spec);
+  const auto k = static_cast<std::size_t>(secured_index(spec->type));
   std::uint32_t fv = 0;
   if (!send_[k].next(tick, fv)) return count(SealResult::Exhausted);
   const can::SecuredFrame s = can::secure(mac_, classic, fv);
@@ -120,7 +116,8 @@ OpenResult FrameSecurity::open(const can::WireFrame& in, std::uint32_t tick, can
   }
   if (!in.fd) return count(OpenResult::WrongFormat);
   if (in.len != can::kSecuredDataBytes) return count(OpenResult::WrongLength);
-  const auto k = secured_slot(spec);
+  const auto k =
+      static_cast<std::size_t>(kSecuredIndices[static_cast<std::size_t>(spec - can::kMessages)]);
   const can::NodeId sender = can::sender_of(in.id);
   if (sender == own_id_) return count(own_id_frame(in, tick));
   if (sender < 1 || sender > agent_count_) return count(OpenResult::UnknownSender);
