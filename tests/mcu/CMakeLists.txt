@@ -41,24 +41,24 @@ set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the re
 # Regression bounds are plain variables, not cache entries, so that a bound changed here reaches
 # every build tree, including one configured before the change (a cache entry keeps its first
 # value). The worst step of every metered agent, the measured worst plus 3 %
-# (docs/MCU.md "Step budget"; measured at 5692c10: 153 920 at N = 5 and 185 120 at N = 64, both
+# (docs/MCU.md "Step budget"; measured at cbd9a26: 150 520 at N = 5 and 179 400 at N = 64, both
 # the leader): a change that makes a step heavier fails here, long before it reaches the
 # budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
 # Largest instructions of any step, reference scenario (N = 5).
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 158500)
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 155100)
 # Largest instructions of any step, reference scenario at the maximum N.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 190700)
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 184800)
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
-# provisioned with it): measured at 5692c10 156 920 (N = 5) and 184 520 (N = 64), both the
+# provisioned with it): measured at cbd9a26 153 480 (N = 5) and 167 280 (N = 64), both the
 # leader; each that plus 3 % (below the 10 % target, 224 000 instructions at CPI 1.5)
 # (docs/MCU.md "Keyed frames").
 # Largest instructions of any step, reference scenario keyed (N = 5).
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 161600)
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 158100)
 # Largest instructions of any step, reference scenario keyed at the maximum N.
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 190100)
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 172300)
 # A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
-# measured at 5692c10 951 (seal), 791 (open), 775 (a rejected open); the bound is the largest
+# measured at cbd9a26 951 (seal), 791 (open), 775 (a rejected open); the bound is the largest
 # plus 3 %.
 # Largest instructions of one keyed frame's seal or open on the Cortex-M4F.
 set(SWARM_MCU_FRAME_MAX_INSTRUCTIONS 980)
