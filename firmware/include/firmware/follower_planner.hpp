@@ -32,14 +32,15 @@ struct QueueTrail {
 };
 
 // A follower stuck in the queue behind a crashed vehicle (docs/ALGORITHM.md "Stuck behind a
-// wreck"): once a member has left the swarm (a held vehicle in the obstacle picture) and the
-// leader is through (its Turn-Back assignment in force), a follower still in the queue, not yet
-// out of the passage, that has not moved kProgressM from where it was for kAfterSteps control
-// steps leaves the queue for the rest of the episode. It flies its own Turn-Back slot instead (its
-// V slot should the leader go back to Reshape), as the sense & avoid baseline flies its slot, with
-// the leader's wider search (a dead end may be left the way it came, and is remembered), until it
-// is out of the passage and turns back as any other; the next episode it queues again. Only
-// with the leader through: with the leader boxed in, followers leaving the queue lost scene 201.
+// wreck"): once a member has left the swarm (Membership::left(), which counts departures and
+// never goes down: one that came back still counts) and the leader is through (its Turn-Back
+// assignment in force), a follower still in the queue, not yet out of the passage, that has not
+// moved kProgressM from where it was for kAfterSteps control steps leaves the queue for the rest
+// of the episode. It flies its own Turn-Back slot instead (its V slot should the leader go back
+// to Reshape), as the sense & avoid baseline flies its slot, with the leader's wider search (a
+// dead end may be left the way it came, and is remembered), until it is out of the passage and
+// turns back as any other; the next episode it queues again. Only with the leader through: with
+// the leader boxed in, followers leaving the queue lost scene 201.
 struct StuckInQueue {
   static constexpr std::uint16_t kAfterSteps = 250;  // 5 s at 50 Hz
   static constexpr float kProgressM = 2.0f;
