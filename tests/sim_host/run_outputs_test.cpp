@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -13,6 +14,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include "sim_host/fixed_format.hpp"
 #include "sim_host/hashed_file.hpp"
@@ -272,14 +274,41 @@ TEST(RunOutputs, ADuplicateSignalBeforeTheRunReadsTheFirstIsOneRequest) {
     EXPECT_TRUE(interrupt_requested());
   }
   clear_interrupt();
+}
+
+// timeout's second copy can come after the run has read the first and is writing its
+// outputs (vcan.interrupt on a loaded CI machine: live.json and the manifest lost). Within the
+// window it is the same request; after it, a signal ends the process at once.
+TEST(RunOutputs, ACopyAfterTheRunReadTheFirstIsStillOneRequestWithinTheWindow) {
+  {
+    InterruptGuard guard;
+    ASSERT_EQ(std::raise(SIGINT), 0);
+    ASSERT_TRUE(interrupt_requested());  // the run has read it
+    ASSERT_EQ(std::raise(SIGTERM), 0);   // a late copy (either signal): the process lives on
+    ASSERT_EQ(std::raise(SIGINT), 0);
+    EXPECT_TRUE(interrupt_requested());
+  }
+  clear_interrupt();
   EXPECT_EXIT(
       {
         InterruptGuard guard;
         std::raise(SIGINT);
-        if (interrupt_requested()) std::raise(SIGINT);  // the run has read it: at once
+        if (interrupt_requested()) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(kDuplicateWindowMs + 50));
+          std::raise(SIGINT);  // a second request, past the window: at once
+        }
         std::exit(0);
       },
       testing::KilledBySignal(SIGINT), "");
+  EXPECT_EXIT(
+      {
+        InterruptGuard guard;
+        std::raise(SIGINT);
+        std::this_thread::sleep_for(std::chrono::milliseconds(kDuplicateWindowMs + 50));
+        std::raise(SIGINT);  // past the window but the run has not read the first: one request
+        std::exit(interrupt_requested() ? 3 : 4);
+      },
+      testing::ExitedWithCode(3), "");
 }
 
 // An observer that stops the run: "stopped", not "complete".
