@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "firmware/queue.hpp"
 #include "firmware/slot_table.hpp"
 
@@ -75,6 +77,53 @@ TEST(Membership, TheLeaderIsAMemberOnlyWhileHeard) {
   m.update(t, 2, 250, 0, 150);  // 150 ticks without a frame of the leader
   EXPECT_FALSE(m.member(1));
   EXPECT_TRUE(m.member(2));  // itself
+}
+
+// Membership::update skips its scan while nothing can change: the same sets, count and
+// departures every step as the plain scan of every ID (the oracle below), over random traffic
+// with silences, rejoins, a frozen registration and the timeout from boot.
+TEST(Membership, SkippingTheScanGivesThePlainScansResult) {
+  constexpr std::uint8_t n = 12;
+  constexpr std::uint16_t timeout = 40;
+  constexpr can::NodeId self = 5;
+  std::mt19937 rng(7);
+  for (int run = 0; run < 20; ++run) {
+    NeighbourTable t;
+    Membership m;
+    m.reset(n);
+    AgentSet live{};
+    for (std::uint8_t id = 1; id <= n; ++id) live[id] = true;
+    AgentSet registered = live;
+    std::uint32_t left = 0;
+    std::array<std::uint32_t, n + 1> silent_until{};  // a node sends nothing before this tick
+    const hal::Tick boot = 3;
+    for (hal::Tick now = boot; now < boot + 1500; ++now) {
+      for (std::uint8_t id = 1; id <= n; ++id) {
+        if (id == self) continue;
+        if (rng() % 400 == 0) silent_until[id] = now + rng() % 120;  // goes quiet a while
+        if (now >= silent_until[id] && rng() % 6 == 0) t.on_frame(id, now);
+      }
+      m.update(t, self, now, boot, timeout);
+      const bool grace = now - boot < timeout;
+      for (std::uint8_t id = 1; id <= n; ++id) {
+        const bool l = id == self || grace || t.heard(id, now, timeout);
+        if (live[id] && !l) ++left;
+        live[id] = l;
+        registered[id] = registered[id] && l;
+      }
+      if (rng() % 300 == 0) {
+        m.freeze_registered();
+        registered = live;
+      }
+      ASSERT_EQ(m.members(), live) << "run " << run << " tick " << now;
+      ASSERT_EQ(m.registered(), registered) << "run " << run << " tick " << now;
+      ASSERT_EQ(m.left(), left) << "run " << run << " tick " << now;
+      std::uint8_t count = 0;
+      for (std::uint8_t id = 1; id <= n; ++id) count = static_cast<std::uint8_t>(count + live[id]);
+      ASSERT_EQ(m.count(), count);
+    }
+    EXPECT_GT(left, 0u);  // the traffic did put nodes out
+  }
 }
 
 TEST(Membership, TheSlotTableWantsTheNamedLeaderInSlotOne) {

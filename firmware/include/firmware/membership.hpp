@@ -32,18 +32,40 @@ class Membership {
     live_.fill(false);
     for (std::uint8_t id = 1; id <= n_; ++id) live_[id] = true;
     registered_ = live_;
+    live_count_ = n_;
+    settled_ = false;
   }
 
-  // Once per step, after receiving.
+  // Once per step, after receiving. The frame ticks in `table` never go back (the link
+  // stamps each frame with its step's tick), so while every agent is a member nothing can
+  // change until the one heard longest ago reaches the timeout: the scan over every ID (the
+  // same result every step until then) is skipped, and runs again when it does, when somebody
+  // is out (who may be heard again at any step) or in the timeout from boot's last step.
   void update(const NeighbourTable& table, can::NodeId self, hal::Tick now, hal::Tick boot,
               std::uint16_t offline_after) {
     const bool grace = now - boot < offline_after;
+    if (live_count_ == n_ &&
+        (grace || (settled_ && self == settled_self_ && now - oldest_ < offline_after))) {
+      return;
+    }
+    std::uint8_t count = 0;
+    hal::Tick oldest = now;
     for (std::uint8_t id = 1; id <= n_; ++id) {
-      const bool live = id == self || grace || table.heard(id, now, offline_after);
+      bool live = id == self || grace;
+      if (!live) {
+        hal::Tick at = 0;
+        live = table.heard(id, now, offline_after, at);
+        if (live && now - at > now - oldest) oldest = at;
+      }
       if (live_[id] && !live) ++left_;
       live_[id] = live;
       registered_[id] = registered_[id] && live;
+      count = static_cast<std::uint8_t>(count + live);
     }
+    live_count_ = count;
+    settled_ = !grace && count == n_;
+    settled_self_ = self;
+    oldest_ = oldest;
   }
 
   // Turn-Back's registration starts: the members now are the agents it places and waits for.
@@ -53,11 +75,7 @@ class Membership {
   const AgentSet& members() const { return live_; }
   // The agents the current Turn-Back placed and still hears.
   const AgentSet& registered() const { return registered_; }
-  std::uint8_t count() const {
-    std::uint8_t k = 0;
-    for (std::uint8_t id = 1; id <= n_; ++id) k = static_cast<std::uint8_t>(k + live_[id]);
-    return k;
-  }
+  std::uint8_t count() const { return live_count_; }
   // Times a member went silent past its timeout.
   std::uint32_t left() const { return left_; }
 
@@ -66,6 +84,12 @@ class Membership {
   AgentSet live_{};
   AgentSet registered_{};
   std::uint32_t left_ = 0;
+  std::uint8_t live_count_ = 0;  // members among 1..n_
+  // The last scan found every agent heard (not by the timeout from boot): oldest_ is the
+  // frame tick of the one heard longest ago then, for self settled_self_.
+  bool settled_ = false;
+  can::NodeId settled_self_ = 0;
+  hal::Tick oldest_ = 0;
 };
 
 }  // namespace swarm::fw

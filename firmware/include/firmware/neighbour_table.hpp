@@ -127,6 +127,12 @@ class NeighbourTable {
     const Entry& e = entries_[id];
     return e.has_frame && now - e.frame_tick < timeout;
   }
+  // The same, and the tick of that frame in `at` when true.
+  bool heard(can::NodeId id, hal::Tick now, std::uint16_t timeout, hal::Tick& at) const {
+    if (!heard(id, now, timeout)) return false;
+    at = entries_[id].frame_tick;
+    return true;
+  }
   // Any sender heard within `timeout` ticks (the link stage's bus-silent check): O(1), from
   // the latest on_frame of anyone.
   bool heard_any(hal::Tick now, std::uint16_t timeout) const {
