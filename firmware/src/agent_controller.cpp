@@ -100,10 +100,6 @@ void AgentController::elect(hal::Tick now) {
   const can::NodeId self = cfg_.id;
   const std::uint8_t top =
       cfg_.agent_count > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : cfg_.agent_count;
-  AgentSet claimants{};
-  for (std::uint8_t id = 1; id <= top; ++id) {
-    claimants[id] = id != self && members.member(id) && table.claims_lead(id);
-  }
   // Members whose last Heartbeat names this agent leader: they hear it. Only a leader's
   // election reads them (rule 3); a follower's leaves the set empty.
   AgentSet followers{};
@@ -113,7 +109,10 @@ void AgentController::elect(hal::Tick now) {
       followers[id] = id != self && members.member(id) && table.names_leader(id, self, now, within);
     }
   }
-  switch (swarm_.elect(members.members(), claimants, cfg_.agent_count, cfg_.id, followers)) {
+  // The claimants: every ID whose last AgentMotion claims the lead (elect() takes the members
+  // other than this agent among them).
+  switch (
+      swarm_.elect(members.members(), table.claimants(), cfg_.agent_count, cfg_.id, followers)) {
     case SwarmState::LeaderChange::Elected:
       ++diag_.leader_elections;
       break;

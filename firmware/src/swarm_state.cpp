@@ -72,7 +72,7 @@ bool SwarmState::apply_assignment(const std::array<std::uint8_t, kMaxAgents + 1>
   return ok;
 }
 
-SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentSet& claimants,
+SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentBits& claimants,
                                            std::uint8_t n, can::NodeId self,
                                            const AgentSet& followers) {
   const std::uint8_t top = n > kMaxAgents ? static_cast<std::uint8_t>(kMaxAgents) : n;
@@ -80,8 +80,8 @@ SwarmState::LeaderChange SwarmState::elect(const AgentSet& members, const AgentS
   LeaderChange change = LeaderChange::None;
   bool rival = false;
   can::NodeId lowest_rival = 0;
-  for (std::uint8_t id = 1; id <= top; ++id) {
-    if (id == self || !members[id] || !claimants[id]) continue;
+  for (can::NodeId id = claimants.first(); id != 0 && id <= top; id = claimants.after(id)) {
+    if (id == self || !members[id]) continue;
     if (id < next) {
       next = id;  // rule 1: the lowest claimant below the leader
       change = LeaderChange::Yielded;

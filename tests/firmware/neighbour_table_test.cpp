@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <cstring>
 #include <random>
+#include <vector>
 
 #include "firmware/fmath.hpp"
+#include "firmware/shape.hpp"
 
 using namespace swarm;
 using namespace swarm::fw;
@@ -138,4 +140,54 @@ TEST(NeighbourTable, LocateAndDescribeAreStateBitForBit) {
   }
   EXPECT_GT(located, 100);  // both kinds well represented
   EXPECT_GT(refused, 100);
+}
+
+// AgentBits (the claimants' set) against the plain AgentSet: the same members, walked in
+// ascending order, over random sets of every density, IDs 0 and kMaxAgents at the edges.
+TEST(AgentBits, WalksTheSameIdsAsTheAgentSet) {
+  std::mt19937 rng(5);
+  for (int run = 0; run < 500; ++run) {
+    AgentBits bits;
+    AgentSet set{};
+    const unsigned density = 1u + rng() % 64u;
+    for (int k = 0; k < 200; ++k) {
+      const auto id = static_cast<can::NodeId>(1u + rng() % kMaxAgents);
+      const bool on = rng() % 64u < density;
+      bits.set(id, on);
+      set[id] = on;
+    }
+    std::vector<int> want;
+    for (std::size_t id = 1; id <= kMaxAgents; ++id) {
+      if (set[id]) want.push_back(static_cast<int>(id));
+      ASSERT_EQ(bits.test(static_cast<can::NodeId>(id)), set[id]) << id;
+    }
+    std::vector<int> got;
+    for (can::NodeId id = bits.first(); id != 0; id = bits.after(id)) got.push_back(id);
+    ASSERT_EQ(got, want) << "run " << run;
+  }
+  AgentBits edge;
+  EXPECT_EQ(edge.first(), 0);
+  edge.set(static_cast<can::NodeId>(kMaxAgents), true);
+  EXPECT_EQ(edge.first(), kMaxAgents);
+  EXPECT_EQ(edge.after(static_cast<can::NodeId>(kMaxAgents)), 0);
+  edge.set(static_cast<can::NodeId>(kMaxAgents + 1u), true);  // beyond: not stored
+  EXPECT_FALSE(edge.test(static_cast<can::NodeId>(kMaxAgents + 1u)));
+}
+
+// The table's claimants are the IDs whose last AgentMotion claimed the lead.
+TEST(NeighbourTable, ClaimantsFollowTheLastAgentMotionsRole) {
+  NeighbourTable t;
+  can::AgentMotion lead{};
+  lead.role = can::Role::Leader;
+  can::AgentMotion follow{};
+  t.on_motion(7, lead, 1);
+  t.on_motion(3, lead, 1);
+  t.on_motion(9, follow, 1);
+  for (can::NodeId id = 1; id <= kMaxAgents; ++id) {
+    EXPECT_EQ(t.claimants().test(id), t.claims_lead(id)) << int(id);
+  }
+  EXPECT_EQ(t.claimants().first(), 3);
+  t.on_motion(3, follow, 2);
+  EXPECT_EQ(t.claimants().first(), 7);
+  EXPECT_EQ(t.claimants().after(7), 0);
 }

@@ -7,6 +7,7 @@
 
 #include "can_protocol/messages.hpp"
 #include "can_protocol/sequence.hpp"
+#include "firmware/agent_bits.hpp"
 #include "firmware/agent_config.hpp"
 #include "firmware/capacities.hpp"
 #include "firmware/fmath.hpp"
@@ -71,6 +72,7 @@ class NeighbourTable {
     entries_[id].motion = m;
     entries_[id].motion_tick = now;
     entries_[id].has_motion = true;
+    claimants_.set(id, m.role == can::Role::Leader);
   }
   void on_heartbeat(can::NodeId id, const can::Heartbeat& m, hal::Tick now) {
     if (!valid_id(id)) return;
@@ -168,6 +170,8 @@ class NeighbourTable {
   bool claims_lead(can::NodeId id) const {
     return valid_id(id) && entries_[id].has_motion && entries_[id].motion.role == can::Role::Leader;
   }
+  // Every `id` that claims_lead(), as bits (the election walks them alone).
+  const AgentBits& claimants() const { return claimants_; }
   // The last Heartbeat of `id`, heard within `within` ticks, named `leader` the swarm's leader
   // (evidence that `id` hears `leader`: leader election's rule 3 reads it).
   bool names_leader(can::NodeId id, can::NodeId leader, hal::Tick now, std::uint32_t within) const {
@@ -195,6 +199,7 @@ class NeighbourTable {
   static float hold_speed(float vx, float vy);
 
   std::array<Entry, kMaxAgents + 1> entries_{};  // index = node ID; 0 unused
+  AgentBits claimants_;                          // claims_lead() of every ID
   hal::Tick any_frame_tick_ = 0;                 // the latest on_frame of any sender
   bool has_any_frame_ = false;
 };

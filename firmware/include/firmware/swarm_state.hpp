@@ -38,6 +38,7 @@
 #include <cstdint>
 
 #include "can_protocol/messages.hpp"
+#include "firmware/agent_bits.hpp"
 #include "firmware/agent_config.hpp"
 #include "firmware/navigation.hpp"
 #include "firmware/shape.hpp"
@@ -59,8 +60,17 @@ class SwarmState {
   // last AgentMotion claimed the lead; `followers`: those whose Heartbeat of the last
   // offline_after_ticks names this agent leader (they hear it: rule 3 does not apply while
   // any does). The rule above; what changed.
-  LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
+  LeaderChange elect(const AgentSet& members, const AgentBits& claimants, std::uint8_t n,
                      can::NodeId self, const AgentSet& followers = AgentSet{});
+  // The same with the claimants as an AgentSet.
+  LeaderChange elect(const AgentSet& members, const AgentSet& claimants, std::uint8_t n,
+                     can::NodeId self, const AgentSet& followers = AgentSet{}) {
+    AgentBits bits;
+    for (std::size_t id = 1; id <= kMaxAgents; ++id) {
+      bits.set(static_cast<can::NodeId>(id), claimants[id]);
+    }
+    return elect(members, bits, n, self, followers);
+  }
   bool take_over_due() const { return take_over_due_; }
   // This agent yielded by rule 3: it has evidence that nobody hears it (kept for the mission).
   bool unheard() const { return unheard_; }
