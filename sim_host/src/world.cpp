@@ -142,12 +142,14 @@ World::World(const Scenario& s) : scenario_(s) {
     for (std::size_t k = 0; k < n; ++k) {
       const Vec2 p = ob.vertices[k];
       const Vec2 q = ob.vertices[(k + 1) % n];
-      edges_.push_back({p, q - p});
+      edges_.push_back({p, q - p, 0.5 * (p + q), 0.5 * distance(p, q)});
       lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
       hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
     }
     b.centre = 0.5 * (lo + hi);
     for (const Vec2& p : ob.vertices) b.radius = std::max(b.radius, distance(p, b.centre));
+    b.reach = std::abs(b.centre.x) + std::abs(b.centre.y) + b.radius;
+    b.obstacle = static_cast<std::size_t>(&ob - scenario_.obstacles.data());
     bounds_.push_back(b);
   }
 }
@@ -317,11 +319,33 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
   out.valid = true;
 }
 
+// The same value as the minimum over every edge followed by the inside tests, faster: an
+// obstacle whose bounding circle is farther than the nearest edge found so far cannot hold a
+// nearer edge, nor can a point outside the circle be inside the obstacle. `slack` keeps the
+// cull far beyond any rounding of the distances it compares (some 1e-16 of the coordinates),
+// so that a culled edge's distance is never below the minimum and the minimum is exact.
 double World::clearance(Vec2 p) const {
+  const auto slack = [p](const ObstacleBounds& b) {
+    return 1e-9 * (std::abs(p.x) + std::abs(p.y) + b.reach);
+  };
   double d = kInf;
-  for (const Edge& e : edges_) d = std::min(d, distance_to_segment(p, e.a, e.a + e.e));
-  for (const Obstacle& ob : scenario_.obstacles) {
-    if (ob.vertices.size() >= 3 && inside_polygon(p, ob.vertices)) return -d;
+  for (const ObstacleBounds& b : bounds_) {
+    const double margin = slack(b);
+    if (distance(p, b.centre) - b.radius - margin > d) continue;  // every edge is farther
+    for (std::size_t k = b.first_edge; k < b.first_edge + b.edge_count; ++k) {
+      const Edge& e = edges_[k];
+      // The same cull for the edge's own circle (its midpoint, half its length), squared:
+      // no square root or division for an edge farther than d (while d is infinite, none).
+      const Vec2 q = p - e.mid;
+      const double reach = d + e.half + margin;
+      if (dot(q, q) > reach * reach) continue;
+      d = std::min(d, distance_to_segment(p, e.a, e.a + e.e));
+    }
+  }
+  for (const ObstacleBounds& b : bounds_) {
+    const Obstacle& ob = scenario_.obstacles[b.obstacle];
+    if (ob.vertices.size() < 3 || distance(p, b.centre) - b.radius - slack(b) > 0.0) continue;
+    if (inside_polygon(p, ob.vertices)) return -d;  // only inside its circle can p be inside
   }
   return d;
 }

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
+#include <random>
 
 namespace swarm::sim {
 namespace {
@@ -237,6 +240,71 @@ TEST(WorldClearance, SignAndDistance) {
   EXPECT_NEAR(w.clearance({11.0, 0.5}), -0.5, 1e-12);
   EXPECT_NEAR(w.clearance({10.25, 0.0}), -0.25, 1e-12);
   EXPECT_EQ(World(base_scenario(1)).clearance({0.0, 0.0}), std::numeric_limits<double>::infinity());
+}
+
+// The brute force World::clearance() culls: every edge, then every obstacle's inside test.
+double clearance_brute_force(const Scenario& s, Vec2 p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const Obstacle& ob : s.obstacles) {
+    const std::size_t n = ob.vertices.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec2 a = ob.vertices[k];
+      const Vec2 e = ob.vertices[(k + 1) % n] - a;
+      d = std::min(d, distance_to_segment(p, a, a + e));
+    }
+  }
+  for (const Obstacle& ob : s.obstacles) {
+    if (ob.vertices.size() >= 3 && inside_polygon(p, ob.vertices)) return -d;
+  }
+  return d;
+}
+
+// Random star-shaped (often not convex) obstacles, far and near, probed at random points,
+// at vertices, on edges and just off them: the culled clearance is the brute force's, bit
+// for bit.
+TEST(WorldClearance, CullGivesTheBruteForceBitForBit) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int inside = 0, near_an_edge = 0;
+  for (int world = 0; world < 40; ++world) {
+    Scenario s = base_scenario(1);
+    const int obstacles = 1 + static_cast<int>(u(rng) * 8);
+    for (int o = 0; o < obstacles; ++o) {
+      const Vec2 c{200.0 * u(rng) - 100.0, 200.0 * u(rng) - 100.0};
+      const double size = 0.5 + 15.0 * u(rng);
+      const int n = 3 + static_cast<int>(u(rng) * 7);
+      Obstacle ob{"star", {}};
+      for (int k = 0; k < n; ++k) {
+        const double a = 2.0 * kPi * (k + 0.8 * u(rng)) / n;
+        const double r = size * (0.3 + 0.7 * u(rng));
+        ob.vertices.push_back({c.x + r * std::cos(a), c.y + r * std::sin(a)});
+      }
+      s.obstacles.push_back(ob);
+    }
+    const World w(s);
+    for (int probe = 0; probe < 400; ++probe) {
+      Vec2 p{240.0 * u(rng) - 120.0, 240.0 * u(rng) - 120.0};
+      if (probe % 4 != 0) {  // near a random edge: on it, at its vertex, or just off it
+        const Obstacle& ob = s.obstacles[static_cast<std::size_t>(u(rng) * obstacles)];
+        const std::size_t k = static_cast<std::size_t>(u(rng) * ob.vertices.size());
+        const Vec2 a = ob.vertices[k];
+        const Vec2 b = ob.vertices[(k + 1) % ob.vertices.size()];
+        const double t = probe % 4 == 1 ? 0.0 : u(rng);
+        const double off = probe % 4 == 3 ? 1e-9 * (u(rng) - 0.5) : 0.1 * (u(rng) - 0.5);
+        p = a + t * (b - a) + Vec2{off, -off};
+      }
+      const double brute = clearance_brute_force(s, p);
+      const double culled = w.clearance(p);
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(culled), std::bit_cast<std::uint64_t>(brute))
+          << "world " << world << " probe " << probe << ": " << culled << " vs " << brute;
+      if (brute < 0.0) ++inside;
+      if (std::abs(brute) < 1.0) ++near_an_edge;
+    }
+  }
+  // The probes reach both cases the cull must not change: inside an obstacle, and close to
+  // one with others farther away.
+  EXPECT_GT(inside, 500);
+  EXPECT_GT(near_an_edge, 2000);
 }
 
 // --- range scan -------------------------------------------------------------------------

@@ -74,14 +74,18 @@ class World {
 
  private:
   struct Edge {
-    Vec2 a;  // first vertex
-    Vec2 e;  // second vertex minus first
+    Vec2 a;    // first vertex
+    Vec2 e;    // second vertex minus first
+    Vec2 mid;  // the midpoint and half the length: a circle holding the edge (clearance())
+    double half;
   };
   struct ObstacleBounds {
     Vec2 centre;  // of a circle holding every vertex
     double radius = 0.0;
     std::size_t first_edge = 0;
     std::size_t edge_count = 0;
+    double reach = 0.0;        // |centre.x| + |centre.y| + radius: the scale of its rounding
+    std::size_t obstacle = 0;  // its index in the scenario's obstacles
   };
 
   // One agent's beam directions for the heading it last scanned with (World::scan).
