@@ -64,7 +64,10 @@ Detection detect_obstacles(const hal::RangeScan& scan, const DetectionParams& p)
   }
   // Nothing in range (open air, most steps of a flight): no obstacle, and no sweep. The beams
   // before the first free one are returns (an obstacle just right of straight behind).
-  if (start == 0 && beams::first_return(scan, 1, hit_limit) == n) return d;
+  if (start == 0 && beams::first_return(scan, 1, hit_limit) == n) {
+    d.open_air = range == scan.max_range_m;  // then hit_limit is the sensor's limit, bit for bit
+    return d;
+  }
   std::uint8_t count = 0;
   bool touching = false;  // the segment being stored began right where the previous one ended
   auto store = [&](std::size_t first, std::size_t last, float nearest) {

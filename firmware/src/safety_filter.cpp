@@ -134,8 +134,13 @@ SafeCommand SafetyFilter::filter(const VelocityRequest& request, const hal::Loca
   const float dt = neighbours.dt_s;
   const float brake = 0.5f * cfg.max_accel_mps2;
   VelocityConstraints safe;
-  add_obstacle_constraints(scan, fix.heading_rad, cfg.avoid_half_width_m, brake, dt,
-                           cfg.max_speed_mps, safe);
+  // Open air (most steps): the detection swept this scan (unchanged since: close_narrow_gaps
+  // edits only gaps) with the limit add_obstacle_constraints() takes and found no return, so
+  // that would add nothing; its own sweep of every beam is not repeated.
+  if (!detection.open_air) {
+    add_obstacle_constraints(scan, fix.heading_rad, cfg.avoid_half_width_m, brake, dt,
+                             cfg.max_speed_mps, safe);
+  }
   // Neighbours (soft): towards each, the pair may close no faster than it could still stop
   // before the separation distance plus a margin (position errors). Its state is age_s old:
   // since then it may have moved up to a t^2 / 2 off its extrapolation and changed its

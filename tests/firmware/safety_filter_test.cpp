@@ -4,12 +4,15 @@
 // bounded by state_stale_after (older states are not used: the neighbour is then held at its
 // last position, at rest).
 #include "firmware/safety_filter.hpp"
+#include "firmware/obstacle_detection.hpp"
 #include "firmware/safe_velocity.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 using namespace swarm;
 using namespace swarm::fw;
@@ -226,4 +229,110 @@ TEST(SafetyFilterBraking, ASidewaysCommandStillBrakesTowardsTheNeighbour) {
   // Within the constraint, nothing changes: the sideways command is flown as asked.
   const Point free = command_with(Point{0.5f, 0.0f}, Point{0.0f, 4.0f});
   EXPECT_NEAR(free.y, 4.0f, 1e-3f);
+}
+
+// --- open air: the obstacle constraints skipped when the detection found no return ---------
+
+namespace {
+
+struct Filtered {
+  Detection detection;
+  SafeCommand with_detection;  // as the controller calls it
+  SafeCommand sweeping;        // with a detection that never lets it skip
+};
+
+Filtered filter_both(const hal::RangeScan& scan, const DetectionParams& p, Point own, Point want,
+                     Algorithm algorithm) {
+  AgentConfig cfg;
+  cfg.id = 1;
+  cfg.agent_count = 2;
+  cfg.algorithm = algorithm;
+  NeighbourTable table;
+  const NeighbourView view{table, 100, cfg.state_stale_after_ticks, kDt};
+  hal::LocalizationFix fix;
+  fix.vx_mps = own.x;
+  fix.vy_mps = own.y;
+  fix.valid = true;
+  Filtered out;
+  out.detection = detect_obstacles(scan, p);
+  const Detection& detection = out.detection;
+  // The oracle: the same detection without the open-air mark, so the filter sweeps.
+  Detection unknown = detection;
+  unknown.open_air = false;
+  const VelocityRequest request{want, 0.0f, false};
+  hal::RangeScan a = scan, b = scan;
+  SafetyFilter fa, fb;
+  out.with_detection = fa.filter(request, fix, a, detection, view, 1, cfg);
+  out.sweeping = fb.filter(request, fix, b, unknown, view, 1, cfg);
+  return out;
+}
+
+}  // namespace
+
+// Random scans, open air or with a few returns (a wall ahead, returns beyond a shorter
+// detection range, a rounding either side of the no-return limit, NaN), under several
+// detection ranges: skipping add_obstacle_constraints() gives what calling it gives, bit for
+// bit. The oracle is the filter that cannot skip. With the open-air mark set on a count of 0
+// alone (the detection range ignored) 255 of these checks fail.
+TEST(SafetyFilterOpenAir, SkippingTheObstacleConstraintsChangesNothing) {
+  std::uint32_t state = 12345u;
+  const auto uniform = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<float>(state >> 8) / 16777216.0f;
+  };
+  const float max_range = 22.0f;
+  const float limit = max_range * 0.999f;
+  int open_air = 0, must_sweep = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    hal::RangeScan scan;
+    scan.max_range_m = max_range;
+    scan.valid = true;
+    for (float& r : scan.range_m) r = max_range;
+    const int kind = trial % 6;
+    const float speed = 3.0f * uniform();
+    const float a = 6.2832f * uniform() - 3.1416f;
+    // Returns on a few beams 40 to 70 degrees off the way it wants to fly (heading 0: beam 180
+    // is straight ahead), most of them near.
+    const int returns = kind == 0 ? 0 : 1 + static_cast<int>(uniform() * 8);
+    const auto ahead = static_cast<long>(std::lround((a + 0.5f) * 57.2958f)) + 180;
+    for (int k = 0; k < returns; ++k) {
+      const long side = 40 + static_cast<long>(uniform() * 30.0f);
+      const long offset = k % 2 == 0 ? side : -side;
+      const auto beam = static_cast<std::size_t>(((ahead + offset) % 360 + 360) % 360);
+      float r = 2.3f + uniform() * (k % 3 == 0 ? 19.0f : 1.2f);
+      if (kind == 1) r = std::nextafter(limit, 0.0f);  // just a return
+      if (kind == 2) r = limit;                        // just not one
+      if (kind == 3 && k == 0) r = std::nanf("");
+      scan.range_m[beam] = r;
+    }
+    if (kind == 4) {  // a wall across the way, 2.4 to 2.6 m ahead
+      for (long b = -35; b <= 35; ++b) {
+        scan.range_m[static_cast<std::size_t>(((ahead + b) % 360 + 360) % 360)] =
+            2.4f + 0.2f * uniform();
+      }
+    }
+    const float ranges[] = {0.0f, max_range, 0.5f * max_range, 0.1f * max_range, 40.0f};
+    const DetectionParams p{ranges[trial % 5], 3.0f, 6.0f};
+    const Point own{speed * std::cos(a), speed * std::sin(a)};
+    const Point want{3.0f * std::cos(a + 0.5f), 3.0f * std::sin(a + 0.5f)};
+    const Algorithm algorithm = trial % 2 == 0 ? Algorithm::Dfrpsr : Algorithm::SenseAvoid;
+    const Filtered f = filter_both(scan, p, own, want, algorithm);
+    const auto bits = [](float x) { return std::bit_cast<std::uint32_t>(x); };
+    EXPECT_EQ(bits(f.with_detection.setpoint.vx_mps), bits(f.sweeping.setpoint.vx_mps)) << trial;
+    EXPECT_EQ(bits(f.with_detection.setpoint.vy_mps), bits(f.sweeping.setpoint.vy_mps)) << trial;
+    EXPECT_EQ(bits(f.with_detection.setpoint.heading_rad), bits(f.sweeping.setpoint.heading_rad))
+        << trial;
+    EXPECT_EQ(f.with_detection.avoiding, f.sweeping.avoiding) << trial;
+    EXPECT_EQ(f.with_detection.infeasible, f.sweeping.infeasible) << trial;
+    // Both sides of the skip are reached: open air, and no return detected within a shorter
+    // detection range while the scan has returns (the constraints must then be added).
+    bool any_return = false;
+    for (const float r : scan.range_m) any_return = any_return || r < limit;
+    if (f.detection.count == 0) ++(any_return ? must_sweep : open_air);
+    if (f.detection.open_air) {
+      EXPECT_FALSE(any_return) << trial;
+    }
+  }
+  EXPECT_GT(open_air, 100);
+  EXPECT_GT(must_sweep, 50);
 }

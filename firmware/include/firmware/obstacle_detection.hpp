@@ -62,6 +62,10 @@ struct Detection {
   std::uint8_t gap_count = 0;
   std::array<Gap, kMaxObstacles> gaps{};  // every gap ahead, right to left
   bool has_gap = false;
+  // No beam of the scan returns nearer than its max range times 0.999 (the limit every stage
+  // takes when the detection range is the sensor's): the safety filter then adds no obstacle
+  // constraint without sweeping the beams again. (In padding: the struct does not grow.)
+  bool open_air = false;
   Gap gap;  // the gap chosen (choose_gap): wide enough first, then the nearest
 };
 
