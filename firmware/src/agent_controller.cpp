@@ -44,8 +44,7 @@ void AgentController::step() {
   // Sense.
   const SensorFrame& in = sense_.read(hal_.localization, hal_.range);
   // Agents unheard past the membership timeout are vehicles in the obstacle picture.
-  draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_,
-                     held_beams_);
+  draw_held_vehicles(sense_.scan(), in.fix, link_.neighbours(), link_.membership(), cfg_.id, cfg_);
   // Whole corrections where somebody near may not hear us (SwarmState::unheard, rival_heard).
   safety_.take_whole_correction(swarm_.unheard() || swarm_.rival_heard());
   const NeighbourView others = link_.view(now, cfg_.state_stale_after_ticks, dt_s());
@@ -72,7 +71,6 @@ void AgentController::step() {
     had_fix_ = true;
     detection_ = detect_obstacles(
         in.scan, DetectionParams{cfg_.detection_range_m, cfg_.obstacle_split_m, cfg_.safe_dist_m});
-    open_gaps_beside_held_vehicles(detection_, held_beams_);
     if (swarm_.leads(cfg_.id)) {
       announce = lead(in, others);
     } else {

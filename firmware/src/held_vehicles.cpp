@@ -14,7 +14,7 @@ namespace {
 // One disc of radius r centred at `centre` (world) into the scan: each beam keeps the nearer
 // of its return and the disc. A disc this agent is inside is left to the separation layer.
 void draw_disc(hal::RangeScan& scan, const hal::LocalizationFix& fix, float ch, float sh,
-               Point centre, float r, HeldBeams& held) {
+               Point centre, float r) {
   const auto beams = static_cast<std::int32_t>(beams::kBeams);
   const float wx = centre.x - fix.x_m;
   const float wy = centre.y - fix.y_m;
@@ -34,10 +34,7 @@ void draw_disc(hal::RangeScan& scan, const hal::LocalizationFix& fix, float ch, 
     const float p2 = d * d - t * t;
     if (t <= 0.0f || p2 >= r * r) continue;
     const float hit = t - fm::sqrt(r * r - p2);
-    if (hit > 0.0f && hit < scan.range_m[i]) {
-      scan.range_m[i] = hit;
-      held.set(i);
-    }
+    if (hit > 0.0f && hit < scan.range_m[i]) scan.range_m[i] = hit;
   }
 }
 
@@ -45,10 +42,8 @@ void draw_disc(hal::RangeScan& scan, const hal::LocalizationFix& fix, float ch, 
 
 std::uint8_t draw_held_vehicles(hal::RangeScan& scan, const hal::LocalizationFix& fix,
                                 const NeighbourTable& table, const Membership& members,
-                                can::NodeId self, const AgentConfig& cfg, HeldBeams& held) {
-  if (members.left() == 0) return 0;
-  held = HeldBeams{};
-  if (!scan.valid || !fix.valid) return 0;
+                                can::NodeId self, const AgentConfig& cfg) {
+  if (members.left() == 0 || !scan.valid || !fix.valid) return 0;
   const float r = held_vehicle_radius_m(cfg);
   const float ch = fm::cos(fix.heading_rad);
   const float sh = fm::sin(fix.heading_rad);
@@ -66,28 +61,11 @@ std::uint8_t draw_held_vehicles(hal::RangeScan& scan, const hal::LocalizationFix
     const std::int32_t gaps = fm::round_to_int(fm::min(len / r + 0.5f, 16.0f));
     for (std::int32_t j = 0; j <= gaps; ++j) {
       const float f = gaps > 0 ? static_cast<float>(j) / static_cast<float>(gaps) : 0.0f;
-      draw_disc(scan, fix, ch, sh, {a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)}, r, held);
+      draw_disc(scan, fix, ch, sh, {a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)}, r);
     }
     ++drawn;
   }
   return drawn;
-}
-
-void open_gaps_beside_held_vehicles(Detection& detection, const HeldBeams& held) {
-  if (!held.any) return;
-  const std::size_t n = hal::kRangeBeams;
-  auto held_vehicle = [&](const DetectedObstacle& o) {
-    const std::size_t count = (o.last_beam + n - o.first_beam) % n + 1;
-    std::size_t disc = 0;
-    for (std::size_t c = 0; c < count; ++c) disc += held.test((o.first_beam + c) % n) ? 1u : 0u;
-    return 2u * disc > count;
-  };
-  for (std::uint8_t k = 0; k < detection.gap_count; ++k) {
-    Gap& g = detection.gaps[k];
-    if (held_vehicle(detection.obstacles[g.right]) || held_vehicle(detection.obstacles[g.left])) {
-      g.committed = true;
-    }
-  }
 }
 
 }  // namespace swarm::fw

@@ -15,7 +15,6 @@ swarm_gtest(integration_test integration
   separation_test.cpp
   reported_passages_test.cpp
   stuck_in_queue_test.cpp
-  crashed_leader_gap_test.cpp
 )
 target_link_libraries(integration_test PRIVATE sim_host candump_format)
 target_compile_definitions(integration_test PRIVATE

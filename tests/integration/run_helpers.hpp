@@ -59,19 +59,6 @@ inline void expect_bounds_kept(const nlohmann::json& safety) {
   EXPECT_EQ(safety["clearance_violation_ticks"].get<int>(), 0);
 }
 
-// A crash scene of the fault campaign (fly_campaign_scene) that must end with some agent
-// crashed, both bounds kept, every agent past the obstacles and the destination reached.
-inline void expect_crash_scene_through(const std::string& scene, double duration_s,
-                                       const std::string& prefix) {
-  const auto m = fly_campaign_scene(scene, duration_s, prefix);
-  const auto& mission = m["mission"];
-  const auto& safety = m["safety"];
-  ASSERT_FALSE(safety["crashed_agents"].empty());
-  expect_bounds_kept(safety);
-  EXPECT_FALSE(mission["gap_exit_t_s"].is_null()) << "some agent never got past the obstacles";
-  EXPECT_FALSE(mission["destination_t_s"].is_null());
-}
-
 inline std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;

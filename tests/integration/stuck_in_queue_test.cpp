@@ -18,9 +18,19 @@
 
 namespace {
 
+void expect_the_queue_past_the_wreck(const std::string& scene, double duration_s) {
+  const auto m = swarm::test::fly_campaign_scene(scene, duration_s, "stuck_in_queue");
+  const auto& mission = m["mission"];
+  const auto& safety = m["safety"];
+  ASSERT_FALSE(safety["crashed_agents"].empty());
+  swarm::test::expect_bounds_kept(safety);
+  ASSERT_FALSE(mission["gap_exit_t_s"].is_null()) << "some agent never got past the obstacles";
+  EXPECT_FALSE(mission["destination_t_s"].is_null());
+}
+
 TEST(StuckInQueue, TheFollowersBehindACrashedFollowerGetPastIt) {
-  swarm::test::expect_crash_scene_through("s00821", 110.0, "stuck_in_queue");
-  swarm::test::expect_crash_scene_through("s00630", 160.0, "stuck_in_queue");
+  expect_the_queue_past_the_wreck("s00821", 110.0);
+  expect_the_queue_past_the_wreck("s00630", 160.0);
 }
 
 }  // namespace

@@ -32,7 +32,6 @@
 #include "firmware/diagnostics.hpp"
 #include "firmware/follower_planner.hpp"
 #include "firmware/gap_passage.hpp"
-#include "firmware/held_vehicles.hpp"
 #include "firmware/leader_planner.hpp"
 #include "firmware/link.hpp"
 #include "firmware/obstacle_detection.hpp"
@@ -114,7 +113,6 @@ class AgentController {
   ReportedPassages reported_;  // follower: the passages of this episode (gap_passage.hpp)
   std::uint8_t reported_epoch_ = 0;
   Detection detection_{};  // this step's (kept off the stack: 776 bytes at 64 agents)
-  HeldBeams held_beams_;   // this step's beams on held vehicles (held_vehicles.hpp)
   LeaderPlanner leader_;
   FollowerPlanner follower_;
   SafetyFilter safety_;
