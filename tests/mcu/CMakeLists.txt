@@ -41,7 +41,7 @@ set(SWARM_MCU_BUDGET_TARGET 0.1 CACHE STRING "Share of the control period the re
 # Regression bounds are plain variables, not cache entries, so that a bound changed here reaches
 # every build tree, including one configured before the change (a cache entry keeps its first
 # value). The worst step of every metered agent, the measured worst plus 3 %
-# (docs/MCU.md "Step budget"; measured at e6bcdee: 150 240 at N = 5 and 173 040 at N = 64, both
+# (docs/MCU.md "Step budget"; measured at 75f8fbf: 150 240 at N = 5 and 173 000 at N = 64, both
 # the leader): a change that makes a step heavier fails here, long before it reaches the
 # budget. Both are under the 10 % target, 224 000 instructions at CPI 1.5.
 # Largest instructions of any step, reference scenario (N = 5).
@@ -50,11 +50,11 @@ set(SWARM_MCU_STEP_MAX_INSTRUCTIONS 154800)
 set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_AT_MAX 178300)
 # The same with the swarm key (issue 12: every frame sealed and opened, AES-128-CMAC; the
 # reference scenario flown with scenarios/keys/test_swarm.key, the image's key slot
-# provisioned with it): measured at e6bcdee 153 200 (N = 5) and 163 840 (N = 64), both the
+# provisioned with it): measured at 75f8fbf 153 240 (N = 5) and 163 800 (N = 64), both the
 # leader; each that plus 3 % (below the 10 % target, 224 000 instructions at CPI 1.5)
 # (docs/MCU.md "Keyed frames").
 # Largest instructions of any step, reference scenario keyed (N = 5).
-set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 157800)
+set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED 157900)
 # Largest instructions of any step, reference scenario keyed at the maximum N.
 set(SWARM_MCU_STEP_MAX_INSTRUCTIONS_KEYED_AT_MAX 168800)
 # A keyed frame's seal or open on the M4F (tests/mcu/frame_meter.py, images/swarm_frame_meter):
