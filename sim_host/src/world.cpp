@@ -321,17 +321,20 @@ void World::scan(std::size_t i, hal::RangeScan& out) {
 
 // The same value as the minimum over every edge followed by the inside tests, faster: an
 // obstacle whose bounding circle is farther than the nearest edge found so far cannot hold a
-// nearer edge, nor can a point outside the circle be inside the obstacle. `slack` keeps the
+// nearer edge, nor can a point outside the circle be inside the obstacle. `margin` keeps the
 // cull far beyond any rounding of the distances it compares (some 1e-16 of the coordinates),
 // so that a culled edge's distance is never below the minimum and the minimum is exact.
 double World::clearance(Vec2 p) const {
-  const auto slack = [p](const ObstacleBounds& b) {
-    return 1e-9 * (std::abs(p.x) + std::abs(p.y) + b.reach);
-  };
   double d = kInf;
+  bool inside = false;
   for (const ObstacleBounds& b : bounds_) {
-    const double margin = slack(b);
-    if (distance(p, b.centre) - b.radius - margin > d) continue;  // every edge is farther
+    const double margin = 1e-9 * (std::abs(p.x) + std::abs(p.y) + b.reach);
+    const double beyond = distance(p, b.centre) - b.radius - margin;  // > 0: outside the circle
+    if (!inside && beyond <= 0.0) {
+      const Obstacle& ob = scenario_.obstacles[b.obstacle];
+      inside = ob.vertices.size() >= 3 && inside_polygon(p, ob.vertices);
+    }
+    if (beyond > d) continue;  // every edge is farther
     for (std::size_t k = b.first_edge; k < b.first_edge + b.edge_count; ++k) {
       const Edge& e = edges_[k];
       // The same cull for the edge's own circle (its midpoint, half its length), squared:
@@ -342,11 +345,7 @@ double World::clearance(Vec2 p) const {
       d = std::min(d, distance_to_segment(p, e.a, e.a + e.e));
     }
   }
-  for (const ObstacleBounds& b : bounds_) {
-    const Obstacle& ob = scenario_.obstacles[b.obstacle];
-    if (ob.vertices.size() < 3 || distance(p, b.centre) - b.radius - slack(b) > 0.0) continue;
-    if (inside_polygon(p, ob.vertices)) return -d;  // only inside its circle can p be inside
-  }
+  if (inside) return -d;
   return d;
 }
 
